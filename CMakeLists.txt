@@ -1,0 +1,67 @@
+cmake_minimum_required(VERSION 3.16)
+project(lfdem-kokkos VERSION 0.1.0 LANGUAGES C CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(LFDEM_BUILD_TESTS "Build the Catch2 test suite" ON)
+# shared/ (paper, spec, rigidity cases, LF_DEM reference) sits beside the checkout.
+set(LFDEM_SHARED_DIR "${PROJECT_SOURCE_DIR}/../shared" CACHE PATH "Location of the shared/ folder")
+option(LFDEM_BUILD_PERF "Build the perf/ benchmarks" ON)
+# During parallel development a build directory can restrict which test files it compiles.
+set(LFDEM_TEST_GLOB "test_*.cpp" CACHE STRING "Glob (in tests/) of the test sources to build")
+
+# Dependencies: any Kokkos >= 3.4 (3.4 from scripts/setup.sh, or a site 4.x/5.x via Kokkos_ROOT).
+find_package(Kokkos 3.4 REQUIRED CONFIG)
+find_package(KokkosKernels REQUIRED CONFIG)
+find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(tomlplusplus 3 QUIET CONFIG)
+if(NOT tomlplusplus_FOUND)
+  find_path(TOMLPP_INCLUDE_DIR toml++/toml.h REQUIRED)
+  add_library(tomlplusplus_hdr INTERFACE)
+  target_include_directories(tomlplusplus_hdr INTERFACE ${TOMLPP_INCLUDE_DIR})
+  add_library(tomlplusplus::tomlplusplus ALIAS tomlplusplus_hdr)
+endif()
+
+message(STATUS "lfdem: Kokkos ${Kokkos_VERSION}, devices: ${Kokkos_DEVICES}")
+
+# kernels/: Kokkos kernels. Mostly templates on <ExecSpace, DIM>; the .cpp files hold
+# explicit instantiations so device code is compiled once.
+file(GLOB LFDEM_KERNEL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/kernels/*.cpp)
+add_library(lfdem_kernels STATIC ${LFDEM_KERNEL_SOURCES})
+target_include_directories(lfdem_kernels PUBLIC ${PROJECT_SOURCE_DIR})
+target_link_libraries(lfdem_kernels PUBLIC Kokkos::kokkos Kokkos::kokkoskernels)
+target_compile_definitions(lfdem_kernels PUBLIC LFDEM_VERSION_STRING="${PROJECT_VERSION}")
+
+# analysis/: host-side graph and statistics analyses.
+file(GLOB LFDEM_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/analysis/*.cpp)
+list(REMOVE_ITEM LFDEM_ANALYSIS_SOURCES ${PROJECT_SOURCE_DIR}/analysis/version.cpp)
+add_library(lfdem_analysis STATIC ${LFDEM_ANALYSIS_SOURCES} ${PROJECT_SOURCE_DIR}/analysis/version.cpp)
+target_include_directories(lfdem_analysis PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(lfdem_analysis PUBLIC ${HDF5_C_LIBRARIES})
+
+# src/: host side (scenes, state, driver, I/O, CLI); main.cpp is the `lfdem` command.
+file(GLOB LFDEM_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+list(REMOVE_ITEM LFDEM_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/version.cpp)
+list(REMOVE_ITEM LFDEM_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp)
+list(REMOVE_DUPLICATES LFDEM_CORE_SOURCES)
+add_library(lfdem_core STATIC ${LFDEM_CORE_SOURCES} ${PROJECT_SOURCE_DIR}/src/version.cpp)
+target_include_directories(lfdem_core PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(lfdem_core PUBLIC lfdem_kernels lfdem_analysis ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus)
+
+if(EXISTS ${PROJECT_SOURCE_DIR}/src/main.cpp)
+  add_executable(lfdem ${PROJECT_SOURCE_DIR}/src/main.cpp)
+  target_link_libraries(lfdem PRIVATE lfdem_core)
+endif()
+
+if(LFDEM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(LFDEM_BUILD_PERF)
+  add_subdirectory(perf)
+endif()

@@ -1,0 +1,111 @@
+#pragma once
+// Core device data shared by every kernel: the Lees-Edwards box, particle state Views,
+// the pair table and contact history. Conventions (spec §2): x flow, z gradient, y vorticity;
+// lengths in small radii a_s = 1; resistances in units of 6*pi*eta0.
+// In 2D (monolayer) centres lie in the x-z plane (y = 0), ly = 0, and the solve has 3 unknowns
+// per particle (U_x, U_z, Omega_y); in 3D it has 6 (U_x, U_y, U_z, Omega_x, Omega_y, Omega_z).
+#include "kernels/compat.hpp"
+
+namespace lfdem {
+
+template <int DIM> struct DimTraits;
+template <> struct DimTraits<2> { static constexpr int ndof = 3; };  // Ux, Uz, Oy
+template <> struct DimTraits<3> { static constexpr int ndof = 6; };  // Ux, Uy, Uz, Ox, Oy, Oz
+
+// ---------------------------------------------------------------------------------------------
+// Lees-Edwards box (spec §2.3). The image lattice: a_x = (lx,0,0), a_y = (0,ly,0),
+// a_z = (D_x, 0, lz). Periodic in x (and y in 3D), sheared images in z.
+struct Box {
+  double lx = 0, ly = 0, lz = 0;
+  double shear_disp = 0;  // D_x in [0, lx)
+  bool twod = true;
+
+  // Minimum-image separation d = r1 - r0 (in/out). Returns the image offsets (nx, ny, nz) of
+  // p1 relative to p0 such that d_min = r1 + nx*a_x + ny*a_y + nz*a_z - r0. nz is LF_DEM's
+  // z_offset: the velocity of p1's image is v1 + nz * (shear_rate * lz) x_hat.
+  KOKKOS_INLINE_FUNCTION void min_image(double& dx, double& dy, double& dz, int& nx, int& ny,
+                                        int& nz) const {
+    nz = 0;
+    if (dz > 0.5 * lz) { dz -= lz; dx -= shear_disp; nz = -1; }
+    else if (dz < -0.5 * lz) { dz += lz; dx += shear_disp; nz = 1; }
+    nx = 0;
+    // x wrap into [-lx/2, lx/2]; may need more than one lx after the D_x shift
+    while (dx > 0.5 * lx) { dx -= lx; --nx; }
+    while (dx < -0.5 * lx) { dx += lx; ++nx; }
+    ny = 0;
+    if (!twod) {
+      while (dy > 0.5 * ly) { dy -= ly; --ny; }
+      while (dy < -0.5 * ly) { dy += ly; ++ny; }
+    }
+  }
+
+  // Wrap a position into the primary cell. Returns the number of times the particle crossed
+  // the z boundary upward (+1: it left through the top, z -= lz, x -= D_x; -1: bottom), so
+  // the caller can apply the velocity jump v_x -= crossing * shear_rate * lz.
+  KOKKOS_INLINE_FUNCTION int wrap(double& x, double& y, double& z) const {
+    int cross = 0;
+    while (z >= lz) { z -= lz; x -= shear_disp; ++cross; }
+    while (z < 0) { z += lz; x += shear_disp; --cross; }
+    while (x >= lx) x -= lx;
+    while (x < 0) x += lx;
+    if (x >= lx) x = 0;  // guard against -tiny + lx rounding to lx
+    if (!twod) {
+      while (y >= ly) y -= ly;
+      while (y < 0) y += ly;
+      if (y >= ly) y = 0;
+    }
+    return cross;
+  }
+
+  // Advance the Lees-Edwards offset by a strain increment (D_x += dgamma * lz, folded into [0,lx)).
+  void advance_shear(double dgamma) {
+    shear_disp += dgamma * lz;
+    shear_disp = std::fmod(shear_disp, lx);
+    if (shear_disp < 0) shear_disp += lx;
+  }
+  double area_or_volume() const { return twod ? lx * lz : lx * ly * lz; }
+};
+
+template <class Mem> using View1D = Kokkos::View<double*, Mem>;
+template <class Mem> using IView1D = Kokkos::View<int*, Mem>;
+template <class Mem> using Vec3View = Kokkos::View<double* [3], Kokkos::LayoutRight, Mem>;
+template <class Mem> using IVec3View = Kokkos::View<int* [3], Kokkos::LayoutRight, Mem>;
+// Solve vectors: row p*ndof + k, columns = right-hand sides (2 under stress control).
+template <class Mem> using MultiVec = Kokkos::View<double**, Kokkos::LayoutLeft, Mem>;
+
+// Particle state. Positions always have 3 components (y = 0 in 2D). Velocities are lab-frame.
+template <class Mem>
+struct Particles {
+  int n = 0;
+  Vec3View<Mem> pos, vel, omega;
+  View1D<Mem> radius;
+  IView1D<Mem> species;  // 0 small, 1 large
+};
+
+// Pair table: half list i < j (by index), sorted by (i, j), of every pair with
+// r < r_c = interaction range (spec §2.3), plus this step's geometry computed once and shared
+// by every term, and a full CSR (each particle's pairs) for deterministic gathers.
+template <class Mem>
+struct PairTable {
+  int npairs = 0;
+  IView1D<Mem> p0, p1;      // p0 < p1
+  Vec3View<Mem> nvec;       // unit normal p0 -> p1 (minimum image)
+  View1D<Mem> dist;         // |r1 - r0| (minimum image)
+  View1D<Mem> xi;           // reduced gap 2r/(a0+a1) - 2
+  IVec3View<Mem> image;     // (nx, ny, nz) of p1's image, see Box::min_image; nz = z_offset
+  IView1D<Mem> full_offsets;  // N+1
+  IView1D<Mem> full_pairs;    // pair index of each entry of particle p's row
+};
+
+// Contact history, aligned with the pair table rows (re-attached by pair key after rebuilds).
+// state: 0 none, 1 frictionless contact, 2 non-sliding frictional, 3 sliding (LF_DEM).
+template <class Mem>
+struct ContactHistory {
+  Vec3View<Mem> ut;      // tangential displacement (dimensional)
+  Vec3View<Mem> ur;      // rolling displacement (only when rolling resistance is on)
+  IView1D<Mem> state;
+};
+
+inline long long pair_key(int i, int j, int n) { return (long long)i * n + j; }
+
+}  // namespace lfdem

@@ -1,0 +1,31 @@
+#pragma once
+// Initial configurations: the deterministic bidisperse generator and LF_DEM's text format.
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace lfdem {
+
+struct InitialConfig {
+  int dim = 2;
+  double lx = 0, ly = 0, lz = 0;   // ly = 0 in 2D
+  double shear_disp = 0;           // Lees-Edwards offset D_x
+  double strain = 0;
+  std::vector<double> pos;         // 3N, box frame [0, L)
+  std::vector<double> radius;      // N
+  std::vector<int> species;        // N (0 small, 1 large)
+  int n() const { return (int)radius.size(); }
+};
+
+// Bidisperse packing at fraction phi (area in 2D, volume in 3D), small radius 1, large radius
+// size_ratio, large_share of phi in large particles. Deterministic in the seed, independent of
+// the thread count, no overlaps (or overlaps bounded as documented). Throws InputError for an
+// impossible phi.
+InitialConfig generate_bidisperse(int dim, int N, double size_ratio, double large_share,
+                                  double phi, std::uint64_t seed);
+
+// LF_DEM configuration text format (header with np1 np2 vf lx ly lz dispx dispy / disp).
+InitialConfig read_lfdem_config(const std::string& path);
+void write_lfdem_config(const std::string& path, const InitialConfig& c);
+
+}  // namespace lfdem

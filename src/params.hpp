@@ -1,0 +1,88 @@
+#pragma once
+// The validated parameters of a run: filled by the scene parser (src/scene.*), consumed by
+// the Simulation. Plain data; nothing downstream re-parses. Defaults = the seed's 2D system.
+// Force/stress units follow LF_DEM's "r" convention (spec §1): forces in F_R (repulsion
+// amplitude), stresses in sigma0 = F_R/(6 pi a_s^2), rates in gamma0_dot.
+#include <cstdint>
+#include <string>
+
+namespace lfdem {
+
+enum class Control { Stress, Rate };
+enum class LubModel { None, Normal, Tangential };
+enum class Integrator { Euler, PredictorCorrector };
+// friction_model as LF_DEM: 0 frictionless, 1 Coulomb (mu finite), 3 infinite friction (always static)
+enum class FrictionModel { None = 0, Coulomb = 1, Infinite = 3 };
+
+struct SimParams {
+  // system
+  int dim = 2;
+  int N = 2000;
+  double size_ratio = 1.4;   // a_large / a_small
+  double large_share = 0.5;  // large particles' share of phi
+  double phi = 0.76;         // area (2D) or volume (3D) fraction
+  std::uint64_t seed = 1;
+  std::string init_file;     // optional: our HDF5 or an LF_DEM configuration (.dat)
+
+  // control
+  Control control = Control::Stress;
+  double control_value = 100.0;  // sigma/sigma0 (stress) or gammadot/gammadot0 (rate)
+
+  // hydrodynamics
+  LubModel lubrication = LubModel::Tangential;
+  double lub_delta = 1e-3;    // gap regularisation delta (lub_reduce_parameter)
+  double lub_max_gap = 0.5;   // outer cut-off xi_max
+  double sd_coeff = 1.0;      // Stokes drag coefficient
+
+  // contacts
+  FrictionModel friction = FrictionModel::Coulomb;
+  double mu = 100.0;          // static friction coefficient mu_s
+  double mu_dynamic = -1.0;   // mu_d; < 0 means = mu
+  double kn = 1e4;            // normal stiffness (F_R / a_s)
+  double kt = 5e3;            // tangential stiffness
+  double kr = 0.0;            // rolling stiffness (0 = rolling resistance off)
+  double mu_rolling = 0.0;
+  double contact_relaxation_time = 1e-3;      // t_n; <= 0 means c_n = 1/delta
+  double contact_relaxation_time_tan = 0.0;   // t_t; <= 0 with lubrication: c_t = ln(1/delta)
+
+  // repulsion
+  double repulsion = 1.0;          // amplitude (F_R = 1 in "r" units); 0 = off
+  double repulsive_length = 0.05;  // Debye length lambda_D (a_s)
+
+  // LF_DEM conventions (spec §11): when true, every one of the switches below takes LF_DEM's
+  // value. They can also be set one by one.
+  bool lfdem_compat = false;
+  bool repulsion_prefactor_lfdem = false;  // a_i a_j/(a_i+a_j) instead of the seed's D*
+  bool ym_in_su = false;                   // Y^M instead of Y^H in R_SU (stresslet)
+  bool approx_dashpot_torque = false;      // LF_DEM's approximate -R_dash U_inf torque
+  bool einstein_term = true;               // 5 phi/(6 pi) E in Sigma_RP (seed formula)
+
+  // integration
+  Integrator integrator = Integrator::Euler;
+  double disp_max = 1e-3;
+  double dt_min = 0.0;   // 0 = no clamp
+  double dt_max = 0.0;   // 0 = no clamp
+  double max_overlap_abort = 0.5;  // |xi| beyond this (max reduced overlap) stops the run
+
+  // solver
+  double cg_tol = 1e-8;       // relative residual
+  int cg_max_iter = 2000;
+
+  // run and output (strain units)
+  double strain_end = 2.0;
+  double sample_from = 0.0;       // analysis sampling starts here
+  double data_every = 0.01;       // observables cadence
+  double frame_every = 0.05;      // particle frames + contacts cadence
+  double checkpoint_every = 0.5;  // periodic checkpoints
+  std::string backend = "default";  // "default" (OpenMP/CUDA) or "serial"
+
+  void apply_lfdem_compat() {
+    if (!lfdem_compat) return;
+    repulsion_prefactor_lfdem = true;
+    ym_in_su = true;
+    approx_dashpot_torque = true;
+    einstein_term = false;
+  }
+};
+
+}  // namespace lfdem

@@ -1,0 +1,50 @@
+#pragma once
+// The simulation driver: owns the device state and advances it. Type-erased over the
+// execution space (default device or Serial) and the dimension (template kernels inside).
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "src/frame.hpp"
+#include "src/initial_config.hpp"
+#include "src/params.hpp"
+
+namespace lfdem {
+
+// Everything needed to continue a run bit-identically, as named arrays; I/O writes each
+// entry as one HDF5 dataset.
+struct RestartState {
+  std::map<std::string, std::vector<double>> reals;
+  std::map<std::string, std::vector<long long>> ints;
+};
+
+class SimulationBase;
+
+class Simulation {
+ public:
+  Simulation(const SimParams& p, const InitialConfig& c);
+  ~Simulation();
+  Simulation(Simulation&&) noexcept;
+  Simulation& operator=(Simulation&&) noexcept;
+
+  // One full time step. Throws DivergenceError (state of the last good step kept).
+  void step();
+  // Shorten the next dt so that the strain lands exactly on `strain` (output times).
+  void set_next_stop_strain(double strain);
+
+  double strain() const;
+  double time() const;
+  long steps() const;
+  const Observables& observables() const;  // of the current state
+  void snapshot(HostFrame& f) const;       // copy the state to the host
+  void export_state(RestartState& s) const;
+  void import_state(const RestartState& s);
+  std::string active_terms() const;        // human-readable list for the log
+  const SimParams& params() const;
+
+ private:
+  std::unique_ptr<SimulationBase> impl_;
+};
+
+}  // namespace lfdem

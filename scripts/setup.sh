@@ -122,11 +122,14 @@ build_stack() { # $1 = prefix, $2 = tag (host|cuda)
   local kopts=(-DKokkos_ENABLE_SERIAL=ON -DKokkos_ENABLE_OPENMP=ON -DCMAKE_CXX_STANDARD=17
                -DCMAKE_BUILD_TYPE=Release -DKokkos_ENABLE_TESTS=OFF -DKokkos_ENABLE_EXAMPLES=OFF
                -DCMAKE_POSITION_INDEPENDENT_CODE=ON)
+  # Serial is not pre-instantiated in Kokkos Kernels (halves its build): Serial calls, used
+  # by the backend-comparison tests, instantiate the header templates in our own code.
   local kkopts=(-DKokkosKernels_INST_DOUBLE=ON -DKokkosKernels_INST_FLOAT=OFF
                 -DKokkosKernels_INST_COMPLEX_DOUBLE=OFF -DKokkosKernels_INST_COMPLEX_FLOAT=OFF
                 -DKokkosKernels_INST_ORDINAL_INT=ON -DKokkosKernels_INST_ORDINAL_INT64_T=OFF
                 -DKokkosKernels_INST_OFFSET_INT=ON -DKokkosKernels_INST_OFFSET_SIZE_T=OFF
                 -DKokkosKernels_INST_LAYOUTLEFT=ON -DKokkosKernels_INST_LAYOUTRIGHT=OFF
+                -DKokkosKernels_INST_EXECSPACE_SERIAL=OFF
                 -DKokkosKernels_ENABLE_TESTS=OFF -DKokkosKernels_ENABLE_EXAMPLES=OFF
                 -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_STANDARD=17)
   local cxx=g++
@@ -146,25 +149,30 @@ build_stack() { # $1 = prefix, $2 = tag (host|cuda)
   else
     ksrc=$KSRC/kokkos
   fi
-  if [ ! -f "$prefix/.kokkos-done" ]; then
+  # Stamps hold the configuration they were built with: a changed option rebuilds.
+  # (An empty stamp is from an earlier setup.sh that did not record options: kept as is.)
+  local kstamp="${kopts[*]}" kkstamp="${kkopts[*]}"
+  stale() { [ ! -f "$1" ] || { [ -s "$1" ] && [ "$(cat "$1")" != "$2" ]; }; }
+  if stale "$prefix/.kokkos-done" "$kstamp"; then
+    rm -f "$prefix/.kk-done"
     step "[$tag] build and install Kokkos 3.4.01 -> $prefix"
     rm -rf "$bdir/kokkos"
     cmake -S "$ksrc" -B "$bdir/kokkos" -DCMAKE_INSTALL_PREFIX="$prefix" "${kopts[@]}" >"$bdir-kokkos.log" 2>&1 \
       || { tail -30 "$bdir-kokkos.log"; exit 1; }
     cmake --build "$bdir/kokkos" -j "$JOBS" >>"$bdir-kokkos.log" 2>&1 || { tail -30 "$bdir-kokkos.log"; exit 1; }
     cmake --install "$bdir/kokkos" >>"$bdir-kokkos.log" 2>&1 || { tail -30 "$bdir-kokkos.log"; exit 1; }
-    touch "$prefix/.kokkos-done"
+    echo "$kstamp" > "$prefix/.kokkos-done"
   else
     step "[$tag] Kokkos already installed in $prefix"
   fi
-  if [ ! -f "$prefix/.kk-done" ]; then
+  if stale "$prefix/.kk-done" "$kkstamp"; then
     step "[$tag] build and install Kokkos Kernels 3.4.01 -> $prefix (takes minutes)"
     rm -rf "$bdir/kk"
     cmake -S "$KSRC/kokkos-kernels" -B "$bdir/kk" -DCMAKE_INSTALL_PREFIX="$prefix" -DKokkos_ROOT="$prefix" \
       "${kkopts[@]}" >"$bdir-kk.log" 2>&1 || { tail -30 "$bdir-kk.log"; exit 1; }
     cmake --build "$bdir/kk" -j "$JOBS" >>"$bdir-kk.log" 2>&1 || { tail -30 "$bdir-kk.log"; exit 1; }
     cmake --install "$bdir/kk" >>"$bdir-kk.log" 2>&1 || { tail -30 "$bdir-kk.log"; exit 1; }
-    touch "$prefix/.kk-done"
+    echo "$kkstamp" > "$prefix/.kk-done"
   else
     step "[$tag] Kokkos Kernels already installed in $prefix"
   fi

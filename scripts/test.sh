@@ -1,0 +1,23 @@
+#!/usr/bin/env bash
+# One command for a fresh Debian 12 machine: set up dependencies, build, run all tests.
+#   scripts/test.sh            (CI runs exactly this via .ci/run)
+# Environment: LFDEM_DEPS (dependency cache, default ~/.cache/lfdem-kokkos), LFDEM_BUILD
+# (build dir, default ./build), LFDEM_JOBS.
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+B=${LFDEM_BUILD:-$ROOT/build}
+t0=$(date +%s)
+bash "$ROOT/scripts/setup.sh"
+t1=$(date +%s)
+echo "==> [test] build in $B"
+bash "$ROOT/scripts/build.sh" "$B"
+t2=$(date +%s)
+echo "==> [test] ctest (OMP_NUM_THREADS=2)"
+cd "$B"
+set +e
+OMP_NUM_THREADS=2 OMP_PROC_BIND=false ctest --output-on-failure -LE long --timeout 900 -j1
+rc=$?
+set -e
+t3=$(date +%s)
+echo "==> [test] times: setup $((t1-t0)) s, build $((t2-t1)) s, tests $((t3-t2)) s, total $((t3-t0)) s"
+exit $rc

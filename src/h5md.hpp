@@ -1,0 +1,139 @@
+#pragma once
+// HDF5 trajectories in the H5MD-1.1-compatible layout of docs/interfaces.md: a writer that
+// flushes after every record (a killed run leaves a readable file holding every record flushed
+// before), and a reader back into HostFrame. Also small HDF5 helpers shared by checkpoint.cpp.
+#include <hdf5.h>
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "src/frame.hpp"
+
+namespace lfdem {
+
+// The observable names under /observables, in the order of docs/interfaces.md.
+const std::vector<std::string>& observable_names();
+// Value of a named observable (one of observable_names()).
+double observable_value(const Observables& o, const std::string& name);
+void set_observable_value(Observables& o, const std::string& name, double v);
+
+namespace h5 {
+// Owns one HDF5 identifier (file, group, dataset, dataspace, datatype, attribute, plist).
+class Id {
+ public:
+  Id() = default;
+  explicit Id(hid_t id) : id_(id) {}
+  ~Id() { reset(); }
+  Id(const Id&) = delete;
+  Id& operator=(const Id&) = delete;
+  Id(Id&& o) noexcept : id_(o.id_) { o.id_ = -1; }
+  Id& operator=(Id&& o) noexcept {
+    if (this != &o) { reset(); id_ = o.id_; o.id_ = -1; }
+    return *this;
+  }
+  void reset();
+  hid_t get() const { return id_; }
+  operator hid_t() const { return id_; }
+  bool valid() const { return id_ >= 0; }
+
+ private:
+  hid_t id_ = -1;
+};
+// Silence HDF5's automatic error stack printing (we report our own messages).
+void quiet_errors();
+bool exists(hid_t loc, const std::string& path);  // every component of a/b/c exists
+void write_string_attr(hid_t obj, const std::string& name, const std::string& value);
+void write_string_array_attr(hid_t obj, const std::string& name,
+                             const std::vector<std::string>& values);
+void write_int_attr(hid_t obj, const std::string& name, const std::vector<int>& v);
+void write_double_attr(hid_t obj, const std::string& name, double v);
+// Read back (fixed or variable length strings). Throw std::runtime_error on failure.
+std::string read_string_attr(hid_t obj, const std::string& name);
+std::vector<long long> read_int_attr(hid_t obj, const std::string& name);
+double read_double_attr(hid_t obj, const std::string& name);
+// Whole 1D datasets.
+void write_vector(hid_t loc, const std::string& name, const std::vector<double>& v);
+void write_vector(hid_t loc, const std::string& name, const std::vector<long long>& v);
+std::vector<double> read_doubles(hid_t loc, const std::string& path);
+std::vector<long long> read_int64s(hid_t loc, const std::string& path);
+std::vector<int> read_int32s(hid_t loc, const std::string& path);
+std::vector<hsize_t> dims_of(hid_t loc, const std::string& path);
+}  // namespace h5
+
+// Writes a trajectory. Usage: open (create or append), then write_observables()/write_frame()
+// as the run goes; each call flushes the file.
+class TrajectoryWriter {
+ public:
+  TrajectoryWriter() = default;
+  ~TrajectoryWriter();
+  TrajectoryWriter(const TrajectoryWriter&) = delete;
+  TrajectoryWriter& operator=(const TrajectoryWriter&) = delete;
+
+  // New file. Refuses (InputError) to replace an existing file unless `force`. The frame gives
+  // dim, N, radius, species (time independent); nothing of it is written as a frame.
+  void create(const std::string& path, const HostFrame& layout, const std::string& scene_toml,
+              const std::string& program_version, bool force);
+  // Existing trajectory (continuing a run): checks dim/N, drops every record with step >
+  // keep_up_to_step (they are re-written by the continued run), then appends.
+  void append(const std::string& path, int dim, int N, long keep_up_to_step);
+
+  void write_frame(const HostFrame& f);        // particles, box edges, contacts
+  void write_observables(const Observables& o);  // one row of every /observables/<name>
+  void flush();
+  void close();
+  bool is_open() const { return file_.valid(); }
+  const std::string& path() const { return path_; }
+  long frames() const { return frames_; }
+  long observable_rows() const { return obs_rows_; }
+
+ private:
+  void open_datasets();
+  h5::Id file_;
+  std::string path_;
+  int dim_ = 0, N_ = 0;
+  long frames_ = 0, obs_rows_ = 0;
+  long long contact_rows_ = 0;
+  std::map<std::string, h5::Id> ds_;
+};
+
+// Reads a trajectory written by TrajectoryWriter (or a compatible H5MD file). A file that is not
+// HDF5, or lacks part of the layout, is an InputError naming the file and what is missing. A
+// run killed between records may leave per-frame datasets of different lengths; the reader
+// uses the frames present in all of them.
+class TrajectoryReader {
+ public:
+  explicit TrajectoryReader(const std::string& path);
+  int dim() const { return dim_; }
+  int n() const { return N_; }
+  int n_frames() const { return (int)steps_.size(); }
+  const std::string& path() const { return path_; }
+  const std::string& scene_toml() const { return scene_toml_; }
+  const std::string& program_version() const { return version_; }
+  const std::vector<long long>& frame_steps() const { return steps_; }
+  const std::vector<double>& frame_strains() const { return strains_; }
+  // Frame t (negative: from the end, -1 = last). Observables of the same step (if written) go
+  // into f.obs, shear_rate from them.
+  void read_frame(int t, HostFrame& f) const;
+
+  struct Series {
+    std::vector<long long> step;
+    std::vector<double> time, value;
+  };
+  // One observable's time series (InputError for an unknown name).
+  const Series& observable(const std::string& name) const;
+  int n_observable_rows() const;
+
+ private:
+  std::string path_, scene_toml_, version_;
+  int dim_ = 0, N_ = 0;
+  h5::Id file_;
+  std::vector<long long> steps_;
+  std::vector<double> times_, strains_;
+  std::vector<long long> c_start_, c_count_;
+  std::vector<double> radius_;
+  std::vector<int> species_;
+  std::map<std::string, Series> obs_;
+};
+
+}  // namespace lfdem

@@ -1,0 +1,139 @@
+// The `lfdem` command: dispatches to run, scene, convert, analyze, rigidity, version.
+// Kokkos is initialised only for the commands that compute (run, analyze, rigidity) and never
+// for --help, so help works anywhere.
+#include <Kokkos_Core.hpp>
+
+#include <cstring>
+#include <iostream>
+#include <string>
+
+#include "src/convert.hpp"
+#include "src/errors.hpp"
+#include "src/run.hpp"
+#include "src/scene.hpp"
+
+#if __has_include("analysis/cli.hpp")
+#include "analysis/cli.hpp"
+#define LFDEM_HAVE_ANALYSIS_CLI 1
+#else
+// analysis/cli.hpp (the analysis engineer's) is not in this tree yet: declare its two entry
+// points with their agreed signatures; weak, so that the program still links without them.
+namespace lfdem { namespace analysis {
+int analyze_main(int argc, char** argv) __attribute__((weak));
+int rigidity_main(int argc, char** argv) __attribute__((weak));
+} }
+#define LFDEM_HAVE_ANALYSIS_CLI 0
+#endif
+
+namespace lfdem {
+std::string program_version();
+}
+
+namespace {
+
+const char* kHelp = R"(usage: lfdem COMMAND [options]      (lfdem COMMAND --help for each command)
+
+Lubricated-flow DEM of dense suspensions under shear (a Kokkos re-implementation of LF_DEM).
+
+commands:
+  run [SCENE.toml]    run a simulation (HDF5 trajectory, checkpoints, restart); without a
+                      scene, the embedded default (the seed's 2D system)
+  scene [SCENE.toml]  check a scene and print it resolved (--print), the key reference
+                      (--keys) or the embedded default scene (--default)
+  convert IN OUT      between our HDF5 trajectories and LF_DEM's text formats (configuration
+                      .dat, par_, int_), and LF_DEM parameter files to scenes
+  analyze TRAJ.h5     contact-network analyses of a trajectory
+  rigidity ...        rigidity (pebble game) of a contact network
+  version             print the program version
+
+Threads: OMP_NUM_THREADS or KOKKOS_NUM_THREADS (or --kokkos-num-threads=N).
+)";
+
+const char* kSceneHelp = R"(usage: lfdem scene [SCENE.toml] [--print | --keys | --default]
+
+Validates SCENE (default: the embedded default scene) and reports the first problem with its
+file:line. Options:
+  --print     print the resolved scene (every key with its value), as TOML
+  --keys      list every section and key with its type, default and meaning
+  --default   print the embedded default scene (identical to scenes/monolayer-2d.toml)
+  -h, --help  this text
+)";
+
+bool wants_help(int argc, char** argv) {
+  for (int i = 1; i < argc; ++i)
+    if (!std::strcmp(argv[i], "-h") || !std::strcmp(argv[i], "--help")) return true;
+  return false;
+}
+
+int scene_main(int argc, char** argv) {
+  std::string path;
+  bool print = false, keys = false, def = false;
+  for (int i = 1; i < argc; ++i) {
+    std::string a = argv[i];
+    if (a == "-h" || a == "--help") { std::cout << kSceneHelp; return 0; }
+    else if (a == "--print") print = true;
+    else if (a == "--keys") keys = true;
+    else if (a == "--default") def = true;
+    else if (!a.empty() && a[0] == '-') throw lfdem::InputError("lfdem scene: unknown option " + a);
+    else if (path.empty()) path = a;
+    else throw lfdem::InputError("lfdem scene: more than one scene given");
+  }
+  if (keys) { std::cout << lfdem::scene_key_reference(); return 0; }
+  if (def) { std::cout << lfdem::default_scene_toml(); return 0; }
+  lfdem::SimParams p = path.empty()
+                           ? lfdem::parse_scene(lfdem::default_scene_toml(), "<embedded default scene>")
+                           : lfdem::load_scene_file(path);
+  if (print) std::cout << lfdem::scene_to_toml(p);
+  else std::cout << (path.empty() ? "<embedded default scene>" : path) << ": ok\n";
+  return 0;
+}
+
+// Kokkos lifetime for one command.
+template <class F>
+int with_kokkos(int argc, char** argv, F f) {
+  if (wants_help(argc, argv)) return f(argc, argv);
+  Kokkos::initialize(argc, argv);
+  int rc;
+  try {
+    rc = f(argc, argv);
+  } catch (...) {
+    Kokkos::finalize();
+    throw;
+  }
+  Kokkos::finalize();
+  return rc;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) { std::cerr << kHelp; return 2; }
+  std::string cmd = argv[1];
+  // the command sees argv[0] = its name
+  int sargc = argc - 1;
+  char** sargv = argv + 1;
+  try {
+    if (cmd == "-h" || cmd == "--help" || cmd == "help") { std::cout << kHelp; return 0; }
+    if (cmd == "version" || cmd == "--version") { std::cout << lfdem::program_version() << "\n"; return 0; }
+    if (cmd == "run") return with_kokkos(sargc, sargv, lfdem::run_main);
+    if (cmd == "scene") return scene_main(sargc, sargv);
+    if (cmd == "convert") return lfdem::convert_main(sargc, sargv);
+    if (cmd == "analyze" || cmd == "rigidity") {
+      auto fn = cmd == "analyze" ? &lfdem::analysis::analyze_main : &lfdem::analysis::rigidity_main;
+      if (!fn) {
+        std::cerr << "lfdem " << cmd << ": not available in this build (the analysis library "
+                  << "does not provide it yet)\n";
+        return 2;
+      }
+      return with_kokkos(sargc, sargv, fn);
+    }
+    std::cerr << "lfdem: unknown command '" << cmd << "'\n\n" << kHelp;
+    return 2;
+  } catch (const lfdem::InputError& e) {
+    std::cerr << "lfdem " << cmd << ": error: " << e.what() << "\n";
+    return 2;
+  } catch (const std::exception& e) {
+    std::cerr << "lfdem " << cmd << ": error: " << e.what() << "\n";
+    return 1;
+  }
+}

@@ -1,0 +1,645 @@
+// Scene parsing and validation (toml++), the resolved-scene writer and the embedded default.
+#include "src/scene.hpp"
+
+#include <toml++/toml.h>
+
+#include <algorithm>
+#include <climits>
+#include <cstdlib>
+#include <charconv>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <map>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include "src/errors.hpp"
+
+namespace lfdem {
+
+// Keep this text identical to scenes/monolayer-2d.toml (a test compares them).
+static const char* kDefaultScene = R"TOML(# The seed's system (Orsi et al.): a 2D monolayer of 2000 bidisperse discs (1:1.4, equal
+# area shares) at phi = 0.76 under stress control sigma/sigma0 = 100, strongly frictional
+# (mu = 100), short-range repulsion lambda = 0.05, lubrication with delta = 1e-3.
+# This is also the embedded default of `lfdem run` without a scene.
+
+[system]
+dimension = 2
+N = 2000
+size_ratio = 1.4
+large_share = 0.5
+phi = 0.76
+seed = 1
+
+[control]
+mode = "stress"
+value = 100.0
+
+[hydrodynamics]
+lubrication = "tangential"
+delta = 1e-3
+max_gap = 0.5
+sd_coeff = 1.0
+
+[contacts]
+friction = "coulomb"
+mu = 100.0
+kn = 1e4
+kt = 5e3
+relaxation_time = 1e-3
+relaxation_time_tan = 0.0
+
+[repulsion]
+amplitude = 1.0
+length = 0.05
+
+[conventions]
+lfdem_compat = false
+
+[integration]
+method = "euler"
+disp_max = 1e-3
+
+[solver]
+cg_tol = 1e-8
+cg_max_iter = 2000
+
+[run]
+strain = 2.0
+sample_from = 0.0
+
+[output]
+data_every = 0.01
+frame_every = 0.05
+checkpoint_every = 0.5
+)TOML";
+
+const std::string& default_scene_toml() {
+  static const std::string s(kDefaultScene);
+  return s;
+}
+
+const char* control_name(Control c) { return c == Control::Stress ? "stress" : "rate"; }
+const char* lubrication_name(LubModel m) {
+  return m == LubModel::None ? "none" : m == LubModel::Normal ? "normal" : "tangential";
+}
+const char* friction_name(FrictionModel m) {
+  return m == FrictionModel::None ? "none" : m == FrictionModel::Coulomb ? "coulomb" : "infinite";
+}
+const char* integrator_name(Integrator i) {
+  return i == Integrator::Euler ? "euler" : "predictor_corrector";
+}
+
+std::string format_real(double x) {
+  char buf[64];
+  auto r = std::to_chars(buf, buf + sizeof buf, x);  // shortest text that reads back to x
+  std::string s(buf, r.ptr);
+  if (s.find_first_of(".eEni") == std::string::npos) s += ".0";
+  return s;
+}
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+enum class Kind { Int, Real, Bool, Str, Enum, Seed };
+
+struct KeyDef {
+  std::string section, key, doc;
+  Kind kind;
+  int SimParams::*ip = nullptr;
+  double SimParams::*dp = nullptr;
+  bool SimParams::*bp = nullptr;
+  std::string SimParams::*sp = nullptr;
+  std::vector<std::string> choices;              // Enum / restricted strings
+  std::function<int(const SimParams&)> eget;     // Enum: index into choices
+  std::function<void(SimParams&, int)> eset;
+  double lo = -kInf, hi = kInf;
+  bool lo_open = false, hi_open = false;
+  bool emit_if_empty = true;  // strings: emit "" too
+};
+
+KeyDef I(const char* s, const char* k, int SimParams::*m, double lo, double hi, const char* doc) {
+  KeyDef d{s, k, doc, Kind::Int};
+  d.ip = m; d.lo = lo; d.hi = hi;
+  return d;
+}
+KeyDef R(const char* s, const char* k, double SimParams::*m, double lo, bool lo_open, double hi,
+         bool hi_open, const char* doc) {
+  KeyDef d{s, k, doc, Kind::Real};
+  d.dp = m; d.lo = lo; d.lo_open = lo_open; d.hi = hi; d.hi_open = hi_open;
+  return d;
+}
+KeyDef B(const char* s, const char* k, bool SimParams::*m, const char* doc) {
+  KeyDef d{s, k, doc, Kind::Bool};
+  d.bp = m;
+  return d;
+}
+KeyDef E(const char* s, const char* k, std::vector<std::string> ch,
+         std::function<int(const SimParams&)> g, std::function<void(SimParams&, int)> st,
+         const char* doc) {
+  KeyDef d{s, k, doc, Kind::Enum};
+  d.choices = std::move(ch); d.eget = std::move(g); d.eset = std::move(st);
+  return d;
+}
+
+const std::vector<std::string>& section_order() {
+  static const std::vector<std::string> s = {"system",      "control",     "hydrodynamics",
+                                             "contacts",    "repulsion",   "conventions",
+                                             "integration", "solver",      "run",
+                                             "output"};
+  return s;
+}
+
+const std::vector<KeyDef>& key_table() {
+  static const std::vector<KeyDef> t = [] {
+    std::vector<KeyDef> v;
+    using P = SimParams;
+    // system
+    {
+      KeyDef d = I("system", "dimension", &P::dim, 2, 3, "2 (monolayer in the x-z plane) or 3");
+      v.push_back(d);
+    }
+    v.push_back(I("system", "N", &P::N, 2, 100000000, "number of particles (>= 2)"));
+    v.push_back(R("system", "size_ratio", &P::size_ratio, 1, false, 100, false,
+                  "a_large / a_small (>= 1); a_small = 1 is the length unit"));
+    v.push_back(R("system", "large_share", &P::large_share, 0, false, 1, false,
+                  "share of phi carried by the large particles, in [0, 1]"));
+    v.push_back(R("system", "phi", &P::phi, 0, true, 1, true,
+                  "area (2D) or volume (3D) fraction, in (0, 1)"));
+    {
+      KeyDef d{"system", "seed", "seed of the initial configuration generator (integer >= 0)",
+               Kind::Seed};
+      v.push_back(d);
+    }
+    {
+      KeyDef d{"system", "init_file",
+               "initial configuration instead of the generator: our HDF5 trajectory (last frame) "
+               "or an LF_DEM configuration .dat; relative to the scene file; dimension, N, phi, "
+               "size_ratio and large_share then come from the file; \"\" = generate",
+               Kind::Str};
+      d.sp = &P::init_file;
+      v.push_back(d);
+    }
+    // control
+    v.push_back(E("control", "mode", {"stress", "rate"},
+                  [](const P& p) { return p.control == Control::Stress ? 0 : 1; },
+                  [](P& p, int i) { p.control = i == 0 ? Control::Stress : Control::Rate; },
+                  "\"stress\" (imposed sigma/sigma0) or \"rate\" (imposed gammadot/gammadot0)"));
+    v.push_back(R("control", "value", &P::control_value, 0, true, kInf, true,
+                  "sigma/sigma0 (stress control) or gammadot/gammadot0 (rate control), > 0"));
+    // hydrodynamics
+    v.push_back(E("hydrodynamics", "lubrication", {"none", "normal", "tangential"},
+                  [](const P& p) { return (int)p.lubrication; },
+                  [](P& p, int i) { p.lubrication = (LubModel)i; },
+                  "lubrication model: \"none\", \"normal\" (1/xi squeeze only) or "
+                  "\"tangential\" (plus log(1/xi) shear modes)"));
+    v.push_back(R("hydrodynamics", "delta", &P::lub_delta, 0, true, 1, true,
+                  "gap regularisation delta (LF_DEM lub_reduce_parameter), in (0, 1)"));
+    v.push_back(R("hydrodynamics", "max_gap", &P::lub_max_gap, 0, true, kInf, true,
+                  "outer lubrication cut-off xi_max (LF_DEM lub_max_gap), > 0"));
+    v.push_back(R("hydrodynamics", "sd_coeff", &P::sd_coeff, 0, true, kInf, true,
+                  "Stokes drag coefficient (LF_DEM sd_coeff), > 0"));
+    // contacts
+    v.push_back(E("contacts", "friction", {"none", "coulomb", "infinite"},
+                  [](const P& p) {
+                    return p.friction == FrictionModel::None      ? 0
+                           : p.friction == FrictionModel::Coulomb ? 1
+                                                                  : 2;
+                  },
+                  [](P& p, int i) {
+                    p.friction = i == 0   ? FrictionModel::None
+                                 : i == 1 ? FrictionModel::Coulomb
+                                          : FrictionModel::Infinite;
+                  },
+                  "friction model: \"none\" (0), \"coulomb\" (1, mu finite) or \"infinite\" "
+                  "(3, always static)"));
+    v.push_back(R("contacts", "mu", &P::mu, 0, false, kInf, true,
+                  "static friction coefficient mu_s, >= 0"));
+    v.push_back(R("contacts", "mu_dynamic", &P::mu_dynamic, -kInf, true, kInf, true,
+                  "dynamic friction coefficient mu_d; < 0 means equal to mu"));
+    v.push_back(R("contacts", "kn", &P::kn, 0, true, kInf, true,
+                  "normal contact stiffness, F_R/a_s units, > 0"));
+    v.push_back(R("contacts", "kt", &P::kt, 0, false, kInf, true,
+                  "tangential contact stiffness, >= 0"));
+    v.push_back(R("contacts", "kr", &P::kr, 0, false, kInf, true,
+                  "rolling stiffness, >= 0 (0 = rolling resistance off)"));
+    v.push_back(R("contacts", "mu_rolling", &P::mu_rolling, 0, false, kInf, true,
+                  "rolling friction coefficient, >= 0"));
+    v.push_back(R("contacts", "relaxation_time", &P::contact_relaxation_time, -kInf, true, kInf,
+                  true, "normal contact relaxation time t_n (t* units); <= 0: c_n = 1/delta"));
+    v.push_back(R("contacts", "relaxation_time_tan", &P::contact_relaxation_time_tan, -kInf, true,
+                  kInf, true,
+                  "tangential relaxation time t_t; <= 0 with lubrication: c_t = ln(1/delta)"));
+    // repulsion
+    v.push_back(R("repulsion", "amplitude", &P::repulsion, 0, false, kInf, true,
+                  "repulsion amplitude in F_R units (1 in \"r\" units), >= 0; 0 = off"));
+    v.push_back(R("repulsion", "length", &P::repulsive_length, 0, true, kInf, true,
+                  "Debye length lambda_D in a_s (LF_DEM repulsive_length), > 0"));
+    // conventions
+    v.push_back(B("conventions", "lfdem_compat", &P::lfdem_compat,
+                  "take LF_DEM's value for every switch below (spec §11)"));
+    v.push_back(B("conventions", "repulsion_prefactor_lfdem", &P::repulsion_prefactor_lfdem,
+                  "repulsion prefactor a_i a_j/(a_i+a_j) (LF_DEM) instead of the seed's D*"));
+    v.push_back(B("conventions", "ym_in_su", &P::ym_in_su,
+                  "Y^M instead of Y^H in R_SU (LF_DEM's stresslet)"));
+    v.push_back(B("conventions", "approx_dashpot_torque", &P::approx_dashpot_torque,
+                  "LF_DEM's approximate -R_dash U_inf dashpot torque"));
+    v.push_back(B("conventions", "einstein_term", &P::einstein_term,
+                  "5 phi/(6 pi) E in Sigma_RP (seed formula; LF_DEM: false)"));
+    // integration
+    v.push_back(E("integration", "method", {"euler", "predictor_corrector"},
+                  [](const P& p) { return p.integrator == Integrator::Euler ? 0 : 1; },
+                  [](P& p, int i) {
+                    p.integrator = i == 0 ? Integrator::Euler : Integrator::PredictorCorrector;
+                  },
+                  "\"euler\" or \"predictor_corrector\""));
+    v.push_back(R("integration", "disp_max", &P::disp_max, 0, true, 1, false,
+                  "largest non-affine displacement per step (a_s), in (0, 1]"));
+    v.push_back(R("integration", "dt_min", &P::dt_min, 0, false, kInf, true,
+                  "lower clamp of dt, >= 0 (0 = none)"));
+    v.push_back(R("integration", "dt_max", &P::dt_max, 0, false, kInf, true,
+                  "upper clamp of dt, >= 0 (0 = none)"));
+    v.push_back(R("integration", "max_overlap_abort", &P::max_overlap_abort, 0, true, kInf, true,
+                  "stop the run when the max reduced overlap exceeds this, > 0"));
+    // solver
+    v.push_back(R("solver", "cg_tol", &P::cg_tol, 0, true, 1, true,
+                  "CG relative residual tolerance, in (0, 1)"));
+    v.push_back(I("solver", "cg_max_iter", &P::cg_max_iter, 1, 100000000,
+                  "CG iteration limit, >= 1"));
+    // run
+    v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
+                  "total strain to run, > 0"));
+    v.push_back(R("run", "sample_from", &P::sample_from, 0, false, kInf, true,
+                  "strain where sampling (averages, analysis) starts, >= 0"));
+    {
+      KeyDef d{"run", "backend", "\"default\" (OpenMP/CUDA build) or \"serial\"", Kind::Str};
+      d.sp = &P::backend;
+      d.choices = {"default", "serial"};
+      v.push_back(d);
+    }
+    // output
+    v.push_back(R("output", "data_every", &P::data_every, 0, true, kInf, true,
+                  "strain between observable rows, > 0"));
+    v.push_back(R("output", "frame_every", &P::frame_every, 0, true, kInf, true,
+                  "strain between particle frames (+ contacts), > 0"));
+    v.push_back(R("output", "checkpoint_every", &P::checkpoint_every, 0, false, kInf, true,
+                  "strain between checkpoints, >= 0 (0 = only at the end / on a signal)"));
+    return v;
+  }();
+  return t;
+}
+
+const char* type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::table: return "a table";
+    case toml::node_type::array: return "an array";
+    case toml::node_type::string: return "a string";
+    case toml::node_type::integer: return "an integer";
+    case toml::node_type::floating_point: return "a float";
+    case toml::node_type::boolean: return "a boolean";
+    case toml::node_type::date: return "a date";
+    case toml::node_type::time: return "a time";
+    case toml::node_type::date_time: return "a date-time";
+    default: return "nothing";
+  }
+}
+
+std::string where(const std::string& source, const toml::source_region& r) {
+  std::ostringstream o;
+  o << source;
+  if (r.begin.line > 0) o << ":" << r.begin.line << ":" << r.begin.column;
+  o << ": ";
+  return o.str();
+}
+
+int edit_distance(const std::string& a, const std::string& b) {
+  std::vector<int> prev(b.size() + 1), cur(b.size() + 1);
+  for (size_t j = 0; j <= b.size(); ++j) prev[j] = (int)j;
+  for (size_t i = 1; i <= a.size(); ++i) {
+    cur[0] = (int)i;
+    for (size_t j = 1; j <= b.size(); ++j) {
+      int sub = prev[j - 1] + (std::tolower(a[i - 1]) == std::tolower(b[j - 1]) ? 0 : 1);
+      cur[j] = std::min({prev[j] + 1, cur[j - 1] + 1, sub});
+    }
+    std::swap(prev, cur);
+  }
+  return prev[b.size()];
+}
+
+// "did you mean" for an unknown key in `section` ("" = top level).
+std::string suggest_key(const std::string& section, const std::string& key) {
+  const auto& t = key_table();
+  // same section, close spelling
+  int best = 1 << 30;
+  std::string cand;
+  for (const auto& d : t) {
+    if (d.section != section) continue;
+    int e = edit_distance(key, d.key);
+    if (e < best) { best = e; cand = d.key; }
+  }
+  int limit = std::max<int>(2, (int)key.size() / 3);
+  if (!cand.empty() && best <= limit) return "; did you mean '" + cand + "'?";
+  // same name in another section
+  for (const auto& d : t)
+    if (d.key == key || edit_distance(key, d.key) <= 1)
+      return "; did you mean [" + d.section + "]." + d.key + "?";
+  return "";
+}
+
+std::string suggest_section(const std::string& s) {
+  int best = 1 << 30;
+  std::string cand;
+  for (const auto& n : section_order()) {
+    int e = edit_distance(s, n);
+    if (e < best) { best = e; cand = n; }
+  }
+  if (best <= std::max<int>(2, (int)s.size() / 3)) return "; did you mean [" + cand + "]?";
+  std::string all;
+  for (const auto& n : section_order()) all += (all.empty() ? "" : ", ") + std::string("[") + n + "]";
+  return "; known sections: " + all;
+}
+
+std::string range_text(const KeyDef& d) {
+  std::ostringstream o;
+  bool has_lo = std::isfinite(d.lo), has_hi = std::isfinite(d.hi);
+  if (has_lo && has_hi)
+    o << "in " << (d.lo_open ? "(" : "[") << d.lo << ", " << d.hi << (d.hi_open ? ")" : "]");
+  else if (has_lo)
+    o << (d.lo_open ? "> " : ">= ") << d.lo;
+  else if (has_hi)
+    o << (d.hi_open ? "< " : "<= ") << d.hi;
+  return o.str();
+}
+
+std::string join_choices(const std::vector<std::string>& c) {
+  std::string s;
+  for (size_t i = 0; i < c.size(); ++i) s += (i ? ", \"" : "\"") + c[i] + "\"";
+  return s;
+}
+
+[[noreturn]] void fail(const std::string& pre, const KeyDef& d, const std::string& what) {
+  throw InputError(pre + "[" + d.section + "]." + d.key + " " + what);
+}
+
+void set_key(SimParams& p, const KeyDef& d, const toml::node& n, const std::string& pre,
+             const std::string& base_dir, bool check_files) {
+  switch (d.kind) {
+    case Kind::Int:
+    case Kind::Seed: {
+      if (!n.is_integer())
+        fail(pre, d, std::string("must be an integer, got ") + type_name(n));
+      long long x = n.as_integer()->get();
+      if (d.kind == Kind::Seed) {
+        if (x < 0) fail(pre, d, "= " + std::to_string(x) + " is out of range: must be >= 0");
+        p.seed = (std::uint64_t)x;
+        return;
+      }
+      if (d.key == "dimension" && x != 2 && x != 3)
+        fail(pre, d, "= " + std::to_string(x) + " is out of range: must be 2 or 3");
+      if ((double)x < d.lo || (double)x > d.hi) {
+        std::ostringstream o;
+        o << "= " << x << " is out of range: must be in [" << (long long)d.lo << ", "
+          << (long long)d.hi << "]";
+        fail(pre, d, o.str());
+      }
+      p.*(d.ip) = (int)x;
+      return;
+    }
+    case Kind::Real: {
+      if (!n.is_number()) fail(pre, d, std::string("must be a number, got ") + type_name(n));
+      double x = n.is_integer() ? (double)n.as_integer()->get() : n.as_floating_point()->get();
+      if (!std::isfinite(x)) fail(pre, d, "must be finite, got " + format_real(x));
+      bool bad = (x < d.lo) || (d.lo_open && x == d.lo) || (x > d.hi) || (d.hi_open && x == d.hi);
+      if (bad) fail(pre, d, "= " + format_real(x) + " is out of range: must be " + range_text(d));
+      p.*(d.dp) = x;
+      return;
+    }
+    case Kind::Bool:
+      if (!n.is_boolean())
+        fail(pre, d, std::string("must be true or false, got ") + type_name(n));
+      p.*(d.bp) = n.as_boolean()->get();
+      return;
+    case Kind::Str: {
+      if (!n.is_string()) fail(pre, d, std::string("must be a string, got ") + type_name(n));
+      std::string s = n.as_string()->get();
+      if (!d.choices.empty() &&
+          std::find(d.choices.begin(), d.choices.end(), s) == d.choices.end())
+        fail(pre, d, "= \"" + s + "\" is not one of " + join_choices(d.choices));
+      if (d.key == "init_file" && !s.empty() && check_files) {
+        if (s[0] != '/' && !base_dir.empty()) s = base_dir + "/" + s;
+        std::ifstream f(s);
+        if (!f) fail(pre, d, "= \"" + n.as_string()->get() + "\": cannot open file " + s);
+        char buf[PATH_MAX];
+        if (::realpath(s.c_str(), buf)) s = buf;
+      }
+      p.*(d.sp) = s;
+      return;
+    }
+    case Kind::Enum: {
+      if (!n.is_string()) fail(pre, d, std::string("must be a string, got ") + type_name(n));
+      std::string s = n.as_string()->get();
+      auto it = std::find(d.choices.begin(), d.choices.end(), s);
+      if (it == d.choices.end())
+        fail(pre, d, "= \"" + s + "\" is not one of " + join_choices(d.choices));
+      d.eset(p, (int)(it - d.choices.begin()));
+      return;
+    }
+  }
+}
+
+}  // namespace
+
+namespace {
+using KeyLines = std::map<std::string, std::pair<int, int>>;  // "[sec].key" -> line, column
+void validate_impl(const SimParams& p, const std::string& source, const KeyLines& lines) {
+  auto at = [&](const std::string& key) {
+    auto it = lines.find(key);
+    if (it == lines.end()) return source + ": ";
+    return source + ":" + std::to_string(it->second.first) + ":" + std::to_string(it->second.second) + ": ";
+  };
+  const std::string pre = source + ": ";
+  for (const auto& d : key_table()) {
+    if (d.kind == Kind::Real) {
+      double x = p.*(d.dp);
+      bool bad = !std::isfinite(x) || (x < d.lo) || (d.lo_open && x == d.lo) || (x > d.hi) ||
+                 (d.hi_open && x == d.hi);
+      if (bad)
+        throw InputError(at("[" + d.section + "]." + d.key) + "[" + d.section + "]." + d.key + " = " + format_real(x) +
+                         " is out of range: must be " + range_text(d));
+    } else if (d.kind == Kind::Int) {
+      int x = p.*(d.ip);
+      if ((double)x < d.lo || (double)x > d.hi)
+        throw InputError(at("[" + d.section + "]." + d.key) + "[" + d.section + "]." + d.key + " = " + std::to_string(x) +
+                         " is out of range");
+    }
+  }
+  if (p.dim != 2 && p.dim != 3) throw InputError(pre + "[system].dimension must be 2 or 3");
+  if (p.N < 2) throw InputError(pre + "[system].N must be >= 2");
+  if (!(p.phi > 0 && p.phi < 1)) throw InputError(pre + "[system].phi must be in (0, 1)");
+  if (!(p.kn > 0)) throw InputError(pre + "[contacts].kn must be > 0");
+  if (p.dt_max > 0 && p.dt_min > p.dt_max)
+    throw InputError(at("[integration].dt_min") + "[integration].dt_min = " + format_real(p.dt_min) +
+                     " exceeds dt_max = " + format_real(p.dt_max));
+  if (p.sample_from > p.strain_end)
+    throw InputError(at("[run].sample_from") + "[run].sample_from = " + format_real(p.sample_from) +
+                     " is beyond the end of the run, [run].strain = " + format_real(p.strain_end));
+  if (p.mu_dynamic >= 0 && p.mu_dynamic > p.mu && p.friction == FrictionModel::Coulomb)
+    throw InputError(at("[contacts].mu_dynamic") + "[contacts].mu_dynamic = " + format_real(p.mu_dynamic) +
+                     " exceeds mu = " + format_real(p.mu));
+  if (p.backend != "default" && p.backend != "serial")
+    throw InputError(pre + "[run].backend = \"" + p.backend + "\" is not one of \"default\", \"serial\"");
+  if (p.lfdem_compat && (!p.repulsion_prefactor_lfdem || !p.ym_in_su || !p.approx_dashpot_torque ||
+                         p.einstein_term))
+    throw InputError(pre + "[conventions].lfdem_compat = true but a convention switch has a "
+                           "non-LF_DEM value");
+}
+}  // namespace
+
+void validate_params(const SimParams& p, const std::string& source) {
+  validate_impl(p, source, KeyLines{});
+}
+
+SimParams parse_scene(const std::string& text, const std::string& source,
+                      const std::string& base_dir, bool check_files) {
+  toml::table root;
+  try {
+    root = toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw InputError(where(source, e.source()) + "TOML syntax error: " +
+                     std::string(e.description()));
+  }
+  SimParams p;
+  const auto& table = key_table();
+  // explicit convention switches, to detect a conflict with lfdem_compat
+  std::vector<std::pair<const KeyDef*, toml::source_region>> conv_set;
+  toml::source_region compat_src;
+  bool compat_given = false;
+  KeyLines lines;
+
+  for (auto&& [skey, snode] : root) {
+    std::string sname(skey.str());
+    bool known = std::find(section_order().begin(), section_order().end(), sname) !=
+                 section_order().end();
+    if (!snode.is_table()) {
+      std::string hint = suggest_key("", sname);
+      throw InputError(where(source, skey.source()) + "key '" + sname +
+                       "' outside of a section" + (hint.empty() ? suggest_section(sname) : hint));
+    }
+    if (!known)
+      throw InputError(where(source, skey.source()) + "unknown section [" + sname + "]" +
+                       suggest_section(sname));
+    for (auto&& [kkey, knode] : *snode.as_table()) {
+      std::string kname(kkey.str());
+      const KeyDef* d = nullptr;
+      for (const auto& e : table)
+        if (e.section == sname && e.key == kname) { d = &e; break; }
+      if (!d)
+        throw InputError(where(source, kkey.source()) + "unknown key '" + kname + "' in [" +
+                         sname + "]" + suggest_key(sname, kname));
+      const std::string pre = where(source, knode.source().begin.line > 0 ? knode.source()
+                                                                           : kkey.source());
+      set_key(p, *d, knode, pre, base_dir, check_files);
+      lines["[" + sname + "]." + kname] = {(int)kkey.source().begin.line,
+                                           (int)kkey.source().begin.column};
+      if (sname == "conventions") {
+        if (kname == "lfdem_compat") { compat_given = true; compat_src = kkey.source(); }
+        else conv_set.push_back({d, kkey.source()});
+      }
+    }
+  }
+  (void)compat_given;
+  if (p.lfdem_compat) {
+    SimParams ref = p;
+    ref.apply_lfdem_compat();
+    for (auto& [d, src] : conv_set)
+      if (p.*(d->bp) != ref.*(d->bp))
+        throw InputError(where(source, src) + "[conventions]." + d->key + " = " +
+                         (p.*(d->bp) ? "true" : "false") +
+                         " contradicts [conventions].lfdem_compat = true (LF_DEM's value is " +
+                         (ref.*(d->bp) ? "true" : "false") + ")");
+    p.apply_lfdem_compat();
+  }
+  validate_impl(p, source, lines);
+  return p;
+}
+
+SimParams load_scene_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  if (!f) throw InputError(path + ": cannot open scene file");
+  std::stringstream ss;
+  ss << f.rdbuf();
+  std::string dir;
+  auto slash = path.find_last_of('/');
+  if (slash != std::string::npos) dir = path.substr(0, slash);
+  return parse_scene(ss.str(), path, dir);
+}
+
+std::string scene_to_toml(const SimParams& p) {
+  std::ostringstream o;
+  o << "# Resolved lfdem scene: every key with its value (lfdem scene --keys describes them).\n";
+  for (const auto& sec : section_order()) {
+    o << "\n[" << sec << "]\n";
+    for (const auto& d : key_table()) {
+      if (d.section != sec) continue;
+      o << d.key << " = ";
+      switch (d.kind) {
+        case Kind::Int: o << p.*(d.ip); break;
+        case Kind::Seed: o << (long long)p.seed; break;
+        case Kind::Real: o << format_real(p.*(d.dp)); break;
+        case Kind::Bool: o << (p.*(d.bp) ? "true" : "false"); break;
+        case Kind::Str: {
+          // TOML basic string with escapes
+          o << '"';
+          for (char c : p.*(d.sp)) {
+            if (c == '"' || c == '\\') o << '\\' << c;
+            else if ((unsigned char)c < 0x20) {
+              char b[8];
+              std::snprintf(b, sizeof b, "\\u%04x", (unsigned)(unsigned char)c);
+              o << b;
+            } else o << c;
+          }
+          o << '"';
+          break;
+        }
+        case Kind::Enum: o << '"' << d.choices[d.eget(p)] << '"'; break;
+      }
+      o << "\n";
+    }
+  }
+  return o.str();
+}
+
+std::string scene_key_reference() {
+  std::ostringstream o;
+  SimParams def;
+  for (const auto& sec : section_order()) {
+    o << "[" << sec << "]\n";
+    for (const auto& d : key_table()) {
+      if (d.section != sec) continue;
+      const char* ty = d.kind == Kind::Int || d.kind == Kind::Seed ? "integer"
+                       : d.kind == Kind::Real                      ? "float"
+                       : d.kind == Kind::Bool                      ? "boolean"
+                                                                   : "string";
+      std::string defv;
+      switch (d.kind) {
+        case Kind::Int: defv = std::to_string(def.*(d.ip)); break;
+        case Kind::Seed: defv = std::to_string(def.seed); break;
+        case Kind::Real: defv = format_real(def.*(d.dp)); break;
+        case Kind::Bool: defv = def.*(d.bp) ? "true" : "false"; break;
+        case Kind::Str: defv = "\"" + def.*(d.sp) + "\""; break;
+        case Kind::Enum: defv = "\"" + d.choices[d.eget(def)] + "\""; break;
+      }
+      char line[96];
+      std::snprintf(line, sizeof line, "  %-26s %-8s default %s", d.key.c_str(), ty, defv.c_str());
+      o << line << "\n      " << d.doc << "\n";
+    }
+  }
+  return o.str();
+}
+
+}  // namespace lfdem

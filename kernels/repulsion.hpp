@@ -1,0 +1,93 @@
+#pragma once
+// Exponential electrostatic-like repulsion (spec §5.1).
+//
+// PUBLIC API (issue 3, stable). Mem = typename Exec::memory_space.
+//   RepulsionParams rp = RepulsionParams::from(SimParams)    amplitude, length, lub_max_gap, prefactor
+//   double repulsion_prefactor(a0, a1, lfdem)                 G_ij: seed D* = 2 a0 a1/(a_s (a0+a1))
+//                                                             (a_s = 1), or LF_DEM a0 a1/(a0+a1)
+//   double repulsive_force_magnitude(h, a0, a1, rp)           A G exp(-h/lambda) (h > 0), A G (h <= 0)
+//   bool repulsive_pair_forces<Exec, DIM>(pt, particles, rp, f0, accumulate)
+//       per listed pair with dist < r_c (pair_in_range): f0 (force on p0) (+)= -F n, else
+//       (+)= 0. h = dist - a0 - a1 (dimensional gap). Returns false and launches NOTHING when
+//       rp.amplitude == 0 (f0 untouched). Sum per particle with gather_pair_forces (contact.hpp)
+//       passing empty torque views; no torque.
+#include "kernels/neighbor_list.hpp"
+#include "kernels/types.hpp"
+#include "src/params.hpp"
+
+namespace lfdem {
+
+struct RepulsionParams {
+  double amplitude = 1.0;
+  double length = 0.05;  // lambda_D
+  double lub_max_gap = 0.5;  // sets the cut-off r_c
+  bool lfdem_prefactor = false;
+  bool active() const { return amplitude != 0.0; }
+  static RepulsionParams from(const SimParams& p) {
+    RepulsionParams r;
+    r.amplitude = p.repulsion;
+    r.length = p.repulsive_length;
+    r.lub_max_gap = p.lub_max_gap;
+    r.lfdem_prefactor = p.repulsion_prefactor_lfdem;
+    return r;
+  }
+};
+
+KOKKOS_INLINE_FUNCTION double repulsion_prefactor(double a0, double a1, bool lfdem) {
+  const double g = a0 * a1 / (a0 + a1);
+  return lfdem ? g : 2.0 * g;  // a_s = 1
+}
+
+KOKKOS_INLINE_FUNCTION double repulsive_force_magnitude(double h, double a0, double a1,
+                                                        double amplitude, double length,
+                                                        bool lfdem) {
+  const double f = amplitude * repulsion_prefactor(a0, a1, lfdem);
+  return h > 0 ? f * kx::exp(-h / length) : f;
+}
+
+template <class Exec, int DIM>
+bool repulsive_pair_forces(const PairTable<typename Exec::memory_space>& pt,
+                           const Particles<typename Exec::memory_space>& p,
+                           const RepulsionParams& rp,
+                           const Vec3View<typename Exec::memory_space>& f0, bool accumulate) {
+  if (!rp.active()) return false;
+  if (pt.npairs == 0) return true;
+  auto p0 = pt.p0, p1 = pt.p1;
+  auto nvec = pt.nvec;
+  auto dist = pt.dist;
+  auto rad = p.radius;
+  auto out = f0;
+  const double A = rp.amplitude, lam = rp.length, lmg = rp.lub_max_gap;
+  const bool lf = rp.lfdem_prefactor;
+  Kokkos::parallel_for(
+      "lfdem::repulsive_pair_forces", Kokkos::RangePolicy<Exec>(0, pt.npairs),
+      KOKKOS_LAMBDA(const int k) {
+        const double a0 = rad(p0(k)), a1 = rad(p1(k));
+        const double r = dist(k);
+        double F = 0;
+        if (pair_in_range(r, a0, a1, lmg)) F = repulsive_force_magnitude(r - a0 - a1, a0, a1, A, lam, lf);
+        double f[3] = {-F * nvec(k, 0), -F * nvec(k, 1), -F * nvec(k, 2)};
+        if (DIM == 2) f[1] = 0;
+        if (accumulate) {
+          for (int c = 0; c < 3; ++c) out(k, c) += f[c];
+        } else {
+          for (int c = 0; c < 3; ++c) out(k, c) = f[c];
+        }
+      });
+  return true;
+}
+
+#define LFDEM_REP_EXTERN(E, D)                                                                   \
+  extern template bool repulsive_pair_forces<E, D>(const PairTable<E::memory_space>&,            \
+                                                   const Particles<E::memory_space>&,            \
+                                                   const RepulsionParams&,                       \
+                                                   const Vec3View<E::memory_space>&, bool);
+LFDEM_REP_EXTERN(Kokkos::DefaultExecutionSpace, 2)
+LFDEM_REP_EXTERN(Kokkos::DefaultExecutionSpace, 3)
+#ifdef LFDEM_GEOM_SERIAL_DIFFERENT
+LFDEM_REP_EXTERN(Kokkos::Serial, 2)
+LFDEM_REP_EXTERN(Kokkos::Serial, 3)
+#endif
+#undef LFDEM_REP_EXTERN
+
+}  // namespace lfdem

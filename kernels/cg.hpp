@@ -1,0 +1,192 @@
+#pragma once
+// Block-Jacobi preconditioned conjugate gradients over a matrix-free SPD operator, for one or
+// two right-hand sides sharing every operator pass (spec §6.3).
+//
+// PUBLIC API (issue 4):
+//   CGWorkspace<Exec> ws;   ws.resize(nrows)       (reused between solves)
+//   CGResult r = pcg_solve<Exec>(op, b, x, ncols, tol, max_iter, ws)
+//     op: any type with op.apply(x, y, ncols) (y = A x) and op.precondition(r, z, ncols)
+//     (z = M^-1 r), e.g. ResistanceOperator. x holds the initial guess (warm start) and
+//     receives the solution. Per column: converged when |r| <= tol |b| (b = 0: x = 0).
+//     Vector operations are Kokkos Kernels BLAS-1 (dot, nrm2, axpby, update), multivector form
+//     on unmanaged views of Device<Exec, memory_space>, so they run in Exec and both columns
+//     share every launch.
+//   The result reports iterations and the final relative residual of every column; the caller
+//   decides what to do with a failure (the Simulation throws DivergenceError).
+#include "kernels/types.hpp"  // Kokkos_Core first
+
+#include <KokkosBlas1_axpby.hpp>
+#include <KokkosBlas1_dot.hpp>
+#include <KokkosBlas1_nrm2.hpp>
+#include <KokkosBlas1_update.hpp>
+#include <cmath>
+#include <string>
+
+namespace lfdem {
+
+struct CGResult {
+  int ncols = 0;
+  int iterations[2] = {0, 0};
+  double residual[2] = {0, 0};  // final |r| / |b|
+  bool converged = true;
+  bool breakdown = false;       // p.Ap <= 0 or non-finite
+  int total_iterations() const { return iterations[0] + (ncols > 1 ? iterations[1] : 0); }
+  int max_iterations() const { return iterations[0] > iterations[1] ? iterations[0] : iterations[1]; }
+  double max_residual() const { return residual[0] > residual[1] ? residual[0] : residual[1]; }
+};
+
+template <class Exec>
+struct CGWorkspace {
+  using Mem = typename Exec::memory_space;
+  MultiVec<Mem> r, z, p, q;
+  void resize(int nrows) {
+    if ((int)r.extent(0) == nrows) return;
+    r = MultiVec<Mem>("lfdem::cg_r", nrows, 2);
+    z = MultiVec<Mem>("lfdem::cg_z", nrows, 2);
+    p = MultiVec<Mem>("lfdem::cg_p", nrows, 2);
+    q = MultiVec<Mem>("lfdem::cg_q", nrows, 2);
+  }
+};
+
+namespace cg_detail {
+template <class Exec>
+using Col = Kokkos::View<double*, Kokkos::LayoutLeft, Kokkos::Device<Exec, typename Exec::memory_space>,
+                         Kokkos::MemoryTraits<Kokkos::Unmanaged>>;
+template <class Exec>
+using Cols = Kokkos::View<double**, Kokkos::LayoutLeft, Kokkos::Device<Exec, typename Exec::memory_space>,
+                          Kokkos::MemoryTraits<Kokkos::Unmanaged>>;
+template <class Exec>
+Col<Exec> col(const MultiVec<typename Exec::memory_space>& v, int c) {
+  return Col<Exec>(v.data() + (size_t)c * v.extent(0), v.extent(0));
+}
+// the first ncols columns (contiguous in LayoutLeft) as a multivector of Device<Exec, Mem>
+template <class Exec>
+Cols<Exec> cols(const MultiVec<typename Exec::memory_space>& v, int ncols) {
+  return Cols<Exec>(v.data(), v.extent(0), ncols);
+}
+template <class Exec>
+using Coef = Kokkos::View<double*, Kokkos::Device<Exec, typename Exec::memory_space>>;
+}  // namespace cg_detail
+
+// Both columns advance together: every vector operation is ONE multivector Kokkos Kernels
+// call (dot, nrm2, axpby with per-column coefficient views), so a two-column solve costs the
+// kernel launches of a one-column solve. A converged column gets zero coefficients (frozen).
+template <class Exec, class Op>
+CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
+                   const MultiVec<typename Exec::memory_space>& x, int ncols, double tol,
+                   int max_iter, CGWorkspace<Exec>& ws) {
+  using namespace cg_detail;
+  const int nrows = (int)b.extent(0);
+  ws.resize(nrows);
+  CGResult res;
+  res.ncols = ncols;
+  if (nrows == 0 || ncols < 1) return res;
+  auto B = cols<Exec>(b, ncols), X = cols<Exec>(x, ncols);
+  auto R = cols<Exec>(ws.r, ncols), Z = cols<Exec>(ws.z, ncols), P = cols<Exec>(ws.p, ncols),
+       Q = cols<Exec>(ws.q, ncols);
+  Coef<Exec> ca("lfdem::cg_a", ncols), cb("lfdem::cg_b", ncols), red("lfdem::cg_red", ncols);
+  auto ha = Kokkos::create_mirror_view(ca), hb = Kokkos::create_mirror_view(cb);
+  auto hred = Kokkos::create_mirror_view(red);
+  bool done[2] = {true, true};
+  double bnorm[2] = {0, 0}, rz[2] = {0, 0};
+  auto all_done = [&]() { return done[0] && (ncols < 2 || done[1]); };
+  auto set_coefs = [&](const double a[2], const double bb[2]) {
+    for (int c = 0; c < ncols; ++c) {
+      ha(c) = a[c];
+      hb(c) = bb[c];
+    }
+    Kokkos::deep_copy(ca, ha);
+    Kokkos::deep_copy(cb, hb);
+  };
+  // r = b - A x
+  A.apply(x, ws.q, ncols);
+  KokkosBlas::update(1.0, B, -1.0, Q, 0.0, R);
+  KokkosBlas::nrm2(red, B);
+  Kokkos::deep_copy(hred, red);
+  for (int c = 0; c < ncols; ++c) bnorm[c] = hred(c);
+  KokkosBlas::nrm2(red, R);
+  Kokkos::deep_copy(hred, red);
+  for (int c = 0; c < ncols; ++c) {
+    if (bnorm[c] == 0.0) {
+      Kokkos::deep_copy(col<Exec>(x, c), 0.0);
+      Kokkos::deep_copy(col<Exec>(ws.r, c), 0.0);
+      res.residual[c] = 0;
+      done[c] = true;
+      continue;
+    }
+    res.residual[c] = hred(c) / bnorm[c];
+    done[c] = res.residual[c] <= tol;
+  }
+  if (all_done()) return res;
+  A.precondition(ws.r, ws.z, ncols);
+  {  // p = z for active columns, 0 for converged ones
+    double a[2], bb[2];
+    for (int c = 0; c < ncols; ++c) {
+      a[c] = done[c] ? 0.0 : 1.0;
+      bb[c] = 0.0;
+    }
+    set_coefs(a, bb);
+    Kokkos::deep_copy(P, 0.0);
+    KokkosBlas::axpby(ca, Z, cb, P);
+  }
+  KokkosBlas::dot(red, R, Z);
+  Kokkos::deep_copy(hred, red);
+  for (int c = 0; c < ncols; ++c) rz[c] = hred(c);
+  for (int it = 1; it <= max_iter; ++it) {
+    A.apply(ws.p, ws.q, ncols);
+    KokkosBlas::dot(red, P, Q);
+    Kokkos::deep_copy(hred, red);
+    double alpha[2] = {0, 0}, malpha[2] = {0, 0}, one[2] = {1, 1};
+    for (int c = 0; c < ncols; ++c) {
+      if (done[c]) continue;
+      const double pq = hred(c);
+      if (!(pq > 0) || !std::isfinite(pq) || !std::isfinite(rz[c])) {
+        res.breakdown = true;
+        res.iterations[c] = it;
+        done[c] = true;
+        res.residual[c] = std::isfinite(res.residual[c]) ? res.residual[c] : 1e300;
+        continue;
+      }
+      alpha[c] = rz[c] / pq;
+      malpha[c] = -alpha[c];
+      res.iterations[c] = it;
+    }
+    set_coefs(alpha, one);
+    KokkosBlas::axpby(ca, P, cb, X);  // x += alpha p
+    set_coefs(malpha, one);
+    KokkosBlas::axpby(ca, Q, cb, R);  // r -= alpha q
+    KokkosBlas::nrm2(red, R);
+    Kokkos::deep_copy(hred, red);
+    for (int c = 0; c < ncols; ++c) {
+      if (done[c]) continue;
+      const double rn = hred(c);
+      res.residual[c] = rn / bnorm[c];
+      if (!std::isfinite(rn)) {
+        res.breakdown = true;
+        done[c] = true;
+      } else if (res.residual[c] <= tol) {
+        done[c] = true;
+      }
+    }
+    if (all_done()) break;
+    A.precondition(ws.r, ws.z, ncols);
+    KokkosBlas::dot(red, R, Z);
+    Kokkos::deep_copy(hred, red);
+    double a[2] = {0, 0}, beta[2] = {0, 0};
+    for (int c = 0; c < ncols; ++c) {
+      if (done[c]) continue;  // a = beta = 0: p = 0, the column is frozen
+      const double rzn = hred(c);
+      beta[c] = rzn / rz[c];
+      rz[c] = rzn;
+      a[c] = 1.0;
+    }
+    set_coefs(a, beta);
+    KokkosBlas::axpby(ca, Z, cb, P);  // p = z + beta p
+  }
+  res.converged = !res.breakdown;
+  for (int c = 0; c < ncols; ++c)
+    if (!(res.residual[c] <= tol)) res.converged = false;
+  return res;
+}
+
+}  // namespace lfdem

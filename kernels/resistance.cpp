@@ -1,0 +1,431 @@
+// Resistance operator: pair blocks, block-diagonal preconditioner, matrix-free apply, hydro
+// right-hand side and the assembled CrsMatrix. See kernels/resistance.hpp.
+#include "kernels/resistance.hpp"
+
+#include <stdexcept>
+
+namespace lfdem {
+
+template <class Exec, int DIM>
+void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTable<Mem>& table,
+                                          const IView1D<Mem>& contact_state,
+                                          const HydroSettings& hs) {
+  hs_ = hs;
+  pt = table;
+  parts = p;
+  const int n = p.n;
+  const int np = table.npairs;
+  if ((int)diag.extent(0) != n) {
+    diag = BlockView("lfdem::R_diag", n);
+    dinv = BlockView("lfdem::R_dinv", n);
+  }
+  if ((int)kind.extent(0) != np) {
+    kind = IView1D<Mem>("lfdem::R_kind", np);
+    sx = View1D<Mem>("lfdem::R_sx", np);
+    sy = View1D<Mem>("lfdem::R_sy", np);
+    d0 = BlockView("lfdem::R_d0", np);
+    d1 = BlockView("lfdem::R_d1", np);
+    off = BlockView("lfdem::R_off", np);
+  }
+  n_ = n;
+  npairs_ = np;
+  n_active_ = n_lub_ = n_dash_ = 0;
+
+  auto p0 = table.p0, p1 = table.p1;
+  auto nvec = table.nvec;
+  auto dist = table.dist;
+  auto xiv = table.xi;
+  auto rad = p.radius;
+  auto kd = kind;
+  auto vx = sx, vy = sy;
+  auto D0 = d0, D1 = d1, OF = off;
+  const bool use_state = contact_state.extent(0) == (size_t)np && np > 0;
+  auto st = contact_state;
+  const int lub = hs.lub_model;
+  const double delta = hs.delta, lmg = hs.lub_max_gap, cn = hs.dash_cn, ct = hs.dash_ct;
+  const bool dash = hs.dashpots();
+
+  if (np > 0) {
+    Kokkos::parallel_for(
+        "lfdem::R_pair_blocks", Kokkos::RangePolicy<Exec>(0, np), KOKKOS_LAMBDA(const int k) {
+          const int i = p0(k), j = p1(k);
+          const double a0 = rad(i), a1 = rad(j);
+          const double xi = xiv(k);
+          const bool contact = use_state ? (st(k) >= 1) : (xi <= 0);
+          int kk = PairNone;
+          double cx = 0, cy = 0;
+          if (contact) {
+            if (dash) {
+              kk = PairDashpot;
+              cx = cn;
+              cy = ct;
+            }
+          } else if (lub > 0 && xi > 0 && dist(k) < lub::lubrication_range(a0, a1, lmg)) {
+            kk = PairLub;
+            lub::gap_functions(xi, delta, cx, cy);
+            if (lub == 1) cy = 0;
+          }
+          kd(k) = kk;
+          vx(k) = cx;
+          vy(k) = cy;
+          const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
+          if (kk == PairNone) {
+            for (int a = 0; a < ND; ++a)
+              for (int b = 0; b < ND; ++b) {
+                D0(k, a, b) = 0;
+                D1(k, a, b) = 0;
+                OF(k, a, b) = 0;
+              }
+            return;
+          }
+          lub::ResistanceCoeffs c;
+          lub::resistance_coeffs(a0, a1, c);
+          double XA[4], YA[4], YB[4], YC[4];
+          for (int q = 0; q < 4; ++q) {
+            XA[q] = c.XA[q] * cx;
+            YA[q] = c.YA[q] * cy;
+            YB[q] = c.YB[q] * cy;
+            YC[q] = c.YC[q] * cy;
+          }
+          fill_pair_block<DIM>(D0, k, XA[0], YA[0], YB[0], YB[0], YC[0], n);
+          fill_pair_block<DIM>(D1, k, XA[3], YA[3], YB[3], YB[3], YC[3], n);
+          // block (row p1, column p0): A^21 = A^12, torque on p1 from U0: YB_21, force on p1
+          // from W0: (B^12)^T -> YB_12; C^21 = C^12.
+          fill_pair_block<DIM>(OF, k, XA[1], YA[1], YB[2], YB[1], YC[1], n);
+        });
+    int na = 0, nl = 0, nd = 0;
+    Kokkos::parallel_reduce(
+        "lfdem::R_count", Kokkos::RangePolicy<Exec>(0, np),
+        KOKKOS_LAMBDA(const int k, int& a, int& l, int& d) {
+          const int v = kd(k);
+          a += v != PairNone ? 1 : 0;
+          l += v == PairLub ? 1 : 0;
+          d += v == PairDashpot ? 1 : 0;
+        },
+        na, nl, nd);
+    n_active_ = na;
+    n_lub_ = nl;
+    n_dash_ = nd;
+  }
+
+  // diagonal blocks: drag + sum of the pair diagonal blocks (gather), then inverses
+  auto offs = table.full_offsets;
+  auto fp = table.full_pairs;
+  const bool have_pairs = np > 0 && offs.extent(0) > 0;
+  auto DG = diag, DI = dinv;
+  const double sd = hs.sd;
+  int bad = 0;
+  Kokkos::parallel_reduce(
+      "lfdem::R_diag", Kokkos::RangePolicy<Exec>(0, n),
+      KOKKOS_LAMBDA(const int i, int& nbad) {
+        double A[ND][ND];
+        for (int a = 0; a < ND; ++a)
+          for (int b = 0; b < ND; ++b) A[a][b] = 0;
+        const double ai = rad(i);
+        const int ntr = DIM == 3 ? 3 : 2;
+        for (int a = 0; a < ntr; ++a) A[a][a] = sd * ai;
+        for (int a = ntr; a < ND; ++a) A[a][a] = sd * ai * ai * ai * (4.0 / 3);
+        if (have_pairs) {
+          for (int e = offs(i); e < offs(i + 1); ++e) {
+            const int k = fp(e);
+            if (kd(k) == PairNone) continue;
+            if (p0(k) == i) {
+              for (int a = 0; a < ND; ++a)
+                for (int b = 0; b < ND; ++b) A[a][b] += D0(k, a, b);
+            } else {
+              for (int a = 0; a < ND; ++a)
+                for (int b = 0; b < ND; ++b) A[a][b] += D1(k, a, b);
+            }
+          }
+        }
+        double Ai[ND][ND];
+        const bool ok = spd_inverse<ND>(A, Ai);
+        if (!ok) {
+          // not positive definite (sd = 0 and a free degree of freedom): Jacobi fallback
+          ++nbad;
+          for (int a = 0; a < ND; ++a)
+            for (int b = 0; b < ND; ++b) Ai[a][b] = (a == b && A[a][a] > 0) ? 1.0 / A[a][a] : 0.0;
+        }
+        for (int a = 0; a < ND; ++a)
+          for (int b = 0; b < ND; ++b) {
+            DG(i, a, b) = A[a][b];
+            DI(i, a, b) = Ai[a][b];
+          }
+      },
+      bad);
+  n_bad_diag_ = bad;
+}
+
+template <class Exec, int DIM>
+void ResistanceOperator<Exec, DIM>::apply(const MultiVec<Mem>& x, const MultiVec<Mem>& y,
+                                          int ncols) const {
+  if (ncols < 1 || ncols > 2) throw std::invalid_argument("ResistanceOperator::apply: 1 or 2 columns");
+  const int n = n_;
+  if (n == 0) return;
+  auto offs = pt.full_offsets;
+  auto fp = pt.full_pairs;
+  auto p0 = pt.p0;
+  auto p1 = pt.p1;
+  auto kd = kind;
+  auto DG = diag, OF = off;
+  auto X = x, Y = y;
+  const bool pairs = n_active_ > 0 && offs.extent(0) > 0;
+  const int nc = ncols;
+  Kokkos::parallel_for(
+      "lfdem::R_apply", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+        double acc[2][ND];
+        const int ri = i * ND;
+        for (int c = 0; c < nc; ++c)
+          for (int a = 0; a < ND; ++a) {
+            double s = 0;
+            for (int b = 0; b < ND; ++b) s += DG(i, a, b) * X(ri + b, c);
+            acc[c][a] = s;
+          }
+        if (pairs) {
+          for (int e = offs(i); e < offs(i + 1); ++e) {
+            const int k = fp(e);
+            if (kd(k) == PairNone) continue;
+            if (p1(k) == i) {
+              const int rj = p0(k) * ND;
+              for (int c = 0; c < nc; ++c)
+                for (int a = 0; a < ND; ++a) {
+                  double s = 0;
+                  for (int b = 0; b < ND; ++b) s += OF(k, a, b) * X(rj + b, c);
+                  acc[c][a] += s;
+                }
+            } else {
+              const int rj = p1(k) * ND;
+              for (int c = 0; c < nc; ++c)
+                for (int a = 0; a < ND; ++a) {
+                  double s = 0;
+                  for (int b = 0; b < ND; ++b) s += OF(k, b, a) * X(rj + b, c);
+                  acc[c][a] += s;
+                }
+            }
+          }
+        }
+        for (int c = 0; c < nc; ++c)
+          for (int a = 0; a < ND; ++a) Y(ri + a, c) = acc[c][a];
+      });
+}
+
+template <class Exec, int DIM>
+void ResistanceOperator<Exec, DIM>::precondition(const MultiVec<Mem>& r, const MultiVec<Mem>& z,
+                                                 int ncols) const {
+  const int n = n_;
+  if (n == 0) return;
+  auto DI = dinv;
+  auto R = r, Z = z;
+  const int nc = ncols;
+  Kokkos::parallel_for(
+      "lfdem::R_precondition", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+        const int ri = i * ND;
+        for (int c = 0; c < nc; ++c) {
+          double v[ND];
+          for (int b = 0; b < ND; ++b) v[b] = R(ri + b, c);
+          for (int a = 0; a < ND; ++a) {
+            double s = 0;
+            for (int b = 0; b < ND; ++b) s += DI(i, a, b) * v[b];
+            Z(ri + a, c) = s;
+          }
+        }
+      });
+}
+
+template <class Exec, int DIM>
+void ResistanceOperator<Exec, DIM>::hydro_rhs(const MultiVec<Mem>& b, int col,
+                                              bool accumulate) const {
+  const int n = n_;
+  if (n == 0) return;
+  auto offs = pt.full_offsets;
+  auto fp = pt.full_pairs;
+  auto p0 = pt.p0;
+  auto p1 = pt.p1;
+  auto nvec = pt.nvec;
+  auto dist = pt.dist;
+  auto rad = parts.radius;
+  auto kd = kind;
+  auto vx = sx, vy = sy;
+  auto D0 = d0, D1 = d1, OF = off;
+  auto B = b;
+  const bool pairs = n_active_ > 0 && offs.extent(0) > 0;
+  const bool tang = hs_.lub_model == 2;
+  const bool approx = hs_.approx_dashpot_torque;
+  const bool dash_t = hs_.dash_ct > 0;
+  const int cc = col;
+  const bool acc_in = accumulate;
+  Kokkos::parallel_for(
+      "lfdem::R_hydro_rhs", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+        double F[3] = {0, 0, 0}, T[3] = {0, 0, 0};
+        double out[ND];
+        for (int a = 0; a < ND; ++a) out[a] = 0;
+        if (pairs) {
+          for (int e = offs(i); e < offs(i + 1); ++e) {
+            const int k = fp(e);
+            const int kk = kd(k);
+            if (kk == PairNone) continue;
+            const bool first = p0(k) == i;
+            const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
+            if (kk == PairLub) {
+              lub::StrainCoeffs s;
+              lub::strain_coeffs(rad(p0(k)), rad(p1(k)), s);
+              const double cX = vx(k), cY = vy(k);
+              // p0 uses [0]+[2], p1 uses [1]+[3] (sum over beta of F_{beta alpha})
+              const int q0 = first ? 0 : 1, q1 = first ? 2 : 3;
+              const double XG = (s.XG[q0] + s.XG[q1]) * cX;
+              const double YG = tang ? (s.YG[q0] + s.YG[q1]) * cY : 0.0;
+              const double YH = tang ? (s.YH[q0] + s.YH[q1]) * cY : 0.0;
+              // E^ = simple shear: E_xz = E_zx = 1/2
+              const double En[3] = {0.5 * n[2], 0.0, 0.5 * n[0]};
+              const double nEn = n[0] * n[2];
+              const double cg = (XG - 2 * YG) * nEn;
+              for (int a = 0; a < 3; ++a) F[a] += cg * n[a] + 2 * YG * En[a];
+              if (tang) {
+                const double nxE[3] = {n[1] * En[2] - n[2] * En[1], n[2] * En[0] - n[0] * En[2],
+                                       n[0] * En[1] - n[1] * En[0]};
+                for (int a = 0; a < 3; ++a) T[a] += 2 * YH * nxE[a];
+              }
+            } else {
+              // dashpot: -R_pair . U^inf. Up to a rigid motion of the pair (in the null space of
+              // the pair block) the affine field is (U, W) = (0, W^) at p0 and
+              // (dz x^, W^) at p1's image, dz = (r1' - r0)_z.
+              double u0[ND], u1[ND];
+              {
+                const double z0[3] = {0, 0, 0}, w[3] = {0, 0.5, 0};
+                const double z1[3] = {dist(k) * n[2], 0, 0};
+                pack_ft<DIM>(z0, w, u0);
+                pack_ft<DIM>(z1, w, u1);
+              }
+              double r[ND];
+              if (!approx || first) {
+                for (int a = 0; a < ND; ++a) {
+                  double sacc = 0;
+                  if (first) {
+                    for (int c2 = 0; c2 < ND; ++c2) sacc += D0(k, a, c2) * u0[c2] + OF(k, c2, a) * u1[c2];
+                  } else {
+                    for (int c2 = 0; c2 < ND; ++c2) sacc += OF(k, a, c2) * u0[c2] + D1(k, a, c2) * u1[c2];
+                  }
+                  r[a] = -sacc;
+                }
+              }
+              if (approx) {
+                // LF_DEM: exact force F0 on p0, F1 = -F0; T0 = a0 n x F0, T1 = (a1/a0) T0
+                double f0[3], t0[3];
+                if (!first) {
+                  for (int a = 0; a < ND; ++a) {
+                    double sacc = 0;
+                    for (int c2 = 0; c2 < ND; ++c2) sacc += D0(k, a, c2) * u0[c2] + OF(k, c2, a) * u1[c2];
+                    r[a] = -sacc;
+                  }
+                }
+                unpack_ft<DIM>(r, f0, t0);
+                double tq[3] = {0, 0, 0};
+                if (dash_t) {
+                  const double a0 = rad(p0(k));
+                  tq[0] = a0 * (n[1] * f0[2] - n[2] * f0[1]);
+                  tq[1] = a0 * (n[2] * f0[0] - n[0] * f0[2]);
+                  tq[2] = a0 * (n[0] * f0[1] - n[1] * f0[0]);
+                }
+                if (first) {
+                  for (int a = 0; a < 3; ++a) { F[a] += f0[a]; T[a] += tq[a]; }
+                } else {
+                  const double ratio = rad(p1(k)) / rad(p0(k));
+                  for (int a = 0; a < 3; ++a) { F[a] -= f0[a]; T[a] += ratio * tq[a]; }
+                }
+              } else {
+                for (int a = 0; a < ND; ++a) out[a] += r[a];
+              }
+            }
+          }
+        }
+        double ft[ND];
+        pack_ft<DIM>(F, T, ft);
+        const int ri = i * ND;
+        for (int a = 0; a < ND; ++a) {
+          const double v = out[a] + ft[a];
+          if (acc_in) B(ri + a, cc) += v;
+          else B(ri + a, cc) = v;
+        }
+      });
+}
+
+template <class Exec, int DIM>
+typename ResistanceOperator<Exec, DIM>::Crs ResistanceOperator<Exec, DIM>::assemble() const {
+  const int n = n_;
+  const int nrows = n * ND;
+  auto offs = pt.full_offsets;
+  auto fp = pt.full_pairs;
+  auto p0 = pt.p0;
+  auto p1 = pt.p1;
+  auto kd = kind;
+  auto DG = diag, OF = off;
+  const bool pairs = n_active_ > 0 && offs.extent(0) > 0;
+  IView1D<Mem> nblk("lfdem::crs_nblk", n);
+  Kokkos::parallel_for(
+      "lfdem::crs_count", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+        int c = 1;
+        if (pairs)
+          for (int e = offs(i); e < offs(i + 1); ++e) c += kd(fp(e)) != PairNone ? 1 : 0;
+        nblk(i) = c;
+      });
+  IView1D<Mem> boff("lfdem::crs_boff", n + 1);
+  int total_blocks = 0;
+  Kokkos::parallel_scan(
+      "lfdem::crs_scan", Kokkos::RangePolicy<Exec>(0, n),
+      KOKKOS_LAMBDA(const int i, int& upd, const bool fin) {
+        upd += nblk(i);
+        if (fin) boff(i + 1) = upd;
+      },
+      total_blocks);
+  const int nnz = total_blocks * ND * ND;
+  Kokkos::View<int*, Mem> row_map("lfdem::crs_rowmap", nrows + 1);
+  Kokkos::View<int*, Mem> cols("lfdem::crs_cols", nnz);
+  Kokkos::View<double*, Kokkos::LayoutRight, Mem> vals("lfdem::crs_vals", nnz);
+  Kokkos::parallel_for(
+      "lfdem::crs_fill", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+        const int nb = nblk(i);
+        const int base = boff(i) * ND * ND;
+        for (int a = 0; a < ND; ++a) {
+          const int row = i * ND + a;
+          int pos = base + a * nb * ND;
+          row_map(row) = pos;
+          if (i == n - 1 && a == ND - 1) row_map(row + 1) = base + ND * nb * ND;
+          for (int b = 0; b < ND; ++b) {
+            cols(pos) = i * ND + b;
+            vals(pos) = DG(i, a, b);
+            ++pos;
+          }
+          if (pairs)
+            for (int e = offs(i); e < offs(i + 1); ++e) {
+              const int k = fp(e);
+              if (kd(k) == PairNone) continue;
+              if (p1(k) == i) {
+                const int j = p0(k);
+                for (int b = 0; b < ND; ++b) {
+                  cols(pos) = j * ND + b;
+                  vals(pos) = OF(k, a, b);
+                  ++pos;
+                }
+              } else {
+                const int j = p1(k);
+                for (int b = 0; b < ND; ++b) {
+                  cols(pos) = j * ND + b;
+                  vals(pos) = OF(k, b, a);
+                  ++pos;
+                }
+              }
+            }
+        }
+      });
+  if (n == 0) Kokkos::deep_copy(row_map, 0);
+  return Crs("lfdem::R_assembled", nrows, nrows, nnz, vals, row_map, cols);
+}
+
+template class ResistanceOperator<Kokkos::DefaultExecutionSpace, 2>;
+template class ResistanceOperator<Kokkos::DefaultExecutionSpace, 3>;
+#ifdef LFDEM_HYDRO_SERIAL_DIFFERENT
+template class ResistanceOperator<Kokkos::Serial, 2>;
+template class ResistanceOperator<Kokkos::Serial, 3>;
+#endif
+
+}  // namespace lfdem

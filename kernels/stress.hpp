@@ -1,0 +1,223 @@
+#pragma once
+// Particle stresslets and the box stress (spec §3.8, §7.3).
+//
+// PUBLIC API (issue 4). Mem = typename Exec::memory_space.
+//   StressSums s = stress_sums<Exec, DIM>(R, U, ncols, cols, spring_f0, rep_f0)
+//     Sum over particles of the per-particle stresslets, per solve column and group:
+//       group 0 contact  : xF of springs (cols[c].forces) + xF of dashpots (total velocity),
+//                          split a0/(a0+a1), a1/(a0+a1) between the two particles
+//       group 1 hydro    : lubrication GU (-R_SU . U~) + ME (R_SE : E^, cols[c].affine),
+//                          active lubrication pairs only
+//       group 2 repulsive: xF of the repulsion (cols[c].forces), split 1/2, 1/2
+//     U holds NON-AFFINE velocities (U - U^inf, W - W^inf) of each column. cols[c].affine = 1
+//     means the column's total velocity is U~ + U^inf at UNIT rate (stress-control RP column,
+//     or the rate-controlled solve in internal units where the rate is 1). Sums are NOT divided
+//     by the volume and hold no solvent term (the caller adds 2 eta0 E and the Einstein term).
+//     Components: xx, xy, xz, yy, yz, zz. spring_f0 / rep_f0: per-pair force on p0 (may be
+//     empty views). Deterministic: a gather per particle, then a reduction over particles.
+//   R_SU uses Y^H (default) or Y^M (HydroSettings::ym_in_su, LF_DEM) in the rotation part.
+#include "kernels/resistance.hpp"
+
+namespace lfdem {
+
+struct StressColumn {
+  int affine = 0;  // column includes U^inf(E^) (and so ME and the dashpot affine part)
+  int forces = 0;  // column includes the spring and repulsion xF terms
+};
+
+struct StressSums {
+  double v[2][3][6];  // [column][group][component]
+  double get(int c, int g, int k) const { return v[c][g][k]; }
+};
+
+enum StressGroup : int { GroupContact = 0, GroupHydro = 1, GroupRepulsive = 2 };
+
+namespace stress_detail {
+struct Acc {
+  double v[36];
+};
+KOKKOS_INLINE_FUNCTION void add_sym(double* s, double w, const double a[3], const double b[3]) {
+  // w * sym(a (x) b)
+  s[0] += w * a[0] * b[0];
+  s[1] += w * 0.5 * (a[0] * b[1] + a[1] * b[0]);
+  s[2] += w * 0.5 * (a[0] * b[2] + a[2] * b[0]);
+  s[3] += w * a[1] * b[1];
+  s[4] += w * 0.5 * (a[1] * b[2] + a[2] * b[1]);
+  s[5] += w * a[2] * b[2];
+}
+KOKKOS_INLINE_FUNCTION double dot3(const double a[3], const double b[3]) {
+  return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
+}
+KOKKOS_INLINE_FUNCTION void cross3(const double a[3], const double b[3], double c[3]) {
+  c[0] = a[1] * b[2] - a[2] * b[1];
+  c[1] = a[2] * b[0] - a[0] * b[2];
+  c[2] = a[0] * b[1] - a[1] * b[0];
+}
+
+template <class Exec, int DIM>
+struct StressFunctor {
+  using Mem = typename Exec::memory_space;
+  using value_type = Acc;
+  static constexpr int ND = DimTraits<DIM>::ndof;
+  using BlockView = typename ResistanceOperator<Exec, DIM>::BlockView;
+  IView1D<Mem> offs, fp, p0, p1, kd;
+  Vec3View<Mem> nvec;
+  View1D<Mem> dist, rad, vx, vy;
+  BlockView D0, D1, OF;
+  MultiVec<Mem> U;
+  Vec3View<Mem> fs, fr;
+  int ncols = 1;
+  int aff[2] = {0, 0}, frc[2] = {0, 0};
+  bool tang = true, ym = false, has_fs = false, has_fr = false, pairs = false;
+
+  KOKKOS_INLINE_FUNCTION void init(value_type& a) const {
+    for (int q = 0; q < 36; ++q) a.v[q] = 0;
+  }
+  KOKKOS_INLINE_FUNCTION void join(value_type& d, const value_type& s) const {
+    for (int q = 0; q < 36; ++q) d.v[q] += s.v[q];
+  }
+  LFDEM_VOLATILE_JOIN(value_type, for (int q = 0; q < 36; ++q) dst.v[q] += src.v[q];)
+
+  KOKKOS_INLINE_FUNCTION void operator()(const int i, value_type& acc) const {
+    if (!pairs) return;
+    for (int e = offs(i); e < offs(i + 1); ++e) {
+      const int k = fp(e);
+      const int kk = kd(k);
+      const bool first = p0(k) == i;
+      const int j0 = p0(k), j1 = p1(k);
+      const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
+      const double r = dist(k);
+      const double dr[3] = {r * n[0], r * n[1], r * n[2]};
+      const double a0 = rad(j0), a1 = rad(j1);
+      const double share = (first ? a0 : a1) / (a0 + a1);
+      for (int c = 0; c < ncols; ++c) {
+        double* sc = acc.v + c * 18;  // group g at sc + 6 g
+        if (frc[c]) {
+          if (has_fs) {
+            const double f[3] = {fs(k, 0), fs(k, 1), fs(k, 2)};
+            add_sym(sc + 6 * GroupContact, share, dr, f);
+          }
+          if (has_fr) {
+            const double f[3] = {fr(k, 0), fr(k, 1), fr(k, 2)};
+            add_sym(sc + 6 * GroupRepulsive, 0.5, dr, f);
+          }
+        }
+        if (kk == PairNone) continue;
+        double u0[3], w0[3], u1[3], w1[3];
+        load_uw<DIM>(U, j0, c, u0, w0);
+        load_uw<DIM>(U, j1, c, u1, w1);
+        if (kk == PairDashpot) {
+          if (aff[c]) {
+            w0[1] += 0.5;
+            w1[1] += 0.5;
+            u1[0] += dr[2];
+          }
+          double x0[ND], x1[ND];
+          pack_ft<DIM>(u0, w0, x0);
+          pack_ft<DIM>(u1, w1, x1);
+          double rr[ND];
+          for (int a = 0; a < ND; ++a) {
+            double s = 0;
+            for (int b = 0; b < ND; ++b) s += D0(k, a, b) * x0[b] + OF(k, b, a) * x1[b];
+            rr[a] = -s;
+          }
+          double f0[3], t0[3];
+          unpack_ft<DIM>(rr, f0, t0);
+          add_sym(sc + 6 * GroupContact, share, dr, f0);
+          continue;
+        }
+        // lubrication stresslets of particle alpha = (first ? 1 : 2)
+        lub::StrainCoeffs s;
+        lub::strain_coeffs(a0, a1, s);
+        const double cX = vx(k), cY = tang ? vy(k) : 0.0;
+        const int qa = first ? 0 : 2;  // (alpha,1) entry; (alpha,2) is qa + 1
+        double* sh = sc + 6 * GroupHydro;
+        const double nu0 = dot3(n, u0), nu1 = dot3(n, u1);
+        const double xg = -(s.XG[qa] * nu0 + s.XG[qa + 1] * nu1) * cX;
+        add_sym(sh, xg, n, n);
+        if (tang) {
+          const double g0 = -2 * s.YG[qa] * cY, g1 = -2 * s.YG[qa + 1] * cY;
+          add_sym(sh, g0, n, u0);
+          add_sym(sh, -g0 * nu0, n, n);
+          add_sym(sh, g1, n, u1);
+          add_sym(sh, -g1 * nu1, n, n);
+          const double* cr = ym ? s.YM : s.YH;
+          double wn0[3], wn1[3];
+          cross3(w0, n, wn0);
+          cross3(w1, n, wn1);
+          add_sym(sh, -2 * cr[qa] * cY, n, wn0);
+          add_sym(sh, -2 * cr[qa + 1] * cY, n, wn1);
+        }
+        if (aff[c]) {
+          const double En[3] = {0.5 * n[2], 0.0, 0.5 * n[0]};
+          const double nEn = n[0] * n[2];
+          add_sym(sh, 1.5 * nEn * (s.XM[qa] + s.XM[qa + 1]) * cX, n, n);
+          if (tang) {
+            const double ym2 = 2 * (s.YM[qa] + s.YM[qa + 1]) * cY;
+            add_sym(sh, ym2, n, En);
+            add_sym(sh, -ym2 * nEn, n, n);
+          }
+        }
+      }
+    }
+  }
+};
+}  // namespace stress_detail
+
+template <class Exec, int DIM>
+StressSums stress_sums(const ResistanceOperator<Exec, DIM>& R,
+                       const MultiVec<typename Exec::memory_space>& U, int ncols,
+                       const StressColumn cols[2],
+                       const Vec3View<typename Exec::memory_space>& spring_f0,
+                       const Vec3View<typename Exec::memory_space>& rep_f0) {
+  stress_detail::StressFunctor<Exec, DIM> f;
+  const auto& pt = R.pt;
+  f.offs = pt.full_offsets;
+  f.fp = pt.full_pairs;
+  f.p0 = pt.p0;
+  f.p1 = pt.p1;
+  f.kd = R.kind;
+  f.nvec = pt.nvec;
+  f.dist = pt.dist;
+  f.rad = R.parts.radius;
+  f.vx = R.sx;
+  f.vy = R.sy;
+  f.D0 = R.d0;
+  f.D1 = R.d1;
+  f.OF = R.off;
+  f.U = U;
+  f.ncols = ncols;
+  for (int c = 0; c < 2; ++c) {
+    f.aff[c] = c < ncols ? cols[c].affine : 0;
+    f.frc[c] = c < ncols ? cols[c].forces : 0;
+  }
+  f.has_fs = spring_f0.extent(0) == (size_t)pt.npairs && pt.npairs > 0;
+  f.has_fr = rep_f0.extent(0) == (size_t)pt.npairs && pt.npairs > 0;
+  f.fs = spring_f0;
+  f.fr = rep_f0;
+  f.tang = R.settings().lub_model == 2;
+  f.ym = R.settings().ym_in_su;
+  f.pairs = pt.npairs > 0 && pt.full_offsets.extent(0) > 0;
+  stress_detail::Acc a;
+  for (int q = 0; q < 36; ++q) a.v[q] = 0;
+  if (R.n() > 0) Kokkos::parallel_reduce("lfdem::stress_sums", Kokkos::RangePolicy<Exec>(0, R.n()), f, a);
+  StressSums out;
+  for (int c = 0; c < 2; ++c)
+    for (int g = 0; g < 3; ++g)
+      for (int k = 0; k < 6; ++k) out.v[c][g][k] = a.v[c * 18 + g * 6 + k];
+  return out;
+}
+
+#define LFDEM_STRESS_EXTERN(E, D)                                                            \
+  extern template StressSums stress_sums<E, D>(                                              \
+      const ResistanceOperator<E, D>&, const MultiVec<E::memory_space>&, int,                \
+      const StressColumn[2], const Vec3View<E::memory_space>&, const Vec3View<E::memory_space>&);
+LFDEM_STRESS_EXTERN(Kokkos::DefaultExecutionSpace, 2)
+LFDEM_STRESS_EXTERN(Kokkos::DefaultExecutionSpace, 3)
+#ifdef LFDEM_HYDRO_SERIAL_DIFFERENT
+LFDEM_STRESS_EXTERN(Kokkos::Serial, 2)
+LFDEM_STRESS_EXTERN(Kokkos::Serial, 3)
+#endif
+#undef LFDEM_STRESS_EXTERN
+
+}  // namespace lfdem

@@ -1,0 +1,1032 @@
+// The simulation driver (issue 4): owns the device state and advances it.
+//
+// One velocity evaluation (spec §6, §7.1):
+//   contact springs + repulsion -> F_RI;  R_FE:E^ - R_dash U^inf(E^) -> F_RP (unit rate);
+//   R_FU [U_RI, U_RP] = [F_RI, F_RP] by block-Jacobi PCG (one two-column pass), or a direct
+//   block-diagonal solve when no pair has a resistance;
+//   stress control: gamma_dot = (sigma_target - Sigma_RI,xz) / Sigma_RP,xz, U~ = U_RI + gamma_dot U_RP;
+//   rate control (internal F* = F_H, gamma_dot = 1): one right-hand side F_RI + F_RP.
+// Time integration: Euler or Heun predictor-corrector (spec §8.1) with the adaptive dt of §8.2;
+// the Lees-Edwards offset advances with the same strain as the particles (PC: with the average
+// of the predictor and corrector rates).
+#include "src/simulation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+#include "kernels/cg.hpp"
+#include "kernels/contact.hpp"
+#include "kernels/neighbor_list.hpp"
+#include "kernels/repulsion.hpp"
+#include "kernels/resistance.hpp"
+#include "kernels/stress.hpp"
+#include "src/errors.hpp"
+
+namespace lfdem {
+
+class SimulationBase {
+ public:
+  virtual ~SimulationBase() = default;
+  virtual void step() = 0;
+  virtual void set_next_stop_strain(double s) = 0;
+  virtual double strain() const = 0;
+  virtual double time() const = 0;
+  virtual long steps() const = 0;
+  virtual const Observables& observables() const = 0;
+  virtual void snapshot(HostFrame& f) const = 0;
+  virtual void export_state(RestartState& s) const = 0;
+  virtual void import_state(const RestartState& s) = 0;
+  virtual std::string active_terms() const = 0;
+  virtual const SimParams& params() const = 0;
+};
+
+namespace {
+
+std::string fmtg(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+// Parameters in internal units (spec §1.3): under rate control F* = F_H, so forces scale by
+// 1/X, times by X (X = gammadot/gammadot0); under stress control nothing changes.
+struct Units {
+  double X = 1.0;  // rate control: gammadot/gammadot0; stress control: 1
+  bool rate = false;
+};
+
+HydroSettings make_hydro(const SimParams& q) {
+  HydroSettings h;
+  h.lub_model = q.lubrication == LubModel::None ? 0 : (q.lubrication == LubModel::Normal ? 1 : 2);
+  h.delta = q.lub_delta;
+  h.lub_max_gap = q.lub_max_gap;
+  h.sd = q.sd_coeff;
+  const bool lub = h.lub_model > 0;
+  // normal dashpot
+  if (q.contact_relaxation_time > 0) h.dash_cn = 4 * q.kn * q.contact_relaxation_time;
+  else h.dash_cn = lub ? 1.0 / q.lub_delta : 0.0;
+  // tangential dashpot
+  if (q.friction == FrictionModel::None && h.lub_model != 2) {
+    h.dash_ct = 0;
+  } else if (q.contact_relaxation_time_tan > 0) {
+    if (lub)
+      throw InputError("contact_relaxation_time_tan > 0 is not allowed with lubrication "
+                       "(the tangential dashpot then takes the lubrication value ln(1/delta))");
+    h.dash_ct = 6 * q.kt * q.contact_relaxation_time_tan;
+  } else {
+    h.dash_ct = (lub && q.lub_delta < 1) ? std::log(1.0 / q.lub_delta) : 0.0;
+  }
+  h.approx_dashpot_torque = q.approx_dashpot_torque;
+  h.ym_in_su = q.ym_in_su;
+  return h;
+}
+
+}  // namespace
+
+namespace detail {
+template <class Exec, int DIM>
+class SimImpl final : public SimulationBase {
+ public:
+  using Mem = typename Exec::memory_space;
+  static constexpr int ND = DimTraits<DIM>::ndof;
+
+  SimImpl(const SimParams& p, const InitialConfig& c) : p_(p) {
+    p_.apply_lfdem_compat();
+    validate(c);
+    q_ = p_;
+    if (p_.control == Control::Rate) {
+      u_.rate = true;
+      u_.X = p_.control_value;
+      const double X = u_.X;
+      q_.kn /= X;
+      q_.kt /= X;
+      q_.kr /= X;
+      q_.repulsion /= X;
+      q_.contact_relaxation_time *= X;
+      q_.contact_relaxation_time_tan *= X;
+      q_.dt_min *= X;
+      q_.dt_max *= X;
+      target_stress_ = 0;
+    } else {
+      target_stress_ = p_.control_value / (6 * M_PI);
+    }
+    hs_ = make_hydro(q_);
+    cp_ = ContactParams::from(q_);
+    rp_ = RepulsionParams::from(q_);
+    rolling_ = cp_.rolling();
+
+    n_ = c.n();
+    box_.lx = c.lx;
+    box_.ly = DIM == 3 ? c.ly : 0.0;
+    box_.lz = c.lz;
+    box_.twod = DIM == 2;
+    box_.shear_disp = 0;
+    box_.advance_shear(c.shear_disp / c.lz);  // folds into [0, lx)
+    strain_ = c.strain;
+    volume_ = box_.area_or_volume();
+    double s = 0;
+    for (int i = 0; i < n_; ++i) {
+      const double a = c.radius[i];
+      s += DIM == 2 ? M_PI * a * a : 4.0 / 3 * M_PI * a * a * a;
+    }
+    phi_ = s / volume_;
+
+    parts_.n = n_;
+    parts_.pos = Vec3View<Mem>("lfdem::pos", n_);
+    parts_.vel = Vec3View<Mem>("lfdem::vel", n_);
+    parts_.omega = Vec3View<Mem>("lfdem::omega", n_);
+    parts_.radius = View1D<Mem>("lfdem::radius", n_);
+    parts_.species = IView1D<Mem>("lfdem::species", n_);
+    {
+      auto hp = Kokkos::create_mirror_view(parts_.pos);
+      auto hr = Kokkos::create_mirror_view(parts_.radius);
+      auto hs = Kokkos::create_mirror_view(parts_.species);
+      double amin = 1e300;
+      for (int i = 0; i < n_; ++i) amin = std::min(amin, c.radius[i]);
+      for (int i = 0; i < n_; ++i) {
+        double x = c.pos[3 * i], y = DIM == 3 ? c.pos[3 * i + 1] : 0.0, z = c.pos[3 * i + 2];
+        box_.wrap(x, y, z);
+        hp(i, 0) = x;
+        hp(i, 1) = y;
+        hp(i, 2) = z;
+        hr(i) = c.radius[i];
+        hs(i) = (int)c.species.size() == n_ ? c.species[i] : (c.radius[i] > amin * (1 + 1e-9) ? 1 : 0);
+      }
+      Kokkos::deep_copy(parts_.pos, hp);
+      Kokkos::deep_copy(parts_.radius, hr);
+      Kokkos::deep_copy(parts_.species, hs);
+    }
+    const int nrows = n_ * ND;
+    b_ = MultiVec<Mem>("lfdem::rhs", nrows, 2);
+    x_ = MultiVec<Mem>("lfdem::sol", nrows, 2);
+    una_ = MultiVec<Mem>("lfdem::u_na", nrows, 1);
+    fbuf_ = Vec3View<Mem>("lfdem::fbuf", n_);
+    tbuf_ = Vec3View<Mem>("lfdem::tbuf", n_);
+    vpred_ = Vec3View<Mem>("lfdem::vpred", n_);
+    wpred_ = Vec3View<Mem>("lfdem::wpred", n_);
+    cross_ = IView1D<Mem>("lfdem::cross", n_);
+    ws_.resize(nrows);
+
+    nl_ = NeighborList<Exec, DIM>(q_.lub_max_gap);
+    nl_.build(parts_, box_, strain_, pt_);
+    hist_ = make_contact_history<Exec>(pt_.npairs, rolling_);
+    resize_pair_buffers();
+    coulomb_update<Exec, DIM>(pt_, parts_, hist_, cp_);  // contacts present at t = 0
+    evaluate();
+  }
+
+  // ---------------------------------------------------------------------------------------
+  void step() override {
+    const Backup& bk = save();
+    try {
+      do_step();
+    } catch (DivergenceError&) {
+      restore(bk);
+      throw;
+    }
+  }
+
+  void set_next_stop_strain(double s) override { stop_strain_ = s; }
+  double strain() const override { return strain_; }
+  double time() const override { return time_ / u_.X; }
+  long steps() const override { return step_; }
+  const Observables& observables() const override { return obs_; }
+  const SimParams& params() const override { return p_; }
+
+  std::string active_terms() const override {
+    std::ostringstream o;
+    o << "dim=" << DIM << " backend=" << Exec::name() << " N=" << n_ << " phi=" << fmtg(phi_);
+    o << " control=" << (u_.rate ? "rate" : "stress") << "(" << fmtg(p_.control_value) << ")";
+    o << " | stokes_drag(sd=" << fmtg(hs_.sd) << ")";
+    if (hs_.lub_model == 0) o << " | lubrication=off";
+    else
+      o << " | lubrication=" << (hs_.lub_model == 1 ? "normal" : "tangential")
+        << "(delta=" << fmtg(hs_.delta) << ", xi_max=" << fmtg(hs_.lub_max_gap) << ")";
+    if (hs_.dashpots())
+      o << " | dashpot(c_n=" << fmtg(hs_.dash_cn) << ", c_t=" << fmtg(hs_.dash_ct)
+        << (hs_.approx_dashpot_torque ? ", LF_DEM approximate U_inf torque" : ", exact U_inf term")
+        << ")";
+    o << " | contacts(kn=" << fmtg(p_.kn) << ", kt=" << fmtg(p_.kt) << ", mu=" << fmtg(p_.mu)
+      << ", friction_model=" << (int)p_.friction << (rolling_ ? ", rolling" : "") << ")";
+    if (rp_.active())
+      o << " | repulsion(amp=" << fmtg(p_.repulsion) << ", lambda=" << fmtg(p_.repulsive_length)
+        << ", prefactor=" << (rp_.lfdem_prefactor ? "lfdem a0a1/(a0+a1)" : "seed D*") << ")";
+    o << " | R_SU rotation uses " << (hs_.ym_in_su ? "Y^M (LF_DEM)" : "Y^H");
+    o << " | einstein_term=" << (p_.einstein_term ? "on" : "off");
+    o << " | integrator=" << (p_.integrator == Integrator::Euler ? "euler" : "predictor-corrector");
+    o << " | solver=" << "block-Jacobi PCG(tol=" << fmtg(p_.cg_tol) << ", max_iter=" << p_.cg_max_iter
+      << ")";
+    return o.str();
+  }
+
+  void snapshot(HostFrame& f) const override;
+  void export_state(RestartState& s) const override;
+  void import_state(const RestartState& s) override;
+
+ // (everything public: nvcc forbids extended lambdas in private member functions)
+  struct Backup {
+    Vec3View<Mem> pos, vel, omega;
+    ContactHistory<Mem> hist;
+    PairTable<Mem> pt;
+    MultiVec<Mem> x, una;
+    Box box;
+    double strain, time, dt, rate, vmax, smax;
+    long step;
+    Observables obs;
+    int rebuilds;
+  };
+
+  void validate(const InitialConfig& c) const {
+    if (p_.dim != 2 && p_.dim != 3) throw InputError("dim must be 2 or 3");
+    if (c.dim != p_.dim)
+      throw InputError("the initial configuration is " + std::to_string(c.dim) + "D but dim = " +
+                       std::to_string(p_.dim));
+    if (c.n() == 0) throw InputError("the initial configuration has no particles");
+    if ((int)c.pos.size() != 3 * c.n()) throw InputError("initial configuration: pos must have 3N entries");
+    if (!(c.lx > 0) || !(c.lz > 0) || (DIM == 3 && !(c.ly > 0)))
+      throw InputError("initial configuration: box lengths must be > 0");
+    if (!(p_.control_value > 0)) throw InputError("control value (stress or rate) must be > 0");
+    if (!(p_.sd_coeff > 0)) throw InputError("sd_coeff must be > 0 (R_FU must be positive definite)");
+    if (!(p_.disp_max > 0)) throw InputError("disp_max must be > 0");
+    if (!(p_.cg_tol > 0) || p_.cg_max_iter < 1) throw InputError("cg_tol must be > 0 and cg_max_iter >= 1");
+    if (p_.lubrication != LubModel::None && !(p_.lub_delta > 0))
+      throw InputError("lub_delta must be > 0 with lubrication");
+    if (p_.lubrication == LubModel::Tangential && !(p_.lub_max_gap < 1))
+      throw InputError("lub_max_gap must be < 1 for the tangential lubrication model");
+  }
+
+  void resize_pair_buffers() {
+    if (pf_.npairs != pt_.npairs || pf_.f0.extent(0) != (size_t)pt_.npairs) pf_ = make_pair_forces<Exec>(pt_.npairs);
+    if (rep_f0_.extent(0) != (size_t)pt_.npairs) rep_f0_ = Vec3View<Mem>("lfdem::rep_f0", pt_.npairs);
+  }
+
+  // The backup buffers persist between steps (no allocation per step); restore() copies out
+  // of them, so they are never aliased by the live state.
+  Backup& save() {
+    Backup& b = bk_;
+    auto cp3 = [](Vec3View<Mem>& c, const Vec3View<Mem>& v) {
+      if (c.extent(0) != v.extent(0))
+        c = Vec3View<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::bk"), v.extent(0));
+      Kokkos::deep_copy(c, v);
+    };
+    cp3(b.pos, parts_.pos);
+    cp3(b.vel, parts_.vel);
+    cp3(b.omega, parts_.omega);
+    cp3(b.hist.ut, hist_.ut);
+    cp3(b.hist.ur, hist_.ur);
+    if (b.hist.state.extent(0) != hist_.state.extent(0))
+      b.hist.state = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::bk_st"), hist_.state.extent(0));
+    Kokkos::deep_copy(b.hist.state, hist_.state);
+    b.pt = pt_;
+    if (b.x.extent(0) != x_.extent(0)) {
+      b.x = MultiVec<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::bk_x"), x_.extent(0), 2);
+      b.una = MultiVec<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::bk_u"), una_.extent(0), 1);
+    }
+    Kokkos::deep_copy(b.x, x_);
+    Kokkos::deep_copy(b.una, una_);
+    b.box = box_;
+    b.strain = strain_;
+    b.time = time_;
+    b.dt = dt_;
+    b.rate = shear_rate_;
+    b.vmax = max_vna_;
+    b.smax = max_slide_;
+    b.step = step_;
+    b.obs = obs_;
+    b.rebuilds = nl_.rebuild_count();
+    return b;
+  }
+  Backup bk_;
+
+  void restore(const Backup& b) {
+    Kokkos::deep_copy(parts_.pos, b.pos);
+    Kokkos::deep_copy(parts_.vel, b.vel);
+    Kokkos::deep_copy(parts_.omega, b.omega);
+    {  // fresh views: the backup buffers stay private
+      auto cp3 = [](const Vec3View<Mem>& v) {
+        Vec3View<Mem> c(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::hist_ut"), v.extent(0));
+        Kokkos::deep_copy(c, v);
+        return c;
+      };
+      hist_.ut = cp3(b.hist.ut);
+      hist_.ur = cp3(b.hist.ur);
+      hist_.state = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::hist_state"),
+                                 b.hist.state.extent(0));
+      Kokkos::deep_copy(hist_.state, b.hist.state);
+    }
+    pt_ = b.pt;
+    Kokkos::deep_copy(x_, b.x);
+    Kokkos::deep_copy(una_, b.una);
+    box_ = b.box;
+    strain_ = b.strain;
+    time_ = b.time;
+    dt_ = b.dt;
+    shear_rate_ = b.rate;
+    max_vna_ = b.vmax;
+    max_slide_ = b.smax;
+    step_ = b.step;
+    obs_ = b.obs;
+    if (nl_.rebuild_count() != b.rebuilds) force_rebuild_ = true;
+    update_pair_geometry<Exec, DIM>(parts_, box_, pt_);  // the step moved the geometry in place
+    resize_pair_buffers();
+  }
+
+  double adapt_dt() const {
+    const double g = shear_rate_;
+    const double vm = std::max(max_vna_, max_slide_);
+    double dt = vm > 0 ? p_.disp_max / vm : p_.disp_max / g;
+    if (dt * g > p_.disp_max) dt = p_.disp_max / g;
+    if (q_.dt_max > 0 && dt > q_.dt_max) dt = q_.dt_max;
+    if (q_.dt_min > 0 && dt < q_.dt_min) dt = q_.dt_min;
+    return dt;
+  }
+
+  // x += v dt (+ mode 1: x += (v dt - vpred dt_p)); wrap; lab v_x jumps by -cross * rate * lz.
+  void move(double dt, double dtp, bool corrector, bool store_pred, double rate) {
+    auto pos = parts_.pos, vel = parts_.vel, om = parts_.omega;
+    auto vp = vpred_, wp = wpred_;
+    auto cr = cross_;
+    const Box b = box_;
+    const double jump = rate * b.lz;
+    Kokkos::parallel_for(
+        "lfdem::move", Kokkos::RangePolicy<Exec>(0, n_), KOKKOS_LAMBDA(const int i) {
+          double x = pos(i, 0), y = pos(i, 1), z = pos(i, 2);
+          for (int a = 0; a < 3; ++a) {
+            const double d = corrector ? vel(i, a) * dt - vp(i, a) * dtp : vel(i, a) * dt;
+            if (a == 0) x += d;
+            else if (a == 1) y += (DIM == 3 ? d : 0.0);
+            else z += d;
+          }
+          const int c = b.wrap(x, y, z);
+          pos(i, 0) = x;
+          pos(i, 1) = DIM == 3 ? y : 0.0;
+          pos(i, 2) = z;
+          if (c != 0) vel(i, 0) -= c * jump;
+          if (store_pred) {
+            cr(i) = c;
+            for (int a = 0; a < 3; ++a) {
+              vp(i, a) = vel(i, a);
+              wp(i, a) = om(i, a);
+            }
+          }
+        });
+  }
+
+  // After the corrector changes the LE offset by dD, particles wrapped across z in the
+  // predictor must follow the new offset.
+  void shift_crossers(double dD) {
+    if (dD == 0) return;
+    auto pos = parts_.pos;
+    auto cr = cross_;
+    const Box b = box_;
+    Kokkos::parallel_for(
+        "lfdem::shift_crossers", Kokkos::RangePolicy<Exec>(0, n_), KOKKOS_LAMBDA(const int i) {
+          if (cr(i) == 0) return;
+          double x = pos(i, 0) - cr(i) * dD, y = pos(i, 1), z = pos(i, 2);
+          b.wrap(x, y, z);
+          pos(i, 0) = x;
+        });
+  }
+
+  void refresh_pairs() {
+    PairTable<Mem> old = pt_;
+    bool rebuilt;
+    if (force_rebuild_) {
+      nl_.build(parts_, box_, strain_, pt_);
+      rebuilt = true;
+      force_rebuild_ = false;
+    } else {
+      rebuilt = nl_.update(parts_, box_, strain_, pt_);
+    }
+    if (rebuilt) {
+      hist_ = reattach_contact_history<Exec>(old, hist_, pt_, n_, rolling_);
+      resize_pair_buffers();
+    } else {
+      update_pair_geometry<Exec, DIM>(parts_, box_, pt_);
+    }
+    coulomb_update<Exec, DIM>(pt_, parts_, hist_, cp_);
+  }
+
+  void do_step() {
+    const double g0 = shear_rate_;
+    double dt = adapt_dt();
+    double target = -1;  // strain increment to land on exactly
+    if (stop_strain_ > strain_ && g0 * dt >= stop_strain_ - strain_) {
+      target = stop_strain_ - strain_;
+      dt = target / g0;
+    }
+    const double strain0 = strain_;
+    if (p_.integrator == Integrator::Euler) {
+      tangential_increment<Exec, DIM>(pt_, parts_, hist_, hist_.ut, hist_.ur, dt, g0, box_, cp_);
+      box_.advance_shear(g0 * dt);
+      move(dt, 0, false, false, g0);
+      strain_ = target > 0 ? stop_strain_ : strain0 + g0 * dt;
+      time_ += dt;
+      dt_ = dt;
+      refresh_pairs();
+      evaluate();
+    } else {
+      // predictor
+      // u_t at t: the backup taken by step() holds exactly hist_.ut / ur (same pair table)
+      const Vec3View<Mem> ut0 = bk_.hist.ut, ur0 = bk_.hist.ur;
+      tangential_increment<Exec, DIM>(pt_, parts_, hist_, ut0, ur0, dt, g0, box_, cp_);
+      box_.advance_shear(g0 * dt);
+      move(dt, 0, false, true, g0);
+      strain_ = strain0 + g0 * dt;
+      update_pair_geometry<Exec, DIM>(parts_, box_, pt_);
+      coulomb_update<Exec, DIM>(pt_, parts_, hist_, cp_);
+      evaluate();
+      // corrector
+      const double g1 = shear_rate_;
+      const double gav = 0.5 * (g0 + g1);
+      const double dtc = target > 0 ? target / gav : dt;
+      const double dgam = gav * dtc;
+      const double extra = dgam - g0 * dt;
+      const double D_before = box_.shear_disp;
+      box_.advance_shear(extra);
+      shift_crossers(box_.shear_disp - D_before);
+      {  // v = (v+ + v-)/2 (lab frame at X')
+        auto vel = parts_.vel, om = parts_.omega;
+        auto vp = vpred_, wp = wpred_;
+        Kokkos::parallel_for(
+            "lfdem::pc_average", Kokkos::RangePolicy<Exec>(0, n_), KOKKOS_LAMBDA(const int i) {
+              for (int a = 0; a < 3; ++a) {
+                vel(i, a) = 0.5 * (vel(i, a) + vp(i, a));
+                om(i, a) = 0.5 * (om(i, a) + wp(i, a));
+              }
+            });
+      }
+      tangential_increment<Exec, DIM>(pt_, parts_, hist_, ut0, ur0, dtc, gav, box_, cp_);
+      move(dtc, dt, true, false, gav);
+      strain_ = target > 0 ? stop_strain_ : strain0 + dgam;
+      time_ += dtc;
+      dt_ = dtc;
+      refresh_pairs();
+      evaluate();
+    }
+    ++step_;
+    obs_.step = step_;
+    obs_.dt = dt_ / u_.X;
+  }
+
+  void evaluate();
+  void pack_forces(int col, bool accumulate);
+
+  SimParams p_, q_;
+  Units u_;
+  HydroSettings hs_;
+  ContactParams cp_;
+  RepulsionParams rp_;
+  bool rolling_ = false;
+  int n_ = 0;
+  Box box_;
+  double volume_ = 1, phi_ = 0;
+  double strain_ = 0, time_ = 0, dt_ = 0;
+  long step_ = 0;
+  double stop_strain_ = -1;
+  double target_stress_ = 0;
+  double shear_rate_ = 1;
+  double max_vna_ = 0, max_slide_ = 0;
+  bool force_rebuild_ = false;
+  Observables obs_;
+
+  Particles<Mem> parts_;
+  NeighborList<Exec, DIM> nl_;
+  PairTable<Mem> pt_;
+  ContactHistory<Mem> hist_;
+  PairForces<Mem> pf_;
+  Vec3View<Mem> rep_f0_;
+  ResistanceOperator<Exec, DIM> R_;
+  CGWorkspace<Exec> ws_;
+  MultiVec<Mem> b_, x_, una_;
+  Vec3View<Mem> fbuf_, tbuf_, vpred_, wpred_;
+  IView1D<Mem> cross_;
+};
+
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::pack_forces(int col, bool accumulate) {
+  auto F = fbuf_, T = tbuf_;
+  auto B = b_;
+  const int c = col;
+  Kokkos::parallel_for(
+      "lfdem::pack_forces", Kokkos::RangePolicy<Exec>(0, n_), KOKKOS_LAMBDA(const int i) {
+        const double f[3] = {F(i, 0), F(i, 1), F(i, 2)}, t[3] = {T(i, 0), T(i, 1), T(i, 2)};
+        double o[ND];
+        pack_ft<DIM>(f, t, o);
+        for (int a = 0; a < ND; ++a) {
+          if (accumulate) B(i * ND + a, c) += o[a];
+          else B(i * ND + a, c) = o[a];
+        }
+      });
+}
+
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::evaluate() {
+  const bool stress = !u_.rate;
+  // --- rate-independent forces: springs (+ their torques) and repulsion
+  if (pt_.npairs > 0) contact_spring_forces<Exec, DIM>(pt_, parts_, hist_, cp_, pf_);
+  const bool rep = repulsive_pair_forces<Exec, DIM>(pt_, parts_, rp_, rep_f0_, false);
+  gather_pair_forces<Exec, DIM>(pt_, pf_.f0, pf_.t0, pf_.t1, fbuf_, tbuf_, false);
+  if (rep) {
+    Vec3View<Mem> none;
+    gather_pair_forces<Exec, DIM>(pt_, rep_f0_, none, none, fbuf_, none, true);
+  }
+  pack_forces(0, false);
+  // --- resistance and the rate-proportional right-hand side
+  R_.build(parts_, pt_, hist_.state, hs_);
+  const int ncols = stress ? 2 : 1;
+  R_.hydro_rhs(b_, stress ? 1 : 0, !stress);
+  // --- solve
+  CGResult cg;
+  cg.ncols = ncols;
+  if (R_.has_pair_blocks()) {
+    cg = pcg_solve<Exec>(R_, b_, x_, ncols, p_.cg_tol, p_.cg_max_iter, ws_);
+    if (!cg.converged) {
+      std::ostringstream m;
+      m << "CG did not converge: ";
+      for (int c = 0; c < ncols; ++c)
+        m << (c ? ", " : "") << (ncols == 2 ? (c == 0 ? "rate-independent" : "rate-proportional") : "rhs")
+          << " column " << cg.iterations[c] << " iterations, relative residual " << fmtg(cg.residual[c]);
+      m << " (tol " << fmtg(p_.cg_tol) << ", max_iter " << p_.cg_max_iter << (cg.breakdown ? ", breakdown" : "")
+        << ") at strain " << fmtg(strain_);
+      throw DivergenceError(m.str());
+    }
+  } else {
+    R_.precondition(b_, x_, ncols);  // exact: block-diagonal operator
+  }
+  // --- stresses
+  StressColumn cols[2];
+  if (stress) {
+    cols[0].affine = 0; cols[0].forces = 1;
+    cols[1].affine = 1; cols[1].forces = 0;
+  } else {
+    cols[0].affine = 1; cols[0].forces = 1;
+  }
+  const StressSums ss = stress_sums<Exec, DIM>(R_, x_, ncols, cols, pf_.f0, rep_f0_);
+  double S[2][3][6];
+  for (int c = 0; c < 2; ++c)
+    for (int g = 0; g < 3; ++g)
+      for (int k = 0; k < 6; ++k) S[c][g][k] = ss.v[c][g][k] / volume_;
+  const int cp = stress ? 1 : 0;  // the column holding the unit-rate affine part
+  S[cp][GroupHydro][2] += 1.0 / (6 * M_PI);  // solvent 2 eta0 E^ (E^_xz = 1/2)
+  if (p_.einstein_term) S[cp][GroupHydro][2] += 5 * phi_ / (6 * M_PI) * 0.5;
+  double rate = 1.0;
+  if (stress) {
+    double ri = 0, rpz = 0;
+    for (int g = 0; g < 3; ++g) {
+      ri += S[0][g][2];
+      rpz += S[1][g][2];
+    }
+    rate = (target_stress_ - ri) / rpz;
+    if (!std::isfinite(rate))
+      throw DivergenceError("non-finite shear rate (" + fmtg(rate) + ") at strain " + fmtg(strain_));
+    if (!(rate > 0))
+      throw DivergenceError("shear jammed: gamma_dot <= 0 at strain " + fmtg(strain_) + " (gamma_dot = " +
+                            fmtg(rate) + ")");
+  }
+  double tot[3][6];
+  for (int g = 0; g < 3; ++g)
+    for (int k = 0; k < 6; ++k) tot[g][k] = stress ? S[0][g][k] + rate * S[1][g][k] : S[0][g][k];
+  // --- velocities: U~ = U_RI + rate U_RP; lab v = U~ + rate z x^, w = W~ + rate/2 y^
+  {
+    auto X = x_;
+    auto U = una_;
+    auto pos = parts_.pos, vel = parts_.vel, om = parts_.omega;
+    const bool two = stress;
+    const double g = rate;
+    double vmax2 = 0;
+    int bad = 0;
+    Kokkos::parallel_reduce(
+        "lfdem::velocities", Kokkos::RangePolicy<Exec>(0, n_),
+        KOKKOS_LAMBDA(const int i, double& m2, int& nbad) {
+          double o[ND];
+          for (int a = 0; a < ND; ++a) {
+            o[a] = two ? X(i * ND + a, 0) + g * X(i * ND + a, 1) : X(i * ND + a, 0);
+            U(i * ND + a, 0) = o[a];
+            if (!kx::isfinite(o[a])) ++nbad;
+          }
+          double u[3], w[3];
+          unpack_ft<DIM>(o, u, w);
+          vel(i, 0) = u[0] + g * pos(i, 2);
+          vel(i, 1) = u[1];
+          vel(i, 2) = u[2];
+          om(i, 0) = w[0];
+          om(i, 1) = w[1] + 0.5 * g;
+          om(i, 2) = w[2];
+          const double s2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+          if (s2 > m2) m2 = s2;
+        },
+        Kokkos::Max<double>(vmax2), Kokkos::Sum<int>(bad));
+    if (bad > 0)
+      throw DivergenceError("non-finite velocities (" + std::to_string(bad) + " components) at strain " +
+                            fmtg(strain_));
+    max_vna_ = std::sqrt(std::max(vmax2, 0.0));
+  }
+  // --- contact statistics: sliding speed, min gap, max overlap
+  double smax2 = 0, gmin = 1e300, omax = 0;
+  if (pt_.npairs > 0) {
+    auto p0 = pt_.p0, p1 = pt_.p1;
+    auto nvec = pt_.nvec;
+    auto dist = pt_.dist;
+    auto xiv = pt_.xi;
+    auto image = pt_.image;
+    auto st = hist_.state;
+    auto vel = parts_.vel, om = parts_.omega;
+    auto rad = parts_.radius;
+    const double dv = rate * box_.lz, lmg = q_.lub_max_gap;
+    const bool fr = cp_.frictional();
+    Kokkos::parallel_reduce(
+        "lfdem::contact_stats", Kokkos::RangePolicy<Exec>(0, pt_.npairs),
+        KOKKOS_LAMBDA(const int k, double& s2, double& gm, double& om_) {
+          const int i = p0(k), j = p1(k);
+          const double xi = xiv(k);
+          if (pair_in_range(dist(k), rad(i), rad(j), lmg) && xi < gm) gm = xi;
+          if (st(k) >= 1) {
+            if (-xi > om_) om_ = -xi;
+            if (fr) {
+              const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
+              const double ai = rad(i), aj = rad(j);
+              const double wv[3] = {ai * om(i, 0) + aj * om(j, 0), ai * om(i, 1) + aj * om(j, 1),
+                                    ai * om(i, 2) + aj * om(j, 2)};
+              double w[3] = {vel(j, 0) + image(k, 2) * dv - vel(i, 0), vel(j, 1) - vel(i, 1),
+                             vel(j, 2) - vel(i, 2)};
+              w[0] -= wv[1] * n[2] - wv[2] * n[1];
+              w[1] -= wv[2] * n[0] - wv[0] * n[2];
+              w[2] -= wv[0] * n[1] - wv[1] * n[0];
+              const double wn = w[0] * n[0] + w[1] * n[1] + w[2] * n[2];
+              double t2 = 0;
+              for (int a = 0; a < 3; ++a) t2 += (w[a] - wn * n[a]) * (w[a] - wn * n[a]);
+              if (t2 > s2) s2 = t2;
+            }
+          }
+        },
+        Kokkos::Max<double>(smax2), Kokkos::Min<double>(gmin), Kokkos::Max<double>(omax));
+  }
+  // Kokkos reducers start from their identity (-DBL_MAX for Max), not from the initial value
+  smax2 = std::max(smax2, 0.0);
+  omax = std::max(omax, 0.0);
+  max_slide_ = std::sqrt(smax2);
+  shear_rate_ = rate;
+  const ContactCounts cc = count_contacts<Exec>(hist_, pt_.npairs);
+  if (omax > p_.max_overlap_abort)
+    throw DivergenceError("overlap " + fmtg(omax) + " beyond max_overlap_abort " + fmtg(p_.max_overlap_abort) +
+                          " at strain " + fmtg(strain_));
+  // --- observables (input units: stress in sigma0, rate in gammadot0, times in t*)
+  Observables o;
+  o.strain = strain_;
+  o.time = time_ / u_.X;
+  o.dt = dt_ / u_.X;
+  o.shear_rate = u_.rate ? u_.X : rate;
+  const double f = 6 * M_PI / rate;
+  double sxz = 0, sxx = 0, syy = 0, szz = 0;
+  for (int g = 0; g < 3; ++g) {
+    sxz += tot[g][2];
+    sxx += tot[g][0];
+    syy += tot[g][3];
+    szz += tot[g][5];
+  }
+  o.viscosity = f * sxz;
+  o.viscosity_contact = f * tot[GroupContact][2];
+  o.viscosity_hydro = f * tot[GroupHydro][2];
+  o.viscosity_repulsive = f * tot[GroupRepulsive][2];
+  o.N1 = f * (sxx - szz);
+  o.N2 = f * (szz - syy);
+  o.Z = 2.0 * cc.frictional / n_;
+  o.n_contacts = cc.contacts;
+  o.min_gap = gmin < 1e299 ? gmin : 0.0;
+  o.max_overlap = omax;
+  o.cg_iterations = cg.total_iterations();
+  o.cg_residual = cg.ncols > 0 ? (ncols == 2 ? cg.max_residual() : cg.residual[0]) : 0.0;
+  o.step = step_;
+  obs_ = o;
+}
+
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::snapshot(HostFrame& f) const {
+  f.dim = DIM;
+  f.N = n_;
+  f.lx = box_.lx;
+  f.ly = box_.ly;
+  f.lz = box_.lz;
+  f.shear_disp = box_.shear_disp;
+  f.strain = strain_;
+  f.time = time_ / u_.X;
+  f.shear_rate = obs_.shear_rate;
+  f.step = step_;
+  f.obs = obs_;
+  // velocities in the input unit: internal times are t_in * X (rate control), so v_in = v_int * X
+  const double vs = u_.X;
+  auto hp = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.pos);
+  auto hv = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.vel);
+  auto hw = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.omega);
+  auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.radius);
+  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.species);
+  f.pos.resize(3 * n_);
+  f.vel.resize(3 * n_);
+  f.omega.resize(3 * n_);
+  f.radius.resize(n_);
+  f.species.resize(n_);
+  for (int i = 0; i < n_; ++i) {
+    for (int a = 0; a < 3; ++a) {
+      f.pos[3 * i + a] = hp(i, a);
+      f.vel[3 * i + a] = hv(i, a) * vs;
+      f.omega[3 * i + a] = hw(i, a) * vs;
+    }
+    f.radius[i] = hr(i);
+    f.species[i] = hs(i);
+  }
+  // contacts: spring + dashpot forces (force unit of the input: rate control F_H -> F_R is x X)
+  f.c_p0.clear(); f.c_p1.clear(); f.c_state.clear(); f.c_fn.clear(); f.c_ft.clear(); f.c_image.clear();
+  const int np = pt_.npairs;
+  if (np == 0) return;
+  Kokkos::View<double* [4], Kokkos::LayoutRight, Mem> dash("lfdem::snap_dash", np);
+  {
+    auto kd = R_.kind;
+    auto D0 = R_.d0, OF = R_.off;
+    auto U = una_;
+    auto p0 = pt_.p0, p1 = pt_.p1;
+    auto nvec = pt_.nvec;
+    auto dist = pt_.dist;
+    auto st = hist_.state;
+    const double g = shear_rate_;
+    const bool have = R_.npairs() == np;
+    Kokkos::parallel_for(
+        "lfdem::snap_dashpot", Kokkos::RangePolicy<Exec>(0, np), KOKKOS_LAMBDA(const int k) {
+          for (int a = 0; a < 4; ++a) dash(k, a) = 0;
+          if (!have || st(k) < 1 || kd(k) != PairDashpot) return;
+          const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
+          double u0[3], w0[3], u1[3], w1[3];
+          // total velocity up to a rigid motion: U~ + rate (0, W^) at p0, U~ + rate (dz x^, W^) at p1
+          double x0[ND], x1[ND];
+          {
+            const int r0 = p0(k) * ND, r1 = p1(k) * ND;
+            double a0v[ND], a1v[ND];
+            for (int a = 0; a < ND; ++a) { a0v[a] = U(r0 + a, 0); a1v[a] = U(r1 + a, 0); }
+            unpack_ft<DIM>(a0v, u0, w0);
+            unpack_ft<DIM>(a1v, u1, w1);
+          }
+          w0[1] += 0.5 * g;
+          w1[1] += 0.5 * g;
+          u1[0] += g * dist(k) * n[2];
+          pack_ft<DIM>(u0, w0, x0);
+          pack_ft<DIM>(u1, w1, x1);
+          double rr[ND];
+          for (int a = 0; a < ND; ++a) {
+            double s = 0;
+            for (int b = 0; b < ND; ++b) s += D0(k, a, b) * x0[b] + OF(k, b, a) * x1[b];
+            rr[a] = -s;
+          }
+          double F[3], T[3];
+          unpack_ft<DIM>(rr, F, T);
+          const double fn = -(F[0] * n[0] + F[1] * n[1] + F[2] * n[2]);
+          dash(k, 0) = fn;
+          for (int a = 0; a < 3; ++a) dash(k, 1 + a) = F[a] + fn * n[a];
+        });
+  }
+  auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), dash);
+  auto hst = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.state);
+  auto hp0 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.p0);
+  auto hp1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.p1);
+  auto him = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.image);
+  auto hfn = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pf_.fn);
+  auto hft = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pf_.ft);
+  const double fs = u_.X;  // internal force unit F_H = X F_R under rate control
+  for (int k = 0; k < np; ++k) {
+    if (hst(k) < 1) continue;
+    f.c_p0.push_back(hp0(k));
+    f.c_p1.push_back(hp1(k));
+    f.c_state.push_back(hst(k));
+    f.c_fn.push_back((hfn(k) + hd(k, 0)) * fs);
+    for (int a = 0; a < 3; ++a) {
+      f.c_ft.push_back((hft(k, a) + hd(k, 1 + a)) * fs);
+      f.c_image.push_back(him(k, a));
+    }
+  }
+}
+
+template <class Mem>
+std::vector<double> to_host_vec(const Vec3View<Mem>& v) {
+  auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
+  std::vector<double> o(3 * h.extent(0));
+  for (size_t i = 0; i < h.extent(0); ++i)
+    for (int a = 0; a < 3; ++a) o[3 * i + a] = h(i, a);
+  return o;
+}
+template <class Mem>
+void from_host_vec(const std::vector<double>& o, const Vec3View<Mem>& v, const char* what) {
+  if (o.size() != 3 * v.extent(0)) throw InputError(std::string("restart state: wrong size of ") + what);
+  auto h = Kokkos::create_mirror_view(v);
+  for (size_t i = 0; i < h.extent(0); ++i)
+    for (int a = 0; a < 3; ++a) h(i, a) = o[3 * i + a];
+  Kokkos::deep_copy(v, h);
+}
+
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
+  s.reals.clear();
+  s.ints.clear();
+  s.ints["dim"] = {DIM};
+  s.ints["N"] = {n_};
+  s.ints["step"] = {step_};
+  s.ints["control_rate"] = {u_.rate ? 1 : 0};
+  s.reals["pos"] = to_host_vec(parts_.pos);
+  s.reals["vel"] = to_host_vec(parts_.vel);
+  s.reals["omega"] = to_host_vec(parts_.omega);
+  s.reals["radius"].resize(n_);
+  {
+    auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.radius);
+    for (int i = 0; i < n_; ++i) s.reals["radius"][i] = hr(i);
+  }
+  s.reals["box"] = {box_.lx, box_.ly, box_.lz, box_.shear_disp};
+  s.reals["clock"] = {strain_, time_, dt_, shear_rate_, max_vna_, max_slide_, stop_strain_};
+  {
+    auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x_);
+    auto hu = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), una_);
+    std::vector<double> xv(hx.extent(0) * 2), uv(hu.extent(0));
+    for (size_t r = 0; r < hx.extent(0); ++r) {
+      xv[r] = hx(r, 0);
+      xv[hx.extent(0) + r] = hx(r, 1);
+      uv[r] = hu(r, 0);
+    }
+    s.reals["cg_warm_start"] = xv;
+    s.reals["u_nonaffine"] = uv;
+  }
+  // contact history keyed by pair (p0, p1): only pairs with state >= 1 carry information
+  auto hst = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.state);
+  auto hp0 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.p0);
+  auto hp1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.p1);
+  auto hut = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.ut);
+  auto hur = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.ur);
+  std::vector<long long> keys, st;
+  std::vector<double> ut, ur;
+  for (int k = 0; k < pt_.npairs; ++k) {
+    if (hst(k) < 1) continue;
+    keys.push_back(hp0(k));
+    keys.push_back(hp1(k));
+    st.push_back(hst(k));
+    for (int a = 0; a < 3; ++a) {
+      ut.push_back(hut(k, a));
+      ur.push_back(hur.extent(0) ? hur(k, a) : 0.0);
+    }
+  }
+  s.ints["contact_pairs"] = keys;
+  s.ints["contact_state"] = st;
+  s.reals["contact_ut"] = ut;
+  s.reals["contact_ur"] = ur;
+  const Observables& o = obs_;
+  s.reals["observables"] = {o.strain, o.time, o.dt, o.shear_rate, o.viscosity, o.viscosity_contact,
+                            o.viscosity_hydro, o.viscosity_repulsive, o.N1, o.N2, o.Z, o.min_gap,
+                            o.max_overlap, o.cg_residual};
+  s.ints["observables"] = {o.cg_iterations, o.n_contacts, o.step};
+}
+
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
+  auto geti = [&](const char* k) -> const std::vector<long long>& {
+    auto it = s.ints.find(k);
+    if (it == s.ints.end()) throw InputError(std::string("restart state: missing integer entry ") + k);
+    return it->second;
+  };
+  auto getr = [&](const char* k) -> const std::vector<double>& {
+    auto it = s.reals.find(k);
+    if (it == s.reals.end()) throw InputError(std::string("restart state: missing real entry ") + k);
+    return it->second;
+  };
+  if (geti("dim").at(0) != DIM || geti("N").at(0) != n_)
+    throw InputError("restart state: dimension or particle number differs from the simulation");
+  if (geti("control_rate").at(0) != (u_.rate ? 1 : 0))
+    throw InputError("restart state: control mode differs from the simulation");
+  from_host_vec(getr("pos"), parts_.pos, "pos");
+  from_host_vec(getr("vel"), parts_.vel, "vel");
+  from_host_vec(getr("omega"), parts_.omega, "omega");
+  const auto& bx = getr("box");
+  if (bx.size() != 4) throw InputError("restart state: box must have 4 entries");
+  box_.lx = bx[0];
+  box_.ly = bx[1];
+  box_.lz = bx[2];
+  box_.shear_disp = bx[3];
+  volume_ = box_.area_or_volume();
+  const auto& ck = getr("clock");
+  if (ck.size() != 7) throw InputError("restart state: clock must have 7 entries");
+  strain_ = ck[0];
+  time_ = ck[1];
+  dt_ = ck[2];
+  shear_rate_ = ck[3];
+  max_vna_ = ck[4];
+  max_slide_ = ck[5];
+  stop_strain_ = ck[6];
+  step_ = geti("step").at(0);
+  {
+    const auto& xv = getr("cg_warm_start");
+    const auto& uv = getr("u_nonaffine");
+    if (xv.size() != 2 * x_.extent(0) || uv.size() != una_.extent(0))
+      throw InputError("restart state: wrong size of the solver vectors");
+    auto hx = Kokkos::create_mirror_view(x_);
+    auto hu = Kokkos::create_mirror_view(una_);
+    for (size_t r = 0; r < hx.extent(0); ++r) {
+      hx(r, 0) = xv[r];
+      hx(r, 1) = xv[hx.extent(0) + r];
+      hu(r, 0) = uv[r];
+    }
+    Kokkos::deep_copy(x_, hx);
+    Kokkos::deep_copy(una_, hu);
+  }
+  // rebuild the pair table (results do not depend on when it was built) and re-attach history
+  nl_ = NeighborList<Exec, DIM>(q_.lub_max_gap);
+  nl_.build(parts_, box_, strain_, pt_);
+  force_rebuild_ = false;
+  const auto& keys = geti("contact_pairs");
+  const auto& st = geti("contact_state");
+  const auto& ut = getr("contact_ut");
+  const auto& ur = getr("contact_ur");
+  const size_t m = st.size();
+  if (keys.size() != 2 * m || ut.size() != 3 * m || ur.size() != 3 * m)
+    throw InputError("restart state: inconsistent contact history sizes");
+  PairTable<Mem> old;
+  old.npairs = (int)m;
+  old.p0 = IView1D<Mem>("lfdem::imp_p0", m);
+  old.p1 = IView1D<Mem>("lfdem::imp_p1", m);
+  ContactHistory<Mem> oh = make_contact_history<Exec>((int)m, rolling_);
+  {
+    auto h0 = Kokkos::create_mirror_view(old.p0);
+    auto h1 = Kokkos::create_mirror_view(old.p1);
+    auto hs = Kokkos::create_mirror_view(oh.state);
+    auto hu = Kokkos::create_mirror_view(oh.ut);
+    auto hr = Kokkos::create_mirror_view(oh.ur);
+    for (size_t k = 0; k < m; ++k) {
+      h0(k) = (int)keys[2 * k];
+      h1(k) = (int)keys[2 * k + 1];
+      hs(k) = (int)st[k];
+      for (int a = 0; a < 3; ++a) {
+        hu(k, a) = ut[3 * k + a];
+        if (hr.extent(0)) hr(k, a) = ur[3 * k + a];
+      }
+    }
+    Kokkos::deep_copy(old.p0, h0);
+    Kokkos::deep_copy(old.p1, h1);
+    Kokkos::deep_copy(oh.state, hs);
+    Kokkos::deep_copy(oh.ut, hu);
+    if (hr.extent(0)) Kokkos::deep_copy(oh.ur, hr);
+  }
+  hist_ = m > 0 ? reattach_contact_history<Exec>(old, oh, pt_, n_, rolling_)
+                : make_contact_history<Exec>(pt_.npairs, rolling_);
+  resize_pair_buffers();
+  // forces and resistance of the current state (needed by snapshot); velocities are restored
+  if (pt_.npairs > 0) contact_spring_forces<Exec, DIM>(pt_, parts_, hist_, cp_, pf_);
+  R_.build(parts_, pt_, hist_.state, hs_);
+  const auto& orv = getr("observables");
+  const auto& oi = geti("observables");
+  if (orv.size() != 14 || oi.size() != 3) throw InputError("restart state: wrong observables size");
+  Observables& o = obs_;
+  o.strain = orv[0]; o.time = orv[1]; o.dt = orv[2]; o.shear_rate = orv[3]; o.viscosity = orv[4];
+  o.viscosity_contact = orv[5]; o.viscosity_hydro = orv[6]; o.viscosity_repulsive = orv[7];
+  o.N1 = orv[8]; o.N2 = orv[9]; o.Z = orv[10]; o.min_gap = orv[11]; o.max_overlap = orv[12];
+  o.cg_residual = orv[13];
+  o.cg_iterations = (int)oi[0]; o.n_contacts = (int)oi[1]; o.step = oi[2];
+}
+
+}  // namespace detail
+
+namespace {
+using detail::SimImpl;
+template <int DIM>
+std::unique_ptr<SimulationBase> make_dim(const SimParams& p, const InitialConfig& c) {
+  if (p.backend == "serial") {
+#if defined(KOKKOS_ENABLE_SERIAL)
+    return std::unique_ptr<SimulationBase>(new SimImpl<Kokkos::Serial, DIM>(p, c));
+#else
+    throw InputError("backend = \"serial\" but Kokkos was built without the Serial backend");
+#endif
+  }
+  if (p.backend == "default" || p.backend.empty())
+    return std::unique_ptr<SimulationBase>(new SimImpl<Kokkos::DefaultExecutionSpace, DIM>(p, c));
+  throw InputError("backend must be \"default\" or \"serial\", got \"" + p.backend + "\"");
+}
+
+}  // namespace
+
+Simulation::Simulation(const SimParams& p, const InitialConfig& c) {
+  if (p.dim == 2) impl_ = make_dim<2>(p, c);
+  else if (p.dim == 3) impl_ = make_dim<3>(p, c);
+  else throw InputError("dim must be 2 or 3, got " + std::to_string(p.dim));
+}
+Simulation::~Simulation() = default;
+Simulation::Simulation(Simulation&&) noexcept = default;
+Simulation& Simulation::operator=(Simulation&&) noexcept = default;
+
+void Simulation::step() { impl_->step(); }
+void Simulation::set_next_stop_strain(double s) { impl_->set_next_stop_strain(s); }
+double Simulation::strain() const { return impl_->strain(); }
+double Simulation::time() const { return impl_->time(); }
+long Simulation::steps() const { return impl_->steps(); }
+const Observables& Simulation::observables() const { return impl_->observables(); }
+void Simulation::snapshot(HostFrame& f) const { impl_->snapshot(f); }
+void Simulation::export_state(RestartState& s) const { impl_->export_state(s); }
+void Simulation::import_state(const RestartState& s) { impl_->import_state(s); }
+std::string Simulation::active_terms() const { return impl_->active_terms(); }
+const SimParams& Simulation::params() const { return impl_->params(); }
+
+}  // namespace lfdem

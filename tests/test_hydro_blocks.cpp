@@ -1,0 +1,215 @@
+// Pair blocks of R_FU (spec §3.6, §4.2): symmetric PSD, rigid-body motions in the null space,
+// the right rank; the 2D 3x3 form is the in-plane part of the 3D operator; R_SU = R_FE^T with
+// Y^H; the right-hand side identities of §3.7 and §4.2.
+#include <catch2/catch_approx.hpp>
+#include <catch2/catch_test_macros.hpp>
+#include <cmath>
+
+#include "kernels/resistance.hpp"
+#include "kernels/stress.hpp"
+#include "tests/test_hydro_util.hpp"
+
+using Exec = Kokkos::DefaultExecutionSpace;
+using Mem = Exec::memory_space;
+using namespace lfdem;
+using Catch::Approx;
+
+namespace {
+// two particles p0 at the centre, p1 at distance (2 + xi) abar along n
+template <int DIM>
+hydro_test::Scene<Exec> pair_scene(double a0, double a1, double xi, const double n[3]) {
+  const double L = 20;
+  const double r = (2 + xi) * 0.5 * (a0 + a1);
+  std::vector<double> pos = {10, DIM == 3 ? 10.0 : 0.0, 10, 10 + r * n[0], DIM == 3 ? 10 + r * n[1] : 0.0,
+                             10 + r * n[2]};
+  return hydro_test::make_scene<Exec>(DIM, pos, {a0, a1}, L, L, L, 0.0);
+}
+HydroSettings settings(int model, double sd) {
+  HydroSettings h;
+  h.lub_model = model;
+  h.sd = sd;
+  h.delta = 1e-3;
+  h.dash_cn = 40;  // 4 kn t_n for kn = 5000, t_n = 2e-3
+  h.dash_ct = std::log(1e3);
+  return h;
+}
+double maxabs(const std::vector<double>& v) {
+  double m = 0;
+  for (double x : v) m = std::max(m, std::fabs(x));
+  return m;
+}
+}  // namespace
+
+TEST_CASE("pair blocks are symmetric PSD with rigid motions in the null space (3D)", "[hydro][blocks]") {
+  const double nn[3] = {0.48, -0.6, 0.64};  // unit
+  for (double l : {1.0, 1.4, 1 / 1.4, 3.0})
+    for (int mode = 0; mode < 3; ++mode) {  // 0 tangential lub, 1 normal lub, 2 dashpot
+      INFO("lambda " << l << " mode " << mode);
+      const double xi = mode == 2 ? -0.01 : 0.05;
+      auto s = pair_scene<3>(1.0, l, xi, nn);
+      ResistanceOperator<Exec, 3> R;
+      R.build(s.parts, s.pt, IView1D<Mem>(), settings(mode == 1 ? 1 : 2, 0.0));
+      REQUIRE(R.active_pairs() == 1);
+      auto M = hydro_test::dense_of<Exec>(R, 12);
+      const double mx = maxabs(M);
+      for (int i = 0; i < 12; ++i)
+        for (int j = 0; j < 12; ++j) CHECK(std::fabs(M[i * 12 + j] - M[j * 12 + i]) <= 1e-14 * mx);
+      auto ev = hydro_test::sym_eigenvalues(M, 12);
+      int rank = 0;
+      for (double e : ev) {
+        CHECK(e >= -1e-12 * mx);
+        rank += e > 1e-9 * mx ? 1 : 0;
+      }
+      CHECK(rank == (mode == 1 ? 1 : 5));
+      // rigid motions: translations, and rotations about p0's centre with p1 at the contact
+      // distance a0 + a1 (the truncated blocks use contact geometry: Y^A_12 (a0+a1) = Y^B_11 +
+      // Y^B_21, so a rotation at r != a0 + a1 leaves an O(xi) residual)
+      const double r = 1 + l;
+      const double dr[3] = {r * nn[0], r * nn[1], r * nn[2]};
+      for (int m = 0; m < 6; ++m) {
+        double v[12] = {0};
+        if (m < 3) {
+          v[m] = 1;
+          v[6 + m] = 1;
+        } else {
+          double w[3] = {0, 0, 0};
+          w[m - 3] = 1;
+          v[3 + m - 3] = 1;
+          v[9 + m - 3] = 1;
+          v[6] = w[1] * dr[2] - w[2] * dr[1];
+          v[7] = w[2] * dr[0] - w[0] * dr[2];
+          v[8] = w[0] * dr[1] - w[1] * dr[0];
+        }
+        for (int i = 0; i < 12; ++i) {
+          double y = 0;
+          for (int j = 0; j < 12; ++j) y += M[i * 12 + j] * v[j];
+          CHECK(std::fabs(y) <= 1e-12 * mx);
+        }
+      }
+    }
+}
+
+TEST_CASE("2D 3x3 blocks are the in-plane part of the 3D blocks", "[hydro][blocks]") {
+  const double nn[3] = {0.8, 0.0, -0.6};
+  for (double l : {1.0, 1.4, 1 / 1.4})
+    for (int mode = 0; mode < 2; ++mode) {
+      INFO("lambda " << l << " mode " << mode);
+      const double xi = mode == 1 ? -0.02 : 0.03;
+      auto s3 = pair_scene<3>(1.0, l, xi, nn);
+      auto s2 = pair_scene<2>(1.0, l, xi, nn);
+      ResistanceOperator<Exec, 3> R3;
+      ResistanceOperator<Exec, 2> R2;
+      R3.build(s3.parts, s3.pt, IView1D<Mem>(), settings(2, 1.0));
+      R2.build(s2.parts, s2.pt, IView1D<Mem>(), settings(2, 1.0));
+      auto M3 = hydro_test::dense_of<Exec>(R3, 12);
+      auto M2 = hydro_test::dense_of<Exec>(R2, 6);
+      const int map[6] = {0, 2, 4, 6, 8, 10};
+      const double mx = maxabs(M3);
+      for (int i = 0; i < 6; ++i)
+        for (int j = 0; j < 6; ++j) CHECK(std::fabs(M2[i * 6 + j] - M3[map[i] * 12 + map[j]]) <= 1e-14 * mx);
+      // out-of-plane dofs decouple from the in-plane ones
+      const int outp[6] = {1, 3, 5, 7, 9, 11};
+      for (int i = 0; i < 6; ++i)
+        for (int j = 0; j < 6; ++j) CHECK(M3[map[i] * 12 + outp[j]] == 0.0);
+      auto ev = hydro_test::sym_eigenvalues(M2, 6);
+      CHECK(ev[0] > 0);  // with drag: SPD
+    }
+}
+
+TEST_CASE("R_FE:E right-hand side identities and R_SU = R_FE^T with Y^H", "[hydro][blocks]") {
+  const double nn[3] = {0.6, 0.0, 0.8};
+  // equal spheres: the X^G force equals the squeeze resistance against affine approach
+  {
+    auto s = pair_scene<3>(1.0, 1.0, 0.05, nn);
+    ResistanceOperator<Exec, 3> R;
+    R.build(s.parts, s.pt, IView1D<Mem>(), settings(1, 1.0));  // normal model: X^G only
+    MultiVec<Mem> b("b", 12, 2);
+    R.hydro_rhs(b, 0, false);
+    auto hb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), b);
+    double cX, cY;
+    lub::gap_functions(0.05, 1e-3, cX, cY);
+    const double nEn = nn[0] * nn[2];
+    const double expect = 0.25 * cX * 2 * 1.0 * nEn;  // X^A_11 * 2a * nEn, along n on p0
+    for (int a = 0; a < 3; ++a) {
+      CHECK(hb(a, 0) == Approx(expect * nn[a]).margin(1e-12));
+      CHECK(hb(6 + a, 0) == Approx(-expect * nn[a]).margin(1e-12));
+    }
+  }
+  // symmetry: S(U):E^ summed over particles = -U . (R_FE:E^)
+  for (double l : {1.0, 1.4, 1 / 1.4})
+    for (int ym = 0; ym < 2; ++ym) {
+      const double n3[3] = {0.36, 0.48, 0.8};
+      auto s = pair_scene<3>(1.0, l, 0.04, n3);
+      ResistanceOperator<Exec, 3> R;
+      auto hs = settings(2, 1.0);
+      hs.ym_in_su = ym == 1;
+      R.build(s.parts, s.pt, IView1D<Mem>(), hs);
+      MultiVec<Mem> b("b", 12, 2), U("U", 12, 2);
+      R.hydro_rhs(b, 0, false);
+      auto hu = Kokkos::create_mirror_view(U);
+      const double uu[12] = {0.3, -0.2, 0.5, 0.7, -0.4, 0.1, -0.6, 0.25, 0.05, -0.3, 0.9, -0.8};
+      for (int i = 0; i < 12; ++i) hu(i, 0) = uu[i];
+      Kokkos::deep_copy(U, hu);
+      StressColumn cols[2];
+      Vec3View<Mem> none;
+      auto ss = stress_sums<Exec, 3>(R, U, 1, cols, none, none);
+      auto hb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), b);
+      double uf = 0;
+      for (int i = 0; i < 12; ++i) uf += uu[i] * hb(i, 0);
+      const double sE = ss.v[0][GroupHydro][2];  // S:E^ = S_xz
+      INFO("lambda " << l << " ym_in_su " << ym);
+      if (ym == 0 || l == 1.0) {
+        // Y^H: exact symmetry. Y^M for lambda = 1: the 11 and 12 entries are swapped, but the
+        // box stress only sees their column sums, which coincide (spec §3.8)
+        CHECK(sE == Approx(-uf).epsilon(1e-12));
+      } else {
+        // Y^M (LF_DEM) breaks the symmetry for lambda != 1 (spec §3.8 [DISC])
+        CHECK(std::fabs(sE + uf) > 1e-6 * std::fabs(uf));
+      }
+    }
+}
+
+TEST_CASE("dashpot -R_dash U_inf: exact by default, LF_DEM's approximate torque on request", "[hydro][blocks]") {
+  const double nn[3] = {0.6, 0.0, 0.8};
+  for (double l : {1.0, 1.4}) {
+    auto s = pair_scene<3>(1.0, l, -0.02, nn);
+    ResistanceOperator<Exec, 3> Re, Ra;
+    auto hs = settings(2, 1.0);
+    Re.build(s.parts, s.pt, IView1D<Mem>(), hs);
+    hs.approx_dashpot_torque = true;
+    Ra.build(s.parts, s.pt, IView1D<Mem>(), hs);
+    REQUIRE(Re.dashpot_pairs() == 1);
+    MultiVec<Mem> be("be", 12, 2), ba("ba", 12, 2);
+    Re.hydro_rhs(be, 0, false);
+    Ra.hydro_rhs(ba, 0, false);
+    auto he = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), be);
+    auto ha = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), ba);
+    // exact: -M u_aff with the dense block and the affine field (U^inf(r) = z x^, W = y^/2)
+    auto M = hydro_test::dense_of<Exec>(Re, 12);
+    auto hp = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), s.parts.pos);
+    double u[12] = {hp(0, 2), 0, 0, 0, 0.5, 0, hp(1, 2), 0, 0, 0, 0.5, 0};
+    for (int i = 0; i < 12; ++i) {
+      double y = 0;
+      for (int j = 0; j < 12; ++j) {
+        // remove the drag (diagonal of the 1-body part) : only the pair block acts on U_inf
+        double mij = M[i * 12 + j];
+        if (i == j) mij -= (i % 6 < 3 ? (i < 6 ? 1.0 : l) : (i < 6 ? 4.0 / 3 : 4.0 / 3 * l * l * l));
+        y += mij * u[j];
+      }
+      CHECK(he(i, 0) == Approx(-y).margin(1e-10));
+    }
+    // forces agree; torques agree only for equal spheres
+    for (int a = 0; a < 3; ++a) {
+      CHECK(ha(a, 0) == Approx(he(a, 0)).margin(1e-10));
+      CHECK(ha(6 + a, 0) == Approx(he(6 + a, 0)).margin(1e-10));
+    }
+    double dt = 0, nt = 0;
+    for (int a = 3; a < 6; ++a) {
+      dt += std::fabs(ha(a, 0) - he(a, 0)) + std::fabs(ha(6 + a, 0) - he(6 + a, 0));
+      nt += std::fabs(he(a, 0)) + std::fabs(he(6 + a, 0));
+    }
+    INFO("lambda " << l << " torque difference " << dt / nt);
+    if (l == 1.0) CHECK(dt <= 1e-12 * nt);
+    else CHECK(dt > 1e-3 * nt);
+  }
+}

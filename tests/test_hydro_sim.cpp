@@ -1,0 +1,217 @@
+// The Simulation driver: backend agreement and bitwise repeatability, bitwise restart,
+// divergence handling, landing on output strains, 2D = in-plane part of 3D.
+#include <catch2/catch_approx.hpp>
+#include <catch2/catch_test_macros.hpp>
+#include <cmath>
+#include <string>
+
+#include "src/errors.hpp"
+#include "src/initial_config.hpp"
+#include "src/params.hpp"
+#include "src/simulation.hpp"
+
+using namespace lfdem;
+using Catch::Approx;
+
+namespace {
+SimParams small_params() {
+  SimParams p;
+  p.dim = 2;
+  p.N = 24;
+  p.phi = 0.76;
+  p.control = Control::Stress;
+  p.control_value = 50.0;
+  p.kn = 1e4;
+  p.kt = 5e3;
+  p.mu = 1.0;
+  p.integrator = Integrator::PredictorCorrector;
+  p.disp_max = 2e-3;
+  p.cg_tol = 1e-10;
+  return p;
+}
+InitialConfig small_config(const SimParams& p) {
+  return generate_bidisperse(p.dim, p.N, p.size_ratio, p.large_share, p.phi, 3);
+}
+double maxdiff(const std::vector<double>& a, const std::vector<double>& b) {
+  double m = 0;
+  for (size_t i = 0; i < a.size(); ++i) m = std::max(m, std::fabs(a[i] - b[i]));
+  return m;
+}
+}  // namespace
+
+TEST_CASE("Serial and OpenMP trajectories agree; two runs are bitwise identical", "[hydro][sim]") {
+  auto p = small_params();
+  p.integrator = Integrator::Euler;  // (PC is covered by the LF_DEM run and the stop-strain test)
+  auto c = small_config(p);
+  auto ps = p;
+  ps.backend = "serial";
+  Simulation a(p, c), b(p, c), s(ps, c);
+  int contacts = 0;
+  for (int k = 0; k < 100; ++k) {
+    a.step();
+    b.step();
+    s.step();
+    contacts = std::max(contacts, a.observables().n_contacts);
+  }
+  INFO(a.active_terms());
+  CHECK(contacts > 0);  // the run exercises dashpots and friction
+  HostFrame fa, fb, fs;
+  a.snapshot(fa);
+  b.snapshot(fb);
+  s.snapshot(fs);
+  CHECK(fa.pos == fb.pos);
+  CHECK(fa.vel == fb.vel);
+  CHECK(fa.omega == fb.omega);
+  CHECK(a.strain() == b.strain());
+  CHECK(a.observables().viscosity == b.observables().viscosity);
+  CHECK(maxdiff(fa.pos, fs.pos) < 1e-10);
+  CHECK(maxdiff(fa.vel, fs.vel) < 1e-10 * 50);
+  CHECK(std::fabs(a.strain() - s.strain()) < 1e-10);
+  CHECK(a.observables().viscosity == Approx(s.observables().viscosity).epsilon(1e-8));
+  CHECK(a.observables().cg_iterations > 0);
+}
+
+TEST_CASE("export_state / import_state continue bit-identically", "[hydro][sim]") {
+  auto p = small_params();
+  p.integrator = Integrator::Euler;
+  auto c = small_config(p);
+  Simulation a(p, c);
+  for (int k = 0; k < 30; ++k) a.step();
+  RestartState st;
+  a.export_state(st);
+  for (int k = 0; k < 30; ++k) a.step();
+  Simulation b(p, c);
+  b.import_state(st);
+  CHECK(b.steps() == 30);
+  for (int k = 0; k < 30; ++k) b.step();
+  HostFrame fa, fb;
+  a.snapshot(fa);
+  b.snapshot(fb);
+  CHECK(fa.pos == fb.pos);
+  CHECK(fa.vel == fb.vel);
+  CHECK(fa.c_p0 == fb.c_p0);
+  CHECK(fa.c_ft == fb.c_ft);
+  CHECK(a.strain() == b.strain());
+  CHECK(a.time() == b.time());
+  CHECK(a.observables().viscosity == b.observables().viscosity);
+}
+
+TEST_CASE("divergence is reported with the strain and the last good state is kept", "[hydro][sim]") {
+  auto p = small_params();
+  auto c = small_config(p);
+  {  // CG failure (iteration cap) at the first evaluation
+    auto q = p;
+    q.cg_max_iter = 1;
+    q.cg_tol = 1e-14;
+    std::string msg;
+    try {
+      Simulation b(q, c);
+    } catch (const DivergenceError& e) {
+      msg = e.what();
+    }
+    INFO(msg);
+    CHECK(msg.find("CG did not converge") != std::string::npos);
+    CHECK(msg.find("at strain 0") != std::string::npos);
+  }
+  // overlap beyond max_overlap_abort during a step: the state before the step is kept
+  auto q = p;
+  q.max_overlap_abort = 2e-4;
+  Simulation a(q, c);
+  REQUIRE(a.observables().max_overlap <= 2e-4);
+  std::string msg;
+  HostFrame before, after;
+  double s_before = 0;
+  long n_before = 0;
+  for (int k = 0; k < 3000 && msg.empty(); ++k) {
+    a.snapshot(before);
+    s_before = a.strain();
+    n_before = a.steps();
+    try {
+      a.step();
+    } catch (const DivergenceError& e) {
+      msg = e.what();
+    }
+  }
+  INFO(msg);
+  REQUIRE(!msg.empty());
+  CHECK(msg.find("overlap") != std::string::npos);
+  CHECK(msg.find("at strain") != std::string::npos);
+  a.snapshot(after);
+  CHECK(a.strain() == s_before);
+  CHECK(a.steps() == n_before);
+  CHECK(after.pos == before.pos);
+  CHECK(after.vel == before.vel);
+  CHECK(after.c_p0 == before.c_p0);
+}
+
+TEST_CASE("set_next_stop_strain lands exactly on the output strain", "[hydro][sim]") {
+  for (int integ = 0; integ < 2; ++integ) {
+    auto p = small_params();
+    p.integrator = integ ? Integrator::PredictorCorrector : Integrator::Euler;
+    auto c = small_config(p);
+    Simulation a(p, c);
+    const double target = 0.0123;
+    a.set_next_stop_strain(target);
+    int k = 0;
+    while (a.strain() < target && k < 100000) {
+      a.step();
+      ++k;
+    }
+    INFO("integrator " << integ << " steps " << k);
+    CHECK(a.strain() == target);
+    CHECK(a.observables().strain == target);
+    CHECK(a.observables().dt > 0);
+    CHECK(a.time() > 0);
+  }
+}
+
+TEST_CASE("a monolayer in 3D gives the 2D in-plane velocities (rate control)", "[hydro][sim]") {
+  auto p = small_params();
+  p.control = Control::Rate;
+  p.control_value = 1.0;
+  p.N = 24;
+  auto c2 = small_config(p);
+  InitialConfig c3 = c2;
+  c3.dim = 3;
+  c3.ly = 12.0;  // one layer, no y images within range
+  for (int i = 0; i < c3.n(); ++i) c3.pos[3 * i + 1] = 6.0;
+  auto p3 = p;
+  p3.dim = 3;
+  p.cg_tol = p3.cg_tol = 1e-13;
+  Simulation s2(p, c2), s3(p3, c3);
+  HostFrame f2, f3;
+  s2.snapshot(f2);
+  s3.snapshot(f3);
+  double m = 0, vmax = 0;
+  for (int i = 0; i < c2.n(); ++i) {
+    for (int a : {0, 2}) {
+      m = std::max(m, std::fabs(f2.vel[3 * i + a] - f3.vel[3 * i + a]));
+      vmax = std::max(vmax, std::fabs(f2.vel[3 * i + a] - f2.pos[3 * i + 2] * (a == 0)));
+    }
+    m = std::max(m, std::fabs(f2.omega[3 * i + 1] - f3.omega[3 * i + 1]));
+    CHECK(f3.vel[3 * i + 1] == 0.0);
+    CHECK(f3.omega[3 * i] == 0.0);
+  }
+  INFO("max difference " << m << " max non-affine speed " << vmax);
+  CHECK(vmax > 1e-3);
+  CHECK(m < 1e-9);
+  CHECK(s2.observables().n_contacts == s3.observables().n_contacts);
+}
+
+TEST_CASE("no lubrication and no dashpot: a direct block-diagonal solve", "[hydro][sim]") {
+  auto p = small_params();
+  p.lubrication = LubModel::None;
+  p.contact_relaxation_time = 0;
+  p.contact_relaxation_time_tan = 0;
+  auto c = small_config(p);
+  Simulation a(p, c);
+  for (int k = 0; k < 10; ++k) a.step();
+  CHECK(a.observables().cg_iterations == 0);
+  CHECK(std::isfinite(a.observables().viscosity));
+  CHECK(a.observables().shear_rate > 0);
+  CHECK(a.active_terms().find("lubrication=off") != std::string::npos);
+  // with lubrication the dashpot with t_t > 0 is rejected (LF_DEM's rule)
+  auto q = small_params();
+  q.contact_relaxation_time_tan = 1e-3;
+  CHECK_THROWS_AS(Simulation(q, c), InputError);
+}

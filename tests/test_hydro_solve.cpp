@@ -1,0 +1,214 @@
+// The linear solve: block-Jacobi PCG vs a dense Cholesky solve of the same operator, the
+// matrix-free apply vs the assembled CrsMatrix (spmv), the small dense SPD inverse, and the
+// analytic squeeze test of spec §10.2.
+#include <Kokkos_Core.hpp>
+// Kokkos_Core before any Kokkos Kernels header
+#include <KokkosSparse_spmv.hpp>
+#include <catch2/catch_approx.hpp>
+#include <catch2/catch_test_macros.hpp>
+#include <cmath>
+
+#include "kernels/cg.hpp"
+#include "kernels/resistance.hpp"
+#include "tests/test_hydro_util.hpp"
+
+using namespace lfdem;
+using Catch::Approx;
+
+namespace {
+// jittered lattice: pairs in lubrication range, some in contact; LE offset != 0
+template <class Exec>
+hydro_test::Scene<Exec> random_scene(int dim, unsigned long long seed) {
+  const int m = dim == 2 ? 4 : 3;
+  const double sp = 2.55, L = m * sp;
+  std::vector<double> pos, rad;
+  unsigned long long s = seed;
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < (dim == 3 ? m : 1); ++j)
+      for (int k = 0; k < m; ++k) {
+        pos.push_back((i + 0.5) * sp + 1.4 * (hydro_test::urand(s) - 0.5));
+        pos.push_back(dim == 3 ? (j + 0.5) * sp + 1.4 * (hydro_test::urand(s) - 0.5) : 0.0);
+        pos.push_back((k + 0.5) * sp + 1.4 * (hydro_test::urand(s) - 0.5));
+        rad.push_back(hydro_test::urand(s) < 0.5 ? 1.0 : 1.2);
+      }
+  return hydro_test::make_scene<Exec>(dim, pos, rad, L, L, L, 0.37 * L);
+}
+HydroSettings hsettings(double sd) {
+  HydroSettings h;
+  h.lub_model = 2;
+  h.sd = sd;
+  h.delta = 1e-3;
+  h.dash_cn = 40;
+  h.dash_ct = std::log(1e3);
+  return h;
+}
+
+template <class Exec, int DIM>
+void cg_vs_dense() {
+  using Mem = typename Exec::memory_space;
+  constexpr int ND = DimTraits<DIM>::ndof;
+  auto s = random_scene<Exec>(DIM, 7 + DIM);
+  ResistanceOperator<Exec, DIM> R;
+  R.build(s.parts, s.pt, IView1D<Mem>(), hsettings(1.0));
+  REQUIRE(R.lubricated_pairs() > 0);
+  REQUIRE(R.dashpot_pairs() > 0);
+  const int nr = s.parts.n * ND;
+  auto M = hydro_test::dense_of<Exec>(R, nr);
+  // right-hand sides
+  MultiVec<Mem> b("b", nr, 2), x("x", nr, 2);
+  auto hb = Kokkos::create_mirror_view(b);
+  unsigned long long sd = 99;
+  std::vector<double> b0(nr), b1(nr), x0, x1;
+  for (int r = 0; r < nr; ++r) {
+    hb(r, 0) = b0[r] = hydro_test::urand(sd) - 0.5;
+    hb(r, 1) = b1[r] = hydro_test::urand(sd) - 0.5;
+  }
+  Kokkos::deep_copy(b, hb);
+  REQUIRE(hydro_test::dense_cholesky_solve(M, nr, b0, x0));
+  REQUIRE(hydro_test::dense_cholesky_solve(M, nr, b1, x1));
+  CGWorkspace<Exec> ws;
+  auto res = pcg_solve<Exec>(R, b, x, 2, 1e-14, 10000, ws);
+  INFO("iterations " << res.iterations[0] << " " << res.iterations[1] << " residual " << res.residual[0]
+                     << " " << res.residual[1]);
+  CHECK(res.converged);
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
+  double e0 = 0, e1 = 0, n0 = 0, n1 = 0;
+  for (int r = 0; r < nr; ++r) {
+    e0 += (hx(r, 0) - x0[r]) * (hx(r, 0) - x0[r]);
+    e1 += (hx(r, 1) - x1[r]) * (hx(r, 1) - x1[r]);
+    n0 += x0[r] * x0[r];
+    n1 += x1[r] * x1[r];
+  }
+  CHECK(std::sqrt(e0 / n0) < 1e-10);
+  CHECK(std::sqrt(e1 / n1) < 1e-10);
+  // warm start from the solution: converges at once
+  auto res2 = pcg_solve<Exec>(R, b, x, 2, 1e-10, 10000, ws);
+  CHECK(res2.total_iterations() <= 2);
+  // a too-small iteration cap is reported, not ignored
+  Kokkos::deep_copy(x, 0.0);
+  auto res3 = pcg_solve<Exec>(R, b, x, 2, 1e-14, 2, ws);
+  CHECK_FALSE(res3.converged);
+  CHECK(res3.max_residual() > 1e-14);
+}
+
+template <class Exec, int DIM>
+void mf_vs_crs() {
+  using Mem = typename Exec::memory_space;
+  constexpr int ND = DimTraits<DIM>::ndof;
+  auto s = random_scene<Exec>(DIM, 3 + DIM);
+  ResistanceOperator<Exec, DIM> R;
+  R.build(s.parts, s.pt, IView1D<Mem>(), hsettings(1.0));
+  const int nr = s.parts.n * ND;
+  auto A = R.assemble();
+  CHECK(A.numRows() == nr);
+  MultiVec<Mem> x("x", nr, 2), y("y", nr, 2), z("z", nr, 2);
+  auto hx = Kokkos::create_mirror_view(x);
+  unsigned long long sd = 5;
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < 2; ++c) hx(r, c) = hydro_test::urand(sd) - 0.5;
+  Kokkos::deep_copy(x, hx);
+  R.apply(x, y, 2);
+  KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
+  auto hy = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y);
+  auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
+  double mx = 0;
+  for (int r = 0; r < nr; ++r) mx = std::max(mx, std::fabs(hy(r, 0)));
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < 2; ++c) CHECK(std::fabs(hy(r, c) - hz(r, c)) <= 1e-13 * mx);
+  // the diagonal-block inverses
+  auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), R.diag);
+  auto hi = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), R.dinv);
+  for (int i = 0; i < s.parts.n; ++i)
+    for (int a = 0; a < ND; ++a)
+      for (int b = 0; b < ND; ++b) {
+        double v = 0;
+        for (int k = 0; k < ND; ++k) v += hd(i, a, k) * hi(i, k, b);
+        CHECK(v == Approx(a == b ? 1.0 : 0.0).margin(1e-12));
+      }
+}
+}  // namespace
+
+TEST_CASE("PCG matches a dense Cholesky solve (2D and 3D, two right-hand sides)", "[hydro][solve]") {
+  cg_vs_dense<Kokkos::DefaultExecutionSpace, 2>();
+  cg_vs_dense<Kokkos::DefaultExecutionSpace, 3>();
+  cg_vs_dense<Kokkos::Serial, 2>();
+}
+
+TEST_CASE("matrix-free apply equals the assembled CrsMatrix spmv", "[hydro][solve]") {
+  mf_vs_crs<Kokkos::DefaultExecutionSpace, 2>();
+  mf_vs_crs<Kokkos::DefaultExecutionSpace, 3>();
+  mf_vs_crs<Kokkos::Serial, 3>();
+}
+
+TEST_CASE("hand-written 6x6 SPD Cholesky inverse", "[hydro][solve]") {
+  double A[6][6], Ai[6][6], B[6][6];
+  unsigned long long s = 11;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) B[i][j] = hydro_test::urand(s) - 0.5;
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) {
+      double v = i == j ? 0.1 : 0.0;
+      for (int k = 0; k < 6; ++k) v += B[i][k] * B[j][k];
+      A[i][j] = v;
+    }
+  REQUIRE(spd_inverse<6>(A, Ai));
+  for (int i = 0; i < 6; ++i)
+    for (int j = 0; j < 6; ++j) {
+      double v = 0;
+      for (int k = 0; k < 6; ++k) v += A[i][k] * Ai[k][j];
+      CHECK(v == Approx(i == j ? 1.0 : 0.0).margin(1e-12));
+    }
+  A[2][2] = -1;  // not positive definite
+  CHECK_FALSE(spd_inverse<6>(A, Ai));
+}
+
+TEST_CASE("analytic squeeze of two equal spheres (X^A + drag)", "[hydro][solve]") {
+  // +-F along n pushes the spheres together: dxi/dt = -4F (xi+delta)/(1 + 2(xi+delta)),
+  // t(xi) = [ln((xi0+delta)/(xi+delta)) + 2(xi0 - xi)]/(4F) (a = 1, units of 6 pi eta0).
+  using Exec = Kokkos::DefaultExecutionSpace;
+  using Mem = Exec::memory_space;
+  const double F = 0.7, delta = 1e-3, xi0 = 0.4, xi1 = 0.002;
+  const double nn[3] = {0.48, 0.6, 0.64};
+  auto rate = [&](double xi) {
+    std::vector<double> pos = {10, 10, 10, 10 + (2 + xi) * nn[0], 10 + (2 + xi) * nn[1], 10 + (2 + xi) * nn[2]};
+    auto s = hydro_test::make_scene<Exec>(3, pos, {1.0, 1.0}, 20, 20, 20, 0.0);
+    ResistanceOperator<Exec, 3> R;
+    HydroSettings h;
+    h.lub_model = 2;
+    h.delta = delta;
+    h.sd = 1.0;
+    R.build(s.parts, s.pt, IView1D<Mem>(), h);
+    MultiVec<Mem> b("b", 12, 2), x("x", 12, 2);
+    auto hb = Kokkos::create_mirror_view(b);
+    for (int a = 0; a < 3; ++a) {
+      hb(a, 0) = F * nn[a];
+      hb(6 + a, 0) = -F * nn[a];
+    }
+    Kokkos::deep_copy(b, hb);
+    CGWorkspace<Exec> ws;
+    auto res = pcg_solve<Exec>(R, b, x, 1, 1e-14, 1000, ws);
+    REQUIRE(res.converged);
+    auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
+    double v = 0;
+    for (int a = 0; a < 3; ++a) v += (hx(6 + a, 0) - hx(a, 0)) * nn[a];
+    return v;  // dxi/dt (abar = 1)
+  };
+  // pointwise
+  for (double xi : {0.3, 0.05, 0.004}) {
+    const double g = xi + delta;
+    CHECK(rate(xi) == Approx(-4 * F * g / (1 + 2 * g)).epsilon(1e-10));
+  }
+  // time to squeeze from xi0 to xi1: Simpson in s = ln(xi + delta), dt/ds = (xi+delta)/|dxi/dt|
+  const int m = 200;
+  const double s0 = std::log(xi0 + delta), s1 = std::log(xi1 + delta), hs = (s0 - s1) / m;
+  double t = 0;
+  for (int k = 0; k <= m; ++k) {
+    const double sk = s1 + k * hs;
+    const double g = std::exp(sk);
+    const double w = (k == 0 || k == m) ? 1 : (k % 2 ? 4 : 2);
+    t += w * g / (-rate(g - delta));
+  }
+  t *= hs / 3;
+  const double exact = (std::log((xi0 + delta) / (xi1 + delta)) + 2 * (xi0 - xi1)) / (4 * F);
+  CHECK(t == Approx(exact).epsilon(1e-6));
+}

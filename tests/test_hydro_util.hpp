@@ -1,0 +1,207 @@
+#pragma once
+// Helpers for the [hydro] tests: an O(N^2) brute-force pair table (reference for the neighbour
+// list), dense extraction of the resistance operator and a dense Cholesky solver.
+#include <Kokkos_Core.hpp>
+#include <algorithm>
+#include <cmath>
+#include <vector>
+
+#include "kernels/types.hpp"
+
+namespace hydro_test {
+
+template <class Exec>
+struct Scene {
+  using Mem = typename Exec::memory_space;
+  lfdem::Particles<Mem> parts;
+  lfdem::PairTable<Mem> pt;
+  lfdem::Box box;
+};
+
+// Every pair (i < j) with minimum-image distance < rcut(i, j) = (2 + gap_cut) (ai + aj)/2.
+template <class Exec>
+Scene<Exec> make_scene(int dim, const std::vector<double>& pos, const std::vector<double>& rad,
+                       double lx, double ly, double lz, double shear_disp, double gap_cut = 0.5) {
+  using Mem = typename Exec::memory_space;
+  Scene<Exec> s;
+  const int n = (int)rad.size();
+  s.box.lx = lx;
+  s.box.ly = dim == 3 ? ly : 0.0;
+  s.box.lz = lz;
+  s.box.twod = dim == 2;
+  s.box.shear_disp = shear_disp;
+  s.parts.n = n;
+  s.parts.pos = lfdem::Vec3View<Mem>("pos", n);
+  s.parts.vel = lfdem::Vec3View<Mem>("vel", n);
+  s.parts.omega = lfdem::Vec3View<Mem>("omega", n);
+  s.parts.radius = lfdem::View1D<Mem>("radius", n);
+  s.parts.species = lfdem::IView1D<Mem>("species", n);
+  auto hp = Kokkos::create_mirror_view(s.parts.pos);
+  auto hr = Kokkos::create_mirror_view(s.parts.radius);
+  for (int i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) hp(i, a) = pos[3 * i + a];
+    if (dim == 2) hp(i, 1) = 0;
+    hr(i) = rad[i];
+  }
+  Kokkos::deep_copy(s.parts.pos, hp);
+  Kokkos::deep_copy(s.parts.radius, hr);
+  std::vector<int> P0, P1, IM;
+  std::vector<double> NV, D, XI;
+  for (int i = 0; i < n; ++i)
+    for (int j = i + 1; j < n; ++j) {
+      double dx = pos[3 * j] - pos[3 * i], dy = dim == 3 ? pos[3 * j + 1] - pos[3 * i + 1] : 0.0,
+             dz = pos[3 * j + 2] - pos[3 * i + 2];
+      int nx, ny, nz;
+      s.box.min_image(dx, dy, dz, nx, ny, nz);
+      const double r = std::sqrt(dx * dx + dy * dy + dz * dz);
+      if (r >= (2 + gap_cut) * 0.5 * (rad[i] + rad[j])) continue;
+      P0.push_back(i);
+      P1.push_back(j);
+      NV.push_back(dx / r);
+      NV.push_back(dy / r);
+      NV.push_back(dz / r);
+      D.push_back(r);
+      XI.push_back(2 * r / (rad[i] + rad[j]) - 2);
+      IM.push_back(nx);
+      IM.push_back(ny);
+      IM.push_back(nz);
+    }
+  const int np = (int)P0.size();
+  auto& t = s.pt;
+  t.npairs = np;
+  t.p0 = lfdem::IView1D<Mem>("p0", np);
+  t.p1 = lfdem::IView1D<Mem>("p1", np);
+  t.nvec = lfdem::Vec3View<Mem>("nvec", np);
+  t.dist = lfdem::View1D<Mem>("dist", np);
+  t.xi = lfdem::View1D<Mem>("xi", np);
+  t.image = lfdem::IVec3View<Mem>("image", np);
+  t.full_offsets = lfdem::IView1D<Mem>("off", n + 1);
+  t.full_pairs = lfdem::IView1D<Mem>("fp", 2 * np);
+  auto h0 = Kokkos::create_mirror_view(t.p0);
+  auto h1 = Kokkos::create_mirror_view(t.p1);
+  auto hn = Kokkos::create_mirror_view(t.nvec);
+  auto hd = Kokkos::create_mirror_view(t.dist);
+  auto hx = Kokkos::create_mirror_view(t.xi);
+  auto him = Kokkos::create_mirror_view(t.image);
+  auto ho = Kokkos::create_mirror_view(t.full_offsets);
+  auto hf = Kokkos::create_mirror_view(t.full_pairs);
+  for (int k = 0; k < np; ++k) {
+    h0(k) = P0[k];
+    h1(k) = P1[k];
+    for (int a = 0; a < 3; ++a) {
+      hn(k, a) = NV[3 * k + a];
+      him(k, a) = IM[3 * k + a];
+    }
+    hd(k) = D[k];
+    hx(k) = XI[k];
+  }
+  // full CSR, each row ordered by the other particle's index
+  std::vector<std::vector<std::pair<int, int>>> rows(n);
+  for (int k = 0; k < np; ++k) {
+    rows[P0[k]].push_back({P1[k], k});
+    rows[P1[k]].push_back({P0[k], k});
+  }
+  int e = 0;
+  for (int i = 0; i < n; ++i) {
+    std::sort(rows[i].begin(), rows[i].end());
+    ho(i) = e;
+    for (auto& q : rows[i]) hf(e++) = q.second;
+  }
+  ho(n) = e;
+  Kokkos::deep_copy(t.p0, h0);
+  Kokkos::deep_copy(t.p1, h1);
+  Kokkos::deep_copy(t.nvec, hn);
+  Kokkos::deep_copy(t.dist, hd);
+  Kokkos::deep_copy(t.xi, hx);
+  Kokkos::deep_copy(t.image, him);
+  Kokkos::deep_copy(t.full_offsets, ho);
+  Kokkos::deep_copy(t.full_pairs, hf);
+  return s;
+}
+
+// Dense matrix of a linear operator (apply on unit vectors, column 0).
+template <class Exec, class Op>
+std::vector<double> dense_of(const Op& op, int nrows) {
+  using Mem = typename Exec::memory_space;
+  lfdem::MultiVec<Mem> x("x", nrows, 2), y("y", nrows, 2);
+  std::vector<double> M((size_t)nrows * nrows);
+  auto hx = Kokkos::create_mirror_view(x);
+  for (int c = 0; c < nrows; ++c) {
+    Kokkos::deep_copy(hx, 0.0);
+    hx(c, 0) = 1.0;
+    Kokkos::deep_copy(x, hx);
+    op.apply(x, y, 1);
+    auto hy = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y);
+    for (int r = 0; r < nrows; ++r) M[(size_t)r * nrows + c] = hy(r, 0);
+  }
+  return M;
+}
+
+// Dense Cholesky solve A x = b (A SPD, row-major). Returns false if not SPD.
+inline bool dense_cholesky_solve(std::vector<double> A, int n, const std::vector<double>& b,
+                                 std::vector<double>& x) {
+  for (int j = 0; j < n; ++j) {
+    double s = A[(size_t)j * n + j];
+    for (int k = 0; k < j; ++k) s -= A[(size_t)j * n + k] * A[(size_t)j * n + k];
+    if (!(s > 0)) return false;
+    const double d = std::sqrt(s);
+    A[(size_t)j * n + j] = d;
+    for (int i = j + 1; i < n; ++i) {
+      double t = A[(size_t)i * n + j];
+      for (int k = 0; k < j; ++k) t -= A[(size_t)i * n + k] * A[(size_t)j * n + k];
+      A[(size_t)i * n + j] = t / d;
+    }
+  }
+  x = b;
+  for (int i = 0; i < n; ++i) {
+    double s = x[i];
+    for (int k = 0; k < i; ++k) s -= A[(size_t)i * n + k] * x[k];
+    x[i] = s / A[(size_t)i * n + i];
+  }
+  for (int i = n - 1; i >= 0; --i) {
+    double s = x[i];
+    for (int k = i + 1; k < n; ++k) s -= A[(size_t)k * n + i] * x[k];
+    x[i] = s / A[(size_t)i * n + i];
+  }
+  return true;
+}
+
+// Eigenvalues of a symmetric matrix (cyclic Jacobi), ascending.
+inline std::vector<double> sym_eigenvalues(std::vector<double> A, int n) {
+  for (int sweep = 0; sweep < 100; ++sweep) {
+    double off = 0;
+    for (int p = 0; p < n; ++p)
+      for (int q = p + 1; q < n; ++q) off += A[p * n + q] * A[p * n + q];
+    if (off < 1e-30) break;
+    for (int p = 0; p < n; ++p)
+      for (int q = p + 1; q < n; ++q) {
+        const double apq = A[p * n + q];
+        if (std::fabs(apq) < 1e-300) continue;
+        const double th = 0.5 * (A[q * n + q] - A[p * n + p]) / apq;
+        const double t = (th >= 0 ? 1.0 : -1.0) / (std::fabs(th) + std::sqrt(th * th + 1));
+        const double c = 1 / std::sqrt(t * t + 1), s = t * c;
+        for (int k = 0; k < n; ++k) {
+          const double akp = A[k * n + p], akq = A[k * n + q];
+          A[k * n + p] = c * akp - s * akq;
+          A[k * n + q] = s * akp + c * akq;
+        }
+        for (int k = 0; k < n; ++k) {
+          const double apk = A[p * n + k], aqk = A[q * n + k];
+          A[p * n + k] = c * apk - s * aqk;
+          A[q * n + k] = s * apk + c * aqk;
+        }
+      }
+  }
+  std::vector<double> ev(n);
+  for (int i = 0; i < n; ++i) ev[i] = A[i * n + i];
+  std::sort(ev.begin(), ev.end());
+  return ev;
+}
+
+// Deterministic pseudo-random numbers in [0, 1).
+inline double urand(unsigned long long& s) {
+  s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+  return (double)((s >> 11) & ((1ULL << 53) - 1)) / (double)(1ULL << 53);
+}
+
+}  // namespace hydro_test

@@ -130,6 +130,7 @@ FrameResult analyze_frame(const HostFrame& f, const AnalysisOptions& opt, Motion
     r.n_isolated_member = ra.n_isolated_member;
     r.n_overcon_contacts = (int)pg.n_overcon_contacts;
     r.cluster_sizes = pg.cluster_size;
+    r.rigid_label = pg.particle_label;
     for (int c = 0; c < pg.n_clusters; ++c) r.n_wrapping_clusters += ra.has_wrap && ra.cluster_wrap_rank[c] > 0;
     if (N > 0) {
       r.m_rig[0] = (double)ra.n_member / N;

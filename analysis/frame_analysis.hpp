@@ -51,6 +51,7 @@ struct FrameResult {
   int n_clusters = 0, largest_cluster = 0, n_member = 0, n_interior = 0, n_allnbr = 0,
       n_isolated_member = 0, n_overcon_contacts = 0, n_wrapping_clusters = 0;
   std::vector<int> cluster_sizes;
+  std::vector<int> rigid_label;  // per particle: rigid cluster id, -1 none (2D)
   double m_rig[4] = {0, 0, 0, 0};  // by RigidReading
   std::vector<double> Omega_nonaffine, Omega_lab;  // per rigid cluster (cluster id order)
   std::vector<int> Omega_size, Omega_wrap;

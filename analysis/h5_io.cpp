@@ -312,6 +312,20 @@ void write_analysis_h5(const std::string& path, const TrajectoryAnalysis& ta, co
       col("n_wrapping_clusters", [](const FrameResult& x) { return x.n_wrapping_clusters; });
       for (int qq = 0; qq < 4; ++qq)
         col(std::string("m_rig_") + reading_name((RigidReading)qq), [qq](const FrameResult& x) { return x.m_rig[qq]; });
+      // per-frame, per-particle rigid cluster labels [frames, N] (-1 = not in a cluster)
+      if (!fr.empty()) {
+        hsize_t dims[2] = {(hsize_t)fr.size(), (hsize_t)fr.front().N};
+        std::vector<int> lab;
+        lab.reserve(dims[0] * dims[1]);
+        for (const auto& x : fr) {
+          for (int i = 0; i < (int)dims[1]; ++i)
+            lab.push_back(i < (int)x.rigid_label.size() ? x.rigid_label[i] : -1);
+        }
+        Id sp(H5Screate_simple(2, dims, nullptr), H5Sclose);
+        Id ds(H5Dcreate2(g, "rigid_label", H5T_NATIVE_INT, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
+        if (ds < 0) throw std::runtime_error("cannot create dataset rigid_label");
+        if (!lab.empty()) H5Dwrite(ds, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, lab.data());
+      }
     }
     for (size_t k = 0; k < s.ks.size(); ++k) {
       Id gk = group(g, "k" + std::to_string(s.ks[k]));

@@ -179,6 +179,26 @@ TEST_CASE("trajectory reader round trip and lfdem analyze output", "[analysis]")
   CHECK(H5Sget_simple_extent_npoints(sp) == 2);  // strain >= 2 only
   H5Sclose(sp);
   H5Dclose(d);
+  {  // per-frame rigid labels [frames, N]: the same partition as analyze_frame
+    hid_t dl = H5Dopen2(h, "/frames/rigid_label", H5P_DEFAULT);
+    REQUIRE(dl >= 0);
+    hid_t sl = H5Dget_space(dl);
+    hsize_t dims[2] = {0, 0};
+    REQUIRE(H5Sget_simple_extent_ndims(sl) == 2);
+    H5Sget_simple_extent_dims(sl, dims, nullptr);
+    CHECK(dims[0] == 2);
+    CHECK(dims[1] == 30);
+    std::vector<int> lab(dims[0] * dims[1]);
+    H5Dread(dl, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, lab.data());
+    int in_cluster = 0;
+    for (int i = 0; i < 30; ++i) {
+      CHECK(lab[30 + i] == r.rigid_label[i]);  // last analysed frame is frame 3
+      in_cluster += lab[30 + i] >= 0;
+    }
+    CHECK(in_cluster == 7);
+    H5Sclose(sl);
+    H5Dclose(dl);
+  }
   hid_t g = H5Gopen2(h, "/summary", H5P_DEFAULT);
   double m = -1;
   hid_t a = H5Aopen(g, "m_rig_member", H5P_DEFAULT);

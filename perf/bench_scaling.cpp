@@ -1,0 +1,350 @@
+// Scaling benchmark (issue 7): full Simulation steps and the pieces of one velocity evaluation
+// for 2D and 3D bidisperse suspensions over N, on the thread count given by the environment.
+//
+//   OMP_NUM_THREADS=1 OMP_PROC_BIND=false ./perf/bench_scaling [--large] [--steps 10]
+//       [--sizes2d 500,2000,8000] [--sizes3d 500,2000] [--reps 20] [--csv bench_scaling.csv]
+//
+// Default sizes: 2D N = 500, 2000, 8000; 3D N = 500, 2000. --large adds 2D 32000, 128000 and
+// 3D 8000, 32000 (minutes to tens of minutes on a 2-core box).
+//
+// Per size it prints and writes as CSV:
+//   * the whole step (Simulation::step(), which holds the neighbour-list update, contact
+//     updates, forces, R build, the two-column PCG solve, stresses): seconds per step, per unit
+//     strain, CG iterations per step (the sum over both right-hand sides), strain per step;
+//   * the pieces, timed in isolation on the same configuration: neighbour-list build
+//     (NeighborList::build), pair-block build (ResistanceOperator::build), matrix-free operator
+//     apply (2 columns), the assembled CrsMatrix + KokkosSparse::spmv (2 columns), the block-
+//     Jacobi preconditioner apply, and one BLAS-1 round of a CG iteration (2 dots + 3 axpby on
+//     two-column multivectors, as in kernels/cg.hpp);
+//   * the operator apply's effective bandwidth (bytes of a minimal-traffic model: diagonal
+//     blocks, each active off-diagonal block read from both of its rows, CSR indices and kinds,
+//     x read once, y written once) and its ratio to a STREAM triad a = b + s c (3 arrays of
+//     2^23 doubles, bytes counted as 3 x 8 per element, best of 10) measured in the same run;
+//   * memory per particle: the growth of the process' resident set (VmRSS, Linux) over the
+//     Simulation's construction and first steps, divided by N (host backends only).
+// Scenes: 2D = the seed's system (phi 0.76, sigma/sigma0 100, mu 100, kn 1e4, Euler,
+// disp_max 1e-3, cg_tol 1e-8); 3D = scenes/bulk-3d.toml's (phi 0.56, sigma 50, mu 1, PC,
+// relaxation time 2e-3, lambda 0.02). generate_bidisperse(seed 1).
+#include <Kokkos_Core.hpp>
+// Kokkos_Core before any Kokkos Kernels header
+#include <KokkosBlas1_axpby.hpp>
+#include <KokkosBlas1_dot.hpp>
+#include <KokkosBlas1_nrm2.hpp>
+#include <KokkosSparse_spmv.hpp>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include "kernels/cg.hpp"
+#include "kernels/contact.hpp"
+#include "kernels/neighbor_list.hpp"
+#include "kernels/resistance.hpp"
+#include "src/errors.hpp"
+#include "src/initial_config.hpp"
+#include "src/simulation.hpp"
+
+using namespace lfdem;
+
+namespace {
+using Exec = Kokkos::DefaultExecutionSpace;
+using Mem = Exec::memory_space;
+
+double now() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+
+double rss_bytes() {
+  std::ifstream f("/proc/self/status");
+  std::string line;
+  while (std::getline(f, line))
+    if (line.rfind("VmRSS:", 0) == 0) return 1024.0 * std::atof(line.c_str() + 6);
+  return -1;
+}
+
+std::vector<int> parse_list(const char* s) {
+  std::vector<int> v;
+  std::string t = s;
+  size_t pos = 0;
+  while (pos < t.size()) {
+    size_t q = t.find(',', pos);
+    v.push_back(std::atoi(t.substr(pos, q - pos).c_str()));
+    if (q == std::string::npos) break;
+    pos = q + 1;
+  }
+  return v;
+}
+
+// STREAM triad in the default execution space; returns bytes/s (best of reps).
+double stream_triad(int reps = 10) {
+  const size_t n = size_t(1) << 23;
+  View1D<Mem> a("a", n), b("b", n), c("c", n);
+  Kokkos::deep_copy(b, 1.0);
+  Kokkos::deep_copy(c, 2.0);
+  const double s = 3.0;
+  double best = 1e300;
+  for (int r = 0; r < reps; ++r) {
+    Kokkos::fence();
+    const double t0 = now();
+    Kokkos::parallel_for(
+        "stream_triad", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const size_t i) { a(i) = b(i) + s * c(i); });
+    Kokkos::fence();
+    best = std::min(best, now() - t0);
+  }
+  return 3.0 * 8.0 * n / best;
+}
+
+SimParams params_for(int dim, int N) {
+  SimParams p;  // the seed's 2D system
+  p.dim = dim;
+  p.N = N;
+  if (dim == 3) {  // scenes/bulk-3d.toml
+    p.phi = 0.56;
+    p.control_value = 50;
+    p.mu = 1;
+    p.contact_relaxation_time = 2e-3;
+    p.repulsive_length = 0.02;
+    p.integrator = Integrator::PredictorCorrector;
+  }
+  return p;
+}
+
+struct Row {
+  int dim = 2, N = 0, threads = 1, npairs = 0, active = 0, steps = 0;
+  double t_step = 0, strain_per_step = 0, cg_per_step = 0;
+  double t_nl = 0, t_rbuild = 0, t_apply = 0, t_spmv = 0, t_asm = 0, t_prec = 0, t_blas = 0;
+  double bytes_apply = 0, bw_apply = 0, bw_stream = 0, mem_per_particle = 0;
+  std::string note;
+};
+
+template <int DIM>
+void pieces(const InitialConfig& c, const SimParams& q, int reps, Row& row) {
+  constexpr int ND = DimTraits<DIM>::ndof;
+  Particles<Mem> p;
+  p.n = c.n();
+  p.pos = Vec3View<Mem>("pos", p.n);
+  p.vel = Vec3View<Mem>("vel", p.n);
+  p.omega = Vec3View<Mem>("om", p.n);
+  p.radius = View1D<Mem>("rad", p.n);
+  p.species = IView1D<Mem>("sp", p.n);
+  {
+    auto hp = Kokkos::create_mirror_view(p.pos);
+    auto hr = Kokkos::create_mirror_view(p.radius);
+    for (int i = 0; i < p.n; ++i) {
+      for (int a = 0; a < 3; ++a) hp(i, a) = c.pos[3 * i + a];
+      hr(i) = c.radius[i];
+    }
+    Kokkos::deep_copy(p.pos, hp);
+    Kokkos::deep_copy(p.radius, hr);
+  }
+  Box box;
+  box.lx = c.lx;
+  box.ly = DIM == 3 ? c.ly : 0.0;
+  box.lz = c.lz;
+  box.twod = DIM == 2;
+  NeighborList<Exec, DIM> nl(q.lub_max_gap);
+  PairTable<Mem> pt;
+  nl.build(p, box, 0.0, pt);
+  Kokkos::fence();
+  double t0 = now();
+  const int nlreps = std::max(1, reps / 4);
+  for (int r = 0; r < nlreps; ++r) nl.build(p, box, 0.0, pt);
+  Kokkos::fence();
+  row.t_nl = (now() - t0) / nlreps;
+  row.npairs = pt.npairs;
+  ContactParams cp = ContactParams::from(q);
+  auto hist = make_contact_history<Exec>(pt.npairs, false);
+  coulomb_update<Exec, DIM>(pt, p, hist, cp);
+  HydroSettings hs;
+  hs.lub_model = 2;
+  hs.delta = q.lub_delta;
+  hs.lub_max_gap = q.lub_max_gap;
+  hs.sd = q.sd_coeff;
+  hs.dash_cn = 4 * q.kn * q.contact_relaxation_time;
+  hs.dash_ct = std::log(1.0 / q.lub_delta);
+  ResistanceOperator<Exec, DIM> R;
+  R.build(p, pt, hist.state, hs);
+  Kokkos::fence();
+  t0 = now();
+  for (int r = 0; r < reps; ++r) R.build(p, pt, hist.state, hs);
+  Kokkos::fence();
+  row.t_rbuild = (now() - t0) / reps;
+  row.active = R.active_pairs();
+  const int nr = p.n * ND;
+  MultiVec<Mem> x("x", nr, 2), y("y", nr, 2), z("z", nr, 2), w("w", nr, 2);
+  Kokkos::parallel_for(
+      "fill", Kokkos::RangePolicy<Exec>(0, nr), KOKKOS_LAMBDA(const int i) {
+        x(i, 0) = 0.5 - ((i * 2654435761u) % 1000) / 1000.0;
+        x(i, 1) = ((i * 40503u) % 997) / 997.0 - 0.5;
+      });
+  R.apply(x, y, 2);
+  Kokkos::fence();
+  t0 = now();
+  for (int r = 0; r < reps; ++r) R.apply(x, y, 2);
+  Kokkos::fence();
+  row.t_apply = (now() - t0) / reps;
+  const double blk = ND * ND * 8.0;
+  row.bytes_apply = p.n * blk + 2.0 * row.active * blk + (p.n + 1) * 4.0 + 2.0 * pt.npairs * (4.0 + 4.0 + 8.0) +
+                    2.0 * nr * 2 * 8.0;
+  row.bw_apply = row.bytes_apply / row.t_apply;
+  t0 = now();
+  auto A = R.assemble();
+  Kokkos::fence();
+  row.t_asm = now() - t0;
+  KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
+  Kokkos::fence();
+  t0 = now();
+  for (int r = 0; r < reps; ++r) KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
+  Kokkos::fence();
+  row.t_spmv = (now() - t0) / reps;
+  {  // the two agree
+    auto hy = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y);
+    auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
+    double d = 0, m = 0;
+    for (int r = 0; r < nr; ++r)
+      for (int k = 0; k < 2; ++k) {
+        d = std::max(d, std::fabs(hy(r, k) - hz(r, k)));
+        m = std::max(m, std::fabs(hy(r, k)));
+      }
+    if (d > 1e-11 * m) {
+      char b[128];
+      std::snprintf(b, sizeof b, "matrix-free vs spmv differ by %.2g (max %.2g)", d, m);
+      row.note = b;
+    }
+  }
+  t0 = now();
+  for (int r = 0; r < reps; ++r) R.precondition(x, w, 2);
+  Kokkos::fence();
+  row.t_prec = (now() - t0) / reps;
+  // BLAS-1 of one CG iteration (kernels/cg.hpp): dot(p,q), x += a p, r -= a q, nrm2(r), dot(r,z),
+  // p = z + b p on two-column multivectors, each reduction copied to the host
+  Kokkos::View<double*, Mem> red("red", 2);
+  auto hred = Kokkos::create_mirror_view(red);
+  double sink = 0;
+  Kokkos::fence();
+  t0 = now();
+  for (int r = 0; r < reps; ++r) {
+    KokkosBlas::dot(red, x, y);
+    Kokkos::deep_copy(hred, red);
+    sink += hred(0);
+    KokkosBlas::axpby(1e-3, y, 1.0, w);
+    KokkosBlas::axpby(-1e-3, z, 1.0, w);
+    KokkosBlas::nrm2(red, w);
+    Kokkos::deep_copy(hred, red);
+    sink += hred(0);
+    KokkosBlas::dot(red, z, w);
+    Kokkos::deep_copy(hred, red);
+    sink += hred(1);
+    KokkosBlas::axpby(1.0, z, 1e-3, w);
+  }
+  Kokkos::fence();
+  if (!std::isfinite(sink)) row.note += " (blas1 sink not finite)";
+  row.t_blas = (now() - t0) / reps;
+}
+
+template <int DIM>
+Row run(int N, int nsteps, int reps) {
+  Row row;
+  row.dim = DIM;
+  row.threads = Exec().concurrency();
+  SimParams p = params_for(DIM, N);
+  InitialConfig c = generate_bidisperse(DIM, N, p.size_ratio, p.large_share, p.phi, 1);
+  row.N = c.n();
+  const double rss0 = rss_bytes();
+  try {
+    Simulation sim(p, c);
+    for (int k = 0; k < 2; ++k) sim.step();  // warm-up (allocation of pair buffers)
+    const double rss1 = rss_bytes();
+    if (rss0 > 0 && rss1 > 0) row.mem_per_particle = (rss1 - rss0) / N;
+    const double s0 = sim.strain();
+    long cg = 0;
+    Kokkos::fence();
+    const double t0 = now();
+    for (int k = 0; k < nsteps; ++k) {
+      sim.step();
+      cg += sim.observables().cg_iterations;
+    }
+    Kokkos::fence();
+    row.t_step = (now() - t0) / nsteps;
+    row.steps = nsteps;
+    row.strain_per_step = (sim.strain() - s0) / nsteps;
+    row.cg_per_step = double(cg) / nsteps;
+  } catch (std::exception& e) {
+    row.note = std::string("Simulation: ") + e.what();
+  }
+  pieces<DIM>(c, p, reps, row);
+  return row;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<int> s2 = {500, 2000, 8000}, s3 = {500, 2000};
+  bool large = false;
+  int nsteps = 10, reps = 20;
+  std::string csv = "bench_scaling.csv";
+  bool custom2 = false, custom3 = false;
+  for (int i = 1; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--large")) large = true;
+    else if (!std::strcmp(argv[i], "--steps") && i + 1 < argc) nsteps = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--reps") && i + 1 < argc) reps = std::atoi(argv[++i]);
+    else if (!std::strcmp(argv[i], "--sizes2d") && i + 1 < argc) { s2 = parse_list(argv[++i]); custom2 = true; }
+    else if (!std::strcmp(argv[i], "--sizes3d") && i + 1 < argc) { s3 = parse_list(argv[++i]); custom3 = true; }
+    else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
+    else if (argv[i][0] == '-' && argv[i][1] == '-' && std::strncmp(argv[i], "--kokkos", 8) != 0) {
+      std::fprintf(stderr,
+                   "usage: %s [--large] [--steps n] [--reps n] [--sizes2d a,b] [--sizes3d a,b] [--csv file]\n",
+                   argv[0]);
+      return 2;
+    }
+  }
+  if (large) {
+    if (!custom2) s2 = {500, 2000, 8000, 32000, 128000};
+    if (!custom3) s3 = {500, 2000, 8000, 32000};
+  }
+  Kokkos::initialize(argc, argv);
+  {
+    const double bw_stream = stream_triad();
+    std::printf("# bench_scaling: %s, concurrency %d, steps %d, reps %d; STREAM triad %.2f GB/s\n", Exec::name(),
+                Exec().concurrency(), nsteps, reps, bw_stream * 1e-9);
+    std::printf("%3s %7s %8s %7s %10s %12s %8s %9s | %8s %8s %8s %8s %8s %8s %8s | %7s %6s %8s\n", "dim", "N",
+                "pairs", "active", "step[ms]", "t/strain[s]", "cg/step", "dstrain", "nl[ms]", "Rbld[ms]",
+                "apply[ms]", "spmv[ms]", "asm[ms]", "prec[ms]", "blas1[ms]", "GB/s", "/STRM", "B/part");
+    FILE* f = std::fopen(csv.c_str(), "w");
+    if (f)
+      std::fprintf(f,
+                   "dim,N,threads,backend,pairs,active_pairs,steps,step_s,strain_per_step,time_per_strain_s,"
+                   "cg_iter_per_step,nl_build_s,pair_block_build_s,apply_2col_s,spmv_2col_s,assemble_s,"
+                   "precond_2col_s,blas1_round_s,apply_bytes,apply_GBps,stream_triad_GBps,apply_over_stream,"
+                   "mem_bytes_per_particle,note\n");
+    std::vector<std::pair<int, int>> jobs;
+    for (int n : s2) jobs.push_back({2, n});
+    for (int n : s3) jobs.push_back({3, n});
+    for (auto [dim, N] : jobs) {
+      Row r = dim == 2 ? run<2>(N, nsteps, reps) : run<3>(N, nsteps, reps);
+      r.bw_stream = bw_stream;
+      const double tps = r.strain_per_step > 0 ? r.t_step / r.strain_per_step : 0;
+      std::printf("%3d %7d %8d %7d %10.2f %12.3g %8.1f %9.2e | %8.3f %8.3f %8.3f %8.3f %8.2f %8.3f %8.3f | %7.2f %6.2f %8.0f%s%s\n",
+                  r.dim, r.N, r.npairs, r.active, 1e3 * r.t_step, tps, r.cg_per_step, r.strain_per_step,
+                  1e3 * r.t_nl, 1e3 * r.t_rbuild, 1e3 * r.t_apply, 1e3 * r.t_spmv, 1e3 * r.t_asm,
+                  1e3 * r.t_prec, 1e3 * r.t_blas, 1e-9 * r.bw_apply, r.bw_apply / bw_stream,
+                  r.mem_per_particle, r.note.empty() ? "" : "  # ", r.note.c_str());
+      std::fflush(stdout);
+      if (f) {
+        std::fprintf(f, "%d,%d,%d,%s,%d,%d,%d,%.6e,%.6e,%.6e,%.3f,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.4f,%.4f,%.4f,%.1f,\"%s\"\n",
+                     r.dim, r.N, r.threads, Exec::name(), r.npairs, r.active, r.steps, r.t_step, r.strain_per_step,
+                     tps, r.cg_per_step, r.t_nl, r.t_rbuild, r.t_apply, r.t_spmv, r.t_asm, r.t_prec, r.t_blas,
+                     r.bytes_apply, 1e-9 * r.bw_apply, 1e-9 * bw_stream, r.bw_apply / bw_stream, r.mem_per_particle,
+                     r.note.c_str());
+        std::fflush(f);
+      }
+    }
+    if (f) std::fclose(f);
+    std::printf("# CSV: %s\n", csv.c_str());
+  }
+  Kokkos::finalize();
+  return 0;
+}

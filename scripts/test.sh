@@ -12,12 +12,12 @@ t1=$(date +%s)
 echo "==> [test] build in $B"
 bash "$ROOT/scripts/build.sh" "$B"
 t2=$(date +%s)
+echo "==> [test] times so far: setup $((t1-t0)) s, build $((t2-t1)) s"
 echo "==> [test] ctest (OMP_NUM_THREADS=2)"
 cd "$B"
 set +e
 OMP_NUM_THREADS=2 OMP_PROC_BIND=false ctest --output-on-failure -LE long --timeout 900 -j1
 rc=$?
 set -e
-t3=$(date +%s)
-echo "==> [test] times: setup $((t1-t0)) s, build $((t2-t1)) s, tests $((t3-t2)) s, total $((t3-t0)) s"
+# ctest's own summary stays the last thing printed (CI reads the closing lines).
 exit $rc

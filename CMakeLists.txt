@@ -49,6 +49,12 @@ file(GLOB LFDEM_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM LFDEM_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/version.cpp)
 list(REMOVE_ITEM LFDEM_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp)
 list(REMOVE_DUPLICATES LFDEM_CORE_SOURCES)
+# Host-only sources (no kernels). toml++ does not compile as CUDA, so with nvcc_wrapper these
+# are compiled by its host compiler (`--host-only`).
+set(LFDEM_HOST_ONLY_SOURCES ${PROJECT_SOURCE_DIR}/src/scene.cpp)
+if("CUDA" IN_LIST Kokkos_DEVICES AND CMAKE_CXX_COMPILER MATCHES "nvcc_wrapper")
+  set_source_files_properties(${LFDEM_HOST_ONLY_SOURCES} PROPERTIES COMPILE_OPTIONS "--host-only")
+endif()
 add_library(lfdem_core STATIC ${LFDEM_CORE_SOURCES} ${PROJECT_SOURCE_DIR}/src/version.cpp)
 target_include_directories(lfdem_core PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(lfdem_core PUBLIC lfdem_kernels lfdem_analysis ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus)

@@ -40,6 +40,25 @@
 
 namespace lfdem {
 
+// Tangential relative surface velocity of a contact (spec §4.1):
+// w = (v1 + shift_vx x_hat - v0) - (a0 w0 + a1 w1) x n, projected off n. shift_vx is the
+// Lees-Edwards image velocity nz * shear_rate * lz of p1. Used by the u_t increment and by
+// the time-step's sliding-speed bound, so both see the same slip.
+template <class V, class R>
+KOKKOS_INLINE_FUNCTION void tangential_slip_velocity(const V& vel, const V& om, const R& rad, int i,
+                                                     int j, const double n[3], double shift_vx,
+                                                     double wt[3]) {
+  const double ai = rad(i), aj = rad(j);
+  const double wv[3] = {ai * om(i, 0) + aj * om(j, 0), ai * om(i, 1) + aj * om(j, 1),
+                        ai * om(i, 2) + aj * om(j, 2)};
+  double w[3] = {vel(j, 0) + shift_vx - vel(i, 0), vel(j, 1) - vel(i, 1), vel(j, 2) - vel(i, 2)};
+  w[0] -= wv[1] * n[2] - wv[2] * n[1];
+  w[1] -= wv[2] * n[0] - wv[0] * n[2];
+  w[2] -= wv[0] * n[1] - wv[1] * n[0];
+  const double wn = w[0] * n[0] + w[1] * n[1] + w[2] * n[2];
+  for (int c = 0; c < 3; ++c) wt[c] = w[c] - wn * n[c];
+}
+
 struct ContactParams {
   double kn = 1e4, kt = 5e3, kr = 0.0;
   double mu_s = 1.0, mu_d = 1.0, mu_r = 0.0;
@@ -176,17 +195,9 @@ void tangential_increment(const PairTable<typename Exec::memory_space>& pt,
           const int i = p0(k), j = p1(k);
           const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
           if (s >= 2) {
-            const double ai = rad(i), aj = rad(j);
-            const double wv[3] = {ai * om(i, 0) + aj * om(j, 0), ai * om(i, 1) + aj * om(j, 1),
-                                  ai * om(i, 2) + aj * om(j, 2)};
-            double w[3] = {vel(j, 0) + image(k, 2) * dv - vel(i, 0), vel(j, 1) - vel(i, 1),
-                           vel(j, 2) - vel(i, 2)};
-            // - (a0 w0 + a1 w1) x n
-            w[0] -= wv[1] * n[2] - wv[2] * n[1];
-            w[1] -= wv[2] * n[0] - wv[0] * n[2];
-            w[2] -= wv[0] * n[1] - wv[1] * n[0];
-            const double wn = w[0] * n[0] + w[1] * n[1] + w[2] * n[2];
-            for (int c = 0; c < 3; ++c) u[c] += (w[c] - wn * n[c]) * dt;
+            double wt[3];
+            tangential_slip_velocity(vel, om, rad, i, j, n, image(k, 2) * dv, wt);
+            for (int c = 0; c < 3; ++c) u[c] += wt[c] * dt;
           }
           if (roll) {
             const double ared = rad(i) * rad(j) / (rad(i) + rad(j));

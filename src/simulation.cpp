@@ -648,17 +648,10 @@ void SimImpl<Exec, DIM>::evaluate() {
             if (-xi > om_) om_ = -xi;
             if (fr) {
               const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
-              const double ai = rad(i), aj = rad(j);
-              const double wv[3] = {ai * om(i, 0) + aj * om(j, 0), ai * om(i, 1) + aj * om(j, 1),
-                                    ai * om(i, 2) + aj * om(j, 2)};
-              double w[3] = {vel(j, 0) + image(k, 2) * dv - vel(i, 0), vel(j, 1) - vel(i, 1),
-                             vel(j, 2) - vel(i, 2)};
-              w[0] -= wv[1] * n[2] - wv[2] * n[1];
-              w[1] -= wv[2] * n[0] - wv[0] * n[2];
-              w[2] -= wv[0] * n[1] - wv[1] * n[0];
-              const double wn = w[0] * n[0] + w[1] * n[1] + w[2] * n[2];
+              double wt[3];
+              tangential_slip_velocity(vel, om, rad, i, j, n, image(k, 2) * dv, wt);
               double t2 = 0;
-              for (int a = 0; a < 3; ++a) t2 += (w[a] - wn * n[a]) * (w[a] - wn * n[a]);
+              for (int a = 0; a < 3; ++a) t2 += wt[a] * wt[a];
               if (t2 > s2) s2 = t2;
             }
           }

@@ -21,6 +21,23 @@ struct Observables {
   long step = 0;
 };
 
+// Wall-clock seconds spent in each phase of Simulation::step() since construction or the
+// last reset (each phase ends with a Kokkos::fence, so GPU work is charged where it runs).
+struct PhaseTimes {
+  double neighbor = 0;    // neighbour-list update/rebuild, history re-attach, pair geometry, Coulomb update
+  double forces = 0;      // tangential increments, springs, repulsion, gathers, packing
+  double resistance = 0;  // pair blocks, block-Jacobi inverses, hydrodynamic right-hand side
+  double precond = 0;     // block IC(0) factorisation
+  double solve = 0;       // PCG (operator applies, preconditioner sweeps, BLAS-1)
+  double stress = 0;      // stress sums
+  double update = 0;      // velocities, contact statistics, moves, step backup
+  long steps = 0, evaluations = 0;
+  long cg_iterations = 0;  // summed over right-hand sides
+  long ic0_shifted = 0;    // IC(0) factorisations that needed a diagonal shift
+  long ic0_failed = 0;     // ... that failed even shifted (block Jacobi used instead)
+  double total() const { return neighbor + forces + resistance + precond + solve + stress + update; }
+};
+
 struct HostFrame {
   int dim = 2, N = 0;
   double lx = 0, ly = 0, lz = 0, shear_disp = 0;

@@ -11,6 +11,8 @@ namespace lfdem {
 enum class Control { Stress, Rate };
 enum class LubModel { None, Normal, Tangential };
 enum class Integrator { Euler, PredictorCorrector };
+// CG preconditioner: Auto = block IC(0) on host backends (OpenMP, Serial), block Jacobi on GPUs
+enum class Preconditioner { Auto, BlockJacobi, IC0 };
 // friction_model as LF_DEM: 0 frictionless, 1 Coulomb (mu finite), 3 infinite friction (always static)
 enum class FrictionModel { None = 0, Coulomb = 1, Infinite = 3 };
 
@@ -67,6 +69,7 @@ struct SimParams {
   // solver
   double cg_tol = 1e-8;       // relative residual
   int cg_max_iter = 2000;
+  Preconditioner preconditioner = Preconditioner::Auto;
 
   // run and output (strain units)
   double strain_end = 2.0;

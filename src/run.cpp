@@ -112,6 +112,14 @@ int run(const RunOptions& opt) {
       throw InputError("lfdem run: --backend must be serial or default, got '" + opt.backend + "'");
     p.backend = opt.backend;
   }
+  if (!opt.preconditioner.empty()) {
+    if (opt.preconditioner == "auto") p.preconditioner = Preconditioner::Auto;
+    else if (opt.preconditioner == "block_jacobi") p.preconditioner = Preconditioner::BlockJacobi;
+    else if (opt.preconditioner == "ic0") p.preconditioner = Preconditioner::IC0;
+    else
+      throw InputError("lfdem run: --preconditioner must be auto, block_jacobi or ic0, got '" +
+                       opt.preconditioner + "'");
+  }
 
   // initial configuration
   InitialConfig cfg;
@@ -169,6 +177,7 @@ int run(const RunOptions& opt) {
 
   SignalGuard guard;  // from here on SIGINT/SIGTERM end the run with a checkpoint
   Simulation sim(p, cfg);
+  sim.reset_phase_times();  // the summary reports the steps of this invocation
   Cadence data{p.data_every}, frames{p.frame_every}, ckpts{p.checkpoint_every};
   double sum_eta = 0, sum_w = 0;
   long long total_steps_before = 0;
@@ -320,6 +329,21 @@ int run(const RunOptions& opt) {
     else
       o << "no sampled window (strain >= " << p.sample_from << " not reached)";
     o << "\n  trajectory " << out << " (" << traj_frames << " frames), checkpoint " << ckpt;
+    const PhaseTimes& ph = sim.phase_times();
+    const double tt = ph.total();
+    if (tt > 0 && ph.steps > 0) {
+      char b[512];
+      std::snprintf(b, sizeof b,
+                    "\n  time in step(): %.3g s = %.3g ms/step; neighbour %.0f%%, forces %.0f%%, "
+                    "resistance %.0f%%, IC(0) factor %.0f%%, CG %.0f%%, stress %.0f%%, other %.0f%%; "
+                    "CG %.1f it/step",
+                    tt, 1e3 * tt / ph.steps, 100 * ph.neighbor / tt, 100 * ph.forces / tt,
+                    100 * ph.resistance / tt, 100 * ph.precond / tt, 100 * ph.solve / tt,
+                    100 * ph.stress / tt, 100 * ph.update / tt, (double)ph.cg_iterations / ph.steps);
+      o << b;
+      if (ph.ic0_shifted || ph.ic0_failed)
+        o << "; IC(0) shifted " << ph.ic0_shifted << "x, failed (block Jacobi used) " << ph.ic0_failed << "x";
+    }
     std::cerr << o.str() << "\n";
   }
   return kRunOk;
@@ -341,6 +365,8 @@ options:
                           --restart: CKPT itself)
   --strain X              run to strain X instead of the scene's [run].strain
   --backend serial|default  execution space (default: the scene's [run].backend)
+  --preconditioner auto|block_jacobi|ic0  CG preconditioner (default: the scene's
+                          [solver].preconditioner; also allowed with --restart)
   --force                 replace existing output and checkpoint files
   -q, --quiet             no log, progress or summary (errors are still reported)
   --progress-lines        plain progress lines even on a terminal
@@ -368,6 +394,7 @@ int run_main(int argc, char** argv) {
       else if (a == "--restart") opt.restart_path = need(a);
       else if (a == "--checkpoint") opt.checkpoint_path = need(a);
       else if (a == "--backend") opt.backend = need(a);
+      else if (a == "--preconditioner") opt.preconditioner = need(a);
       else if (a == "--strain") {
         std::string v = need(a);
         char* e = nullptr;

@@ -20,6 +20,7 @@ struct RunOptions {
   std::string restart_path;     // continue from this checkpoint
   std::string checkpoint_path;  // "" = <output without .h5>.ckpt.h5
   std::string backend;          // "" = the scene's [run].backend
+  std::string preconditioner;   // "" = the scene's [solver].preconditioner
   double strain_override = -1;  // > 0 replaces [run].strain
   bool quiet = false;
   bool force = false;

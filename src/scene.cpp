@@ -67,6 +67,7 @@ disp_max = 1e-3
 [solver]
 cg_tol = 1e-8
 cg_max_iter = 2000
+preconditioner = "auto"
 
 [run]
 strain = 2.0
@@ -271,6 +272,11 @@ const std::vector<KeyDef>& key_table() {
                   "CG relative residual tolerance, in (0, 1)"));
     v.push_back(I("solver", "cg_max_iter", &P::cg_max_iter, 1, 100000000,
                   "CG iteration limit, >= 1"));
+    v.push_back(E("solver", "preconditioner", {"auto", "block_jacobi", "ic0"},
+                  [](const P& p) { return (int)p.preconditioner; },
+                  [](P& p, int i) { p.preconditioner = (Preconditioner)i; },
+                  "\"auto\" (block IC(0) on CPU backends, block Jacobi on GPUs), \"block_jacobi\" or "
+                  "\"ic0\" (block incomplete Cholesky)"));
     // run
     v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
                   "total strain to run, > 0"));

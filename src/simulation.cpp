@@ -19,6 +19,7 @@
 
 #include "kernels/cg.hpp"
 #include "kernels/contact.hpp"
+#include "kernels/ic0.hpp"
 #include "kernels/neighbor_list.hpp"
 #include "kernels/repulsion.hpp"
 #include "kernels/resistance.hpp"
@@ -41,6 +42,8 @@ class SimulationBase {
   virtual void import_state(const RestartState& s) = 0;
   virtual std::string active_terms() const = 0;
   virtual const SimParams& params() const = 0;
+  virtual const PhaseTimes& phase_times() const = 0;
+  virtual void reset_phase_times() = 0;
 };
 
 namespace {
@@ -114,6 +117,9 @@ class SimImpl final : public SimulationBase {
       target_stress_ = p_.control_value / (6 * M_PI);
     }
     hs_ = make_hydro(q_);
+    use_ic0_ = p_.preconditioner == Preconditioner::IC0 ||
+               (p_.preconditioner == Preconditioner::Auto &&
+                Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible);
     cp_ = ContactParams::from(q_);
     rp_ = RepulsionParams::from(q_);
     rolling_ = cp_.rolling();
@@ -180,7 +186,9 @@ class SimImpl final : public SimulationBase {
 
   // ---------------------------------------------------------------------------------------
   void step() override {
+    lap_start();
     const Backup& bk = save();
+    lap(pht_.update);
     try {
       do_step();
     } catch (DivergenceError&) {
@@ -195,6 +203,8 @@ class SimImpl final : public SimulationBase {
   long steps() const override { return step_; }
   const Observables& observables() const override { return obs_; }
   const SimParams& params() const override { return p_; }
+  const PhaseTimes& phase_times() const override { return pht_; }
+  void reset_phase_times() override { pht_ = PhaseTimes(); }
 
   std::string active_terms() const override {
     std::ostringstream o;
@@ -217,7 +227,7 @@ class SimImpl final : public SimulationBase {
     o << " | R_SU rotation uses " << (hs_.ym_in_su ? "Y^M (LF_DEM)" : "Y^H");
     o << " | einstein_term=" << (p_.einstein_term ? "on" : "off");
     o << " | integrator=" << (p_.integrator == Integrator::Euler ? "euler" : "predictor-corrector");
-    o << " | solver=" << "block-Jacobi PCG(tol=" << fmtg(p_.cg_tol) << ", max_iter=" << p_.cg_max_iter
+    o << " | solver=" << (use_ic0_ ? "block-IC(0)" : "block-Jacobi") << " PCG(tol=" << fmtg(p_.cg_tol) << ", max_iter=" << p_.cg_max_iter
       << ")";
     return o.str();
   }
@@ -421,23 +431,29 @@ class SimImpl final : public SimulationBase {
     const double strain0 = strain_;
     if (p_.integrator == Integrator::Euler) {
       tangential_increment<Exec, DIM>(pt_, parts_, hist_, hist_.ut, hist_.ur, dt, g0, box_, cp_);
+      lap(pht_.forces);
       box_.advance_shear(g0 * dt);
       move(dt, 0, false, false, g0);
       strain_ = target > 0 ? stop_strain_ : strain0 + g0 * dt;
       time_ += dt;
       dt_ = dt;
+      lap(pht_.update);
       refresh_pairs();
+      lap(pht_.neighbor);
       evaluate();
     } else {
       // predictor
       // u_t at t: the backup taken by step() holds exactly hist_.ut / ur (same pair table)
       const Vec3View<Mem> ut0 = bk_.hist.ut, ur0 = bk_.hist.ur;
       tangential_increment<Exec, DIM>(pt_, parts_, hist_, ut0, ur0, dt, g0, box_, cp_);
+      lap(pht_.forces);
       box_.advance_shear(g0 * dt);
       move(dt, 0, false, true, g0);
       strain_ = strain0 + g0 * dt;
+      lap(pht_.update);
       update_pair_geometry<Exec, DIM>(parts_, box_, pt_);
       coulomb_update<Exec, DIM>(pt_, parts_, hist_, cp_);
+      lap(pht_.neighbor);
       evaluate();
       // corrector
       const double g1 = shear_rate_;
@@ -459,21 +475,41 @@ class SimImpl final : public SimulationBase {
               }
             });
       }
+      lap(pht_.update);
       tangential_increment<Exec, DIM>(pt_, parts_, hist_, ut0, ur0, dtc, gav, box_, cp_);
+      lap(pht_.forces);
       move(dtc, dt, true, false, gav);
       strain_ = target > 0 ? stop_strain_ : strain0 + dgam;
       time_ += dtc;
       dt_ = dtc;
+      lap(pht_.update);
       refresh_pairs();
+      lap(pht_.neighbor);
       evaluate();
     }
     ++step_;
+    ++pht_.steps;
     obs_.step = step_;
     obs_.dt = dt_ / u_.X;
   }
 
   void evaluate();
   void pack_forces(int col, bool accumulate);
+
+  // phase timers: lap(slot) charges the time since the previous lap to slot
+  void lap_start() {
+    Kokkos::fence();
+    timer_.reset();
+  }
+  void lap(double& slot) {
+    Kokkos::fence();
+    slot += timer_.seconds();
+    timer_.reset();
+  }
+  Kokkos::Timer timer_;
+  PhaseTimes pht_;
+  bool use_ic0_ = false;
+  BlockIC0<Exec, DIM> ic_;
 
   SimParams p_, q_;
   Units u_;
@@ -535,15 +571,30 @@ void SimImpl<Exec, DIM>::evaluate() {
     gather_pair_forces<Exec, DIM>(pt_, rep_f0_, none, none, fbuf_, none, true);
   }
   pack_forces(0, false);
+  lap(pht_.forces);
   // --- resistance and the rate-proportional right-hand side
   R_.build(parts_, pt_, hist_.state, hs_);
   const int ncols = stress ? 2 : 1;
   R_.hydro_rhs(b_, stress ? 1 : 0, !stress);
+  lap(pht_.resistance);
   // --- solve
   CGResult cg;
   cg.ncols = ncols;
+  ++pht_.evaluations;
   if (R_.has_pair_blocks()) {
-    cg = pcg_solve<Exec>(R_, b_, x_, ncols, p_.cg_tol, p_.cg_max_iter, ws_);
+    bool ic = use_ic0_;
+    if (ic) {
+      ic = ic_.factor(R_);
+      if (!ic) ++pht_.ic0_failed;  // not SPD even shifted: block Jacobi for this solve
+      else if (ic_.shift() > 0) ++pht_.ic0_shifted;
+      lap(pht_.precond);
+    }
+    if (ic)
+      cg = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, b_, x_, ncols, p_.cg_tol,
+                           p_.cg_max_iter, ws_);
+    else
+      cg = pcg_solve<Exec>(R_, b_, x_, ncols, p_.cg_tol, p_.cg_max_iter, ws_);
+    pht_.cg_iterations += cg.total_iterations();
     if (!cg.converged) {
       std::ostringstream m;
       m << "CG did not converge: ";
@@ -557,6 +608,7 @@ void SimImpl<Exec, DIM>::evaluate() {
   } else {
     R_.precondition(b_, x_, ncols);  // exact: block-diagonal operator
   }
+  lap(pht_.solve);
   // --- stresses
   StressColumn cols[2];
   if (stress) {
@@ -566,6 +618,7 @@ void SimImpl<Exec, DIM>::evaluate() {
     cols[0].affine = 1; cols[0].forces = 1;
   }
   const StressSums ss = stress_sums<Exec, DIM>(R_, x_, ncols, cols, pf_.f0, rep_f0_);
+  lap(pht_.stress);
   double S[2][3][6];
   for (int c = 0; c < 2; ++c)
     for (int g = 0; g < 3; ++g)
@@ -695,6 +748,7 @@ void SimImpl<Exec, DIM>::evaluate() {
   o.cg_residual = cg.ncols > 0 ? (ncols == 2 ? cg.max_residual() : cg.residual[0]) : 0.0;
   o.step = step_;
   obs_ = o;
+  lap(pht_.update);
 }
 
 template <class Exec, int DIM>
@@ -1021,5 +1075,7 @@ void Simulation::export_state(RestartState& s) const { impl_->export_state(s); }
 void Simulation::import_state(const RestartState& s) { impl_->import_state(s); }
 std::string Simulation::active_terms() const { return impl_->active_terms(); }
 const SimParams& Simulation::params() const { return impl_->params(); }
+const PhaseTimes& Simulation::phase_times() const { return impl_->phase_times(); }
+void Simulation::reset_phase_times() { impl_->reset_phase_times(); }
 
 }  // namespace lfdem

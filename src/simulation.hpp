@@ -42,6 +42,9 @@ class Simulation {
   void import_state(const RestartState& s);
   std::string active_terms() const;        // human-readable list for the log
   const SimParams& params() const;
+  // wall time per phase of step() (and CG / IC(0) counters) since construction or reset
+  const PhaseTimes& phase_times() const;
+  void reset_phase_times();
 
  private:
   std::unique_ptr<SimulationBase> impl_;

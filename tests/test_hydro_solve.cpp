@@ -16,23 +16,6 @@ using namespace lfdem;
 using Catch::Approx;
 
 namespace {
-// jittered lattice: pairs in lubrication range, some in contact; LE offset != 0
-template <class Exec>
-hydro_test::Scene<Exec> random_scene(int dim, unsigned long long seed) {
-  const int m = dim == 2 ? 4 : 3;
-  const double sp = 2.55, L = m * sp;
-  std::vector<double> pos, rad;
-  unsigned long long s = seed;
-  for (int i = 0; i < m; ++i)
-    for (int j = 0; j < (dim == 3 ? m : 1); ++j)
-      for (int k = 0; k < m; ++k) {
-        pos.push_back((i + 0.5) * sp + 1.4 * (hydro_test::urand(s) - 0.5));
-        pos.push_back(dim == 3 ? (j + 0.5) * sp + 1.4 * (hydro_test::urand(s) - 0.5) : 0.0);
-        pos.push_back((k + 0.5) * sp + 1.4 * (hydro_test::urand(s) - 0.5));
-        rad.push_back(hydro_test::urand(s) < 0.5 ? 1.0 : 1.2);
-      }
-  return hydro_test::make_scene<Exec>(dim, pos, rad, L, L, L, 0.37 * L);
-}
 HydroSettings hsettings(double sd) {
   HydroSettings h;
   h.lub_model = 2;
@@ -47,7 +30,7 @@ template <class Exec, int DIM>
 void cg_vs_dense() {
   using Mem = typename Exec::memory_space;
   constexpr int ND = DimTraits<DIM>::ndof;
-  auto s = random_scene<Exec>(DIM, 7 + DIM);
+  auto s = hydro_test::jittered_scene<Exec>(DIM, 7 + DIM);
   ResistanceOperator<Exec, DIM> R;
   R.build(s.parts, s.pt, IView1D<Mem>(), hsettings(1.0));
   REQUIRE(R.lubricated_pairs() > 0);
@@ -95,7 +78,7 @@ template <class Exec, int DIM>
 void mf_vs_crs() {
   using Mem = typename Exec::memory_space;
   constexpr int ND = DimTraits<DIM>::ndof;
-  auto s = random_scene<Exec>(DIM, 3 + DIM);
+  auto s = hydro_test::jittered_scene<Exec>(DIM, 3 + DIM);
   ResistanceOperator<Exec, DIM> R;
   R.build(s.parts, s.pt, IView1D<Mem>(), hsettings(1.0));
   const int nr = s.parts.n * ND;

@@ -119,6 +119,29 @@ Scene<Exec> make_scene(int dim, const std::vector<double>& pos, const std::vecto
   return s;
 }
 
+// Deterministic pseudo-random numbers in [0, 1).
+inline double urand(unsigned long long& s) {
+  s = s * 6364136223846793005ULL + 1442695040888963407ULL;
+  return (double)((s >> 11) & ((1ULL << 53) - 1)) / (double)(1ULL << 53);
+}
+
+// jittered lattice: pairs in lubrication range, some in contact; LE offset != 0
+template <class Exec>
+Scene<Exec> jittered_scene(int dim, unsigned long long seed) {
+  const int m = dim == 2 ? 4 : 3;
+  const double sp = 2.55, L = m * sp;
+  std::vector<double> pos, rad;
+  unsigned long long s = seed;
+  for (int i = 0; i < m; ++i)
+    for (int j = 0; j < (dim == 3 ? m : 1); ++j)
+      for (int k = 0; k < m; ++k) {
+        pos.push_back((i + 0.5) * sp + 1.4 * (urand(s) - 0.5));
+        pos.push_back(dim == 3 ? (j + 0.5) * sp + 1.4 * (urand(s) - 0.5) : 0.0);
+        pos.push_back((k + 0.5) * sp + 1.4 * (urand(s) - 0.5));
+        rad.push_back(urand(s) < 0.5 ? 1.0 : 1.2);
+      }
+  return make_scene<Exec>(dim, pos, rad, L, L, L, 0.37 * L);
+}
 // Dense matrix of a linear operator (apply on unit vectors, column 0).
 template <class Exec, class Op>
 std::vector<double> dense_of(const Op& op, int nrows) {
@@ -196,12 +219,6 @@ inline std::vector<double> sym_eigenvalues(std::vector<double> A, int n) {
   for (int i = 0; i < n; ++i) ev[i] = A[i * n + i];
   std::sort(ev.begin(), ev.end());
   return ev;
-}
-
-// Deterministic pseudo-random numbers in [0, 1).
-inline double urand(unsigned long long& s) {
-  s = s * 6364136223846793005ULL + 1442695040888963407ULL;
-  return (double)((s >> 11) & ((1ULL << 53) - 1)) / (double)(1ULL << 53);
 }
 
 }  // namespace hydro_test

@@ -1,0 +1,235 @@
+// Block IC(0) preconditioner of the resistance operator. See kernels/ic0.hpp.
+#include "kernels/ic0.hpp"
+
+#include <stdexcept>
+
+namespace lfdem {
+
+template <class Exec, int DIM>
+void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) {
+  const int n = R.n();
+  n_ = n;
+  if ((int)lo_offsets.extent(0) != n + 1) lo_offsets = IView1D<Mem>("lfdem::ic0_offsets", n + 1);
+  if ((int)Dinv.extent(0) != n) Dinv = BlockView("lfdem::ic0_dinv", n);
+  const bool pairs = R.has_pair_blocks() && R.pt.full_offsets.extent(0) > 0;
+  if (!pairs || n == 0) {
+    Kokkos::deep_copy(lo_offsets, 0);
+    nnz_ = 0;
+    return;
+  }
+  auto offs = R.pt.full_offsets;
+  auto fp = R.pt.full_pairs;
+  auto p0 = R.pt.p0, p1 = R.pt.p1;
+  auto kd = R.kind;
+  auto lo = lo_offsets;
+  // count -> scan: row i keeps the active pairs whose other particle has a lower index
+  int nnz = 0;
+  Kokkos::parallel_scan(
+      "lfdem::ic0_pattern_scan", Kokkos::RangePolicy<Exec>(0, n),
+      KOKKOS_LAMBDA(const int i, int& upd, const bool final) {
+        int c = 0;
+        for (int e = offs(i); e < offs(i + 1); ++e) {
+          const int k = fp(e);
+          if (kd(k) == PairNone) continue;
+          const int j = p0(k) == i ? p1(k) : p0(k);
+          if (j < i) ++c;
+        }
+        if (final) lo(i) = upd;
+        upd += c;
+        if (final && i == n - 1) lo(n) = upd;
+      },
+      nnz);
+  nnz_ = nnz;
+  if ((int)lo_col.extent(0) < nnz) {
+    lo_col = IView1D<Mem>("lfdem::ic0_col", nnz);
+    lo_pair = IView1D<Mem>("lfdem::ic0_pair", nnz);
+    W = BlockView("lfdem::ic0_W", nnz);
+  }
+  auto col = lo_col, pr = lo_pair;
+  // fill, then sort each row by column (insertion sort: rows hold a handful of entries);
+  // the result does not depend on the full list's order, so it is deterministic.
+  Kokkos::parallel_for(
+      "lfdem::ic0_pattern_fill", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+        const int b = lo(i);
+        int pos = b;
+        for (int e = offs(i); e < offs(i + 1); ++e) {
+          const int k = fp(e);
+          if (kd(k) == PairNone) continue;
+          const int j = p0(k) == i ? p1(k) : p0(k);
+          if (j >= i) continue;
+          int q = pos++;
+          while (q > b && col(q - 1) > j) {
+            col(q) = col(q - 1);
+            pr(q) = pr(q - 1);
+            --q;
+          }
+          col(q) = j;
+          pr(q) = k;
+        }
+      });
+}
+
+template <class Exec, int DIM>
+bool BlockIC0<Exec, DIM>::numeric(const ResistanceOperator<Exec, DIM>& R, double alpha) {
+  const int n = n_;
+  auto lo = lo_offsets;
+  auto col = lo_col, pr = lo_pair;
+  auto DG = R.diag, OF = R.off;
+  auto WW = W, DI = Dinv;
+  const bool pairs = nnz_ > 0;
+  const double sc = 1.0 + alpha;
+  int bad = 0;
+  // One work item: the factorisation is a sequential recurrence over the rows.
+  Kokkos::parallel_reduce(
+      "lfdem::ic0_factor", Kokkos::RangePolicy<Exec>(0, 1),
+      KOKKOS_LAMBDA(const int, int& nbad) {
+        for (int i = 0; i < n; ++i) {
+          double D[ND][ND];
+          for (int a = 0; a < ND; ++a)
+            for (int b = 0; b < ND; ++b) D[a][b] = DG(i, a, b);
+          for (int a = 0; a < ND; ++a) D[a][a] *= sc;
+          if (pairs) {
+            for (int e = lo(i); e < lo(i + 1); ++e) {
+              const int k = col(e);
+              double w[ND][ND];
+              // A_ik: pair (p0 = k) < (p1 = i), block at (row p1, column p0) = off
+              for (int a = 0; a < ND; ++a)
+                for (int b = 0; b < ND; ++b) w[a][b] = OF(pr(e), a, b);
+              // w -= W_im Dinv_m W_km^T over common lower neighbours m < k (sorted merge)
+              int f = lo(k);
+              const int fe = lo(k + 1);
+              for (int e2 = lo(i); e2 < e; ++e2) {
+                const int m = col(e2);
+                while (f < fe && col(f) < m) ++f;
+                if (f >= fe) break;
+                if (col(f) != m) continue;
+                double T[ND][ND];
+                for (int a = 0; a < ND; ++a)
+                  for (int b = 0; b < ND; ++b) {
+                    double s = 0;
+                    for (int c = 0; c < ND; ++c) s += WW(e2, a, c) * DI(m, c, b);
+                    T[a][b] = s;
+                  }
+                for (int a = 0; a < ND; ++a)
+                  for (int b = 0; b < ND; ++b) {
+                    double s = 0;
+                    for (int c = 0; c < ND; ++c) s += T[a][c] * WW(f, b, c);
+                    w[a][b] -= s;
+                  }
+              }
+              for (int a = 0; a < ND; ++a)
+                for (int b = 0; b < ND; ++b) WW(e, a, b) = w[a][b];
+              // D -= w Dinv_k w^T
+              double T[ND][ND];
+              for (int a = 0; a < ND; ++a)
+                for (int b = 0; b < ND; ++b) {
+                  double s = 0;
+                  for (int c = 0; c < ND; ++c) s += w[a][c] * DI(k, c, b);
+                  T[a][b] = s;
+                }
+              for (int a = 0; a < ND; ++a)
+                for (int b = 0; b < ND; ++b) {
+                  double s = 0;
+                  for (int c = 0; c < ND; ++c) s += T[a][c] * w[b][c];
+                  D[a][b] -= s;
+                }
+            }
+          }
+          for (int a = 0; a < ND; ++a)
+            for (int b = 0; b < a; ++b) {
+              const double s = 0.5 * (D[a][b] + D[b][a]);
+              D[a][b] = s;
+              D[b][a] = s;
+            }
+          double Di[ND][ND];
+          if (!spd_inverse<ND>(D, Di)) {
+            nbad = i + 1;
+            return;
+          }
+          for (int a = 0; a < ND; ++a)
+            for (int b = 0; b < ND; ++b) DI(i, a, b) = Di[a][b];
+        }
+      },
+      Kokkos::Sum<int>(bad));
+  return bad == 0;
+}
+
+template <class Exec, int DIM>
+bool BlockIC0<Exec, DIM>::factor(const ResistanceOperator<Exec, DIM>& R) {
+  build_pattern(R);
+  if ((int)t_.extent(0) != n_ * ND) t_ = MultiVec<Mem>("lfdem::ic0_t", n_ * ND, 2);
+  static const double shifts[] = {0.0, 1e-3, 1e-2, 1e-1, 1.0};
+  for (double a : shifts) {
+    if (numeric(R, a)) {
+      shift_ = a;
+      return true;
+    }
+  }
+  shift_ = -1;
+  return false;
+}
+
+template <class Exec, int DIM>
+void BlockIC0<Exec, DIM>::apply(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const {
+  if (ncols < 1 || ncols > 2) throw std::invalid_argument("BlockIC0::apply: 1 or 2 columns");
+  const int n = n_;
+  if (n == 0) return;
+  auto lo = lo_offsets;
+  auto col = lo_col;
+  auto WW = W, DI = Dinv;
+  auto R = r, Z = z, T = t_;
+  const bool pairs = nnz_ > 0;
+  // one work item per right-hand side: each column's sweeps are sequential recurrences
+  Kokkos::parallel_for(
+      "lfdem::ic0_sweeps", Kokkos::RangePolicy<Exec>(0, ncols), KOKKOS_LAMBDA(const int c) {
+        // forward: u_i = D_i^-1 (r_i - sum_k W_ik u_k)   (u stored in z)
+        for (int i = 0; i < n; ++i) {
+          double s[ND];
+          for (int a = 0; a < ND; ++a) s[a] = R(i * ND + a, c);
+          if (pairs)
+            for (int e = lo(i); e < lo(i + 1); ++e) {
+              const int rj = col(e) * ND;
+              for (int a = 0; a < ND; ++a) {
+                double acc = 0;
+                for (int b = 0; b < ND; ++b) acc += WW(e, a, b) * Z(rj + b, c);
+                s[a] -= acc;
+              }
+            }
+          for (int a = 0; a < ND; ++a) {
+            double acc = 0;
+            for (int b = 0; b < ND; ++b) acc += DI(i, a, b) * s[b];
+            Z(i * ND + a, c) = acc;
+          }
+        }
+        if (!pairs) return;
+        // backward: z_i = u_i - D_i^-1 t_i with t_i = sum_{j > i} W_ji^T z_j, scattered
+        // from row j to its lower neighbours once z_j is final.
+        for (int q = 0; q < n * ND; ++q) T(q, c) = 0;
+        for (int i = n - 1; i >= 0; --i) {
+          double zi[ND];
+          for (int a = 0; a < ND; ++a) {
+            double acc = 0;
+            for (int b = 0; b < ND; ++b) acc += DI(i, a, b) * T(i * ND + b, c);
+            zi[a] = Z(i * ND + a, c) - acc;
+            Z(i * ND + a, c) = zi[a];
+          }
+          for (int e = lo(i); e < lo(i + 1); ++e) {
+            const int rj = col(e) * ND;
+            for (int b = 0; b < ND; ++b) {
+              double acc = 0;
+              for (int a = 0; a < ND; ++a) acc += WW(e, a, b) * zi[a];
+              T(rj + b, c) += acc;
+            }
+          }
+        }
+      });
+}
+
+template class BlockIC0<Kokkos::DefaultExecutionSpace, 2>;
+template class BlockIC0<Kokkos::DefaultExecutionSpace, 3>;
+#ifdef LFDEM_IC0_SERIAL_DIFFERENT
+template class BlockIC0<Kokkos::Serial, 2>;
+template class BlockIC0<Kokkos::Serial, 3>;
+#endif
+
+}  // namespace lfdem

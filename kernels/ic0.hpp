@@ -1,0 +1,86 @@
+#pragma once
+// Block incomplete Cholesky IC(0) of the resistance operator, as a CG preconditioner.
+//
+// Why: near jamming the block-Jacobi-preconditioned R_FU needs ~100-150 CG passes per step
+// at cg_tol 1e-8 (kappa after block Jacobi ~150-200); an incomplete factorisation on the
+// particle-block pattern of R cuts that by ~3x (issue 7). The pattern is R's own: the
+// per-particle diagonal blocks plus every active pair block (lubrication or dashpot); no
+// fill-in. Particles are taken in index order.
+//
+// Factorisation (left-looking, "LDL^T with the lower blocks kept"):  M = (D + W) D^-1 (D + W^T)
+//   for i = 0 .. n-1, for k in lower(i) ascending:
+//     W_ik = A_ik - sum_{m in lower(i) & lower(k), m < k} W_im D_m^-1 W_km^T
+//   D_i = A_ii - sum_{k in lower(i)} W_ik D_k^-1 W_ik^T
+// Solve M z = r: forward  u_i = D_i^-1 (r_i - sum_k W_ik u_k);
+//                backward z_i = u_i - D_i^-1 sum_{j > i} W_ji^T z_j.
+// If a pivot block D_i is not positive definite (IC(0) of a non-M-matrix can break down),
+// the factorisation is redone for A + alpha diag(A) with alpha = 1e-3, 1e-2, 1e-1, 1 (a
+// Manteuffel shift); if all fail, factor() returns false and the caller falls back to block
+// Jacobi for that solve. shift() reports the alpha used.
+//
+// Execution policy: the factorisation and each column's triangular sweeps are sequential
+// recurrences. They run as kernels of Exec with one work item (factorisation) or one per
+// right-hand-side column (sweeps: the two stress-control columns run on two host threads).
+// That is right for OpenMP/Serial hosts; on a GPU it would use one GPU thread per column,
+// so the Simulation's "auto" preconditioner stays block Jacobi on CUDA (see README).
+//
+// PUBLIC API:
+//   BlockIC0<Exec, DIM> M;
+//   bool ok = M.factor(R);                 // R: a built ResistanceOperator<Exec, DIM>
+//   M.apply(r, z, ncols);                  // z = M^-1 r, first ncols columns
+//   M.shift(); M.lower_blocks();
+#include "kernels/resistance.hpp"
+
+namespace lfdem {
+
+template <class Exec, int DIM>
+class BlockIC0 {
+ public:
+  using Mem = typename Exec::memory_space;
+  static constexpr int ND = DimTraits<DIM>::ndof;
+  using BlockView = typename ResistanceOperator<Exec, DIM>::BlockView;
+
+  bool factor(const ResistanceOperator<Exec, DIM>& R);
+  void apply(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const;
+
+  double shift() const { return shift_; }
+  int lower_blocks() const { return nnz_; }
+  int n() const { return n_; }
+
+  // the factor (valid after factor())
+  IView1D<Mem> lo_offsets;  // n+1
+  IView1D<Mem> lo_col;      // column particle of each lower block (ascending per row)
+  IView1D<Mem> lo_pair;     // the pair it came from
+  BlockView W, Dinv;
+
+ private:
+  void build_pattern(const ResistanceOperator<Exec, DIM>& R);
+  bool numeric(const ResistanceOperator<Exec, DIM>& R, double alpha);
+  int n_ = 0, nnz_ = 0;
+  double shift_ = 0;
+  MultiVec<Mem> t_;  // backward-sweep accumulator
+};
+
+// z = M^-1 r where M is R's preconditioner of choice: used by pcg_solve as "op".
+template <class Exec, int DIM>
+struct IC0PreconditionedOperator {
+  using Mem = typename Exec::memory_space;
+  const ResistanceOperator<Exec, DIM>& R;
+  const BlockIC0<Exec, DIM>& M;
+  void apply(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int ncols) const { R.apply(x, y, ncols); }
+  void precondition(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const {
+    M.apply(r, z, ncols);
+  }
+};
+
+#if defined(KOKKOS_ENABLE_SERIAL) && !defined(KOKKOS_ENABLE_DEFAULT_DEVICE_TYPE_SERIAL)
+#define LFDEM_IC0_SERIAL_DIFFERENT 1
+#endif
+extern template class BlockIC0<Kokkos::DefaultExecutionSpace, 2>;
+extern template class BlockIC0<Kokkos::DefaultExecutionSpace, 3>;
+#ifdef LFDEM_IC0_SERIAL_DIFFERENT
+extern template class BlockIC0<Kokkos::Serial, 2>;
+extern template class BlockIC0<Kokkos::Serial, 3>;
+#endif
+
+}  // namespace lfdem

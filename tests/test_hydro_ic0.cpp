@@ -1,0 +1,259 @@
+// Block IC(0) preconditioner: the defining property M = A on the block pattern, M^-1 applied
+// by the sweeps really inverts M, exactness on a tree (chain) pattern, PCG with IC(0) vs a
+// dense solve and vs block Jacobi, and Serial = OpenMP bitwise.
+#include <Kokkos_Core.hpp>
+#include <catch2/catch_approx.hpp>
+#include <catch2/catch_test_macros.hpp>
+#include <cmath>
+
+#include "kernels/cg.hpp"
+#include "kernels/ic0.hpp"
+#include "kernels/resistance.hpp"
+#include "tests/test_hydro_util.hpp"
+
+using namespace lfdem;
+using Catch::Approx;
+
+namespace {
+HydroSettings hs_ic0() {
+  HydroSettings h;
+  h.lub_model = 2;
+  h.sd = 1.0;
+  h.delta = 1e-3;
+  h.dash_cn = 40;
+  h.dash_ct = std::log(1e3);
+  return h;
+}
+
+// M = (D + W) D^-1 (D + W^T), dense, from the factor copied to the host
+template <class Exec, int DIM>
+std::vector<double> dense_factor_product(const BlockIC0<Exec, DIM>& M) {
+  constexpr int ND = DimTraits<DIM>::ndof;
+  const int n = M.n(), nr = n * ND;
+  auto lo = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), M.lo_offsets);
+  auto col = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), M.lo_col);
+  auto W = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), M.W);
+  auto Di = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), M.Dinv);
+  // D blocks = inverse of Dinv
+  std::vector<double> L((size_t)nr * nr, 0.0), Dinvm((size_t)nr * nr, 0.0);
+  for (int i = 0; i < n; ++i) {
+    double A[ND][ND], B[ND][ND];
+    for (int a = 0; a < ND; ++a)
+      for (int b = 0; b < ND; ++b) A[a][b] = Di(i, a, b);
+    REQUIRE(spd_inverse<ND>(A, B));
+    for (int a = 0; a < ND; ++a)
+      for (int b = 0; b < ND; ++b) {
+        L[(size_t)(i * ND + a) * nr + i * ND + b] = B[a][b];
+        Dinvm[(size_t)(i * ND + a) * nr + i * ND + b] = A[a][b];
+      }
+    for (int e = lo(i); e < lo(i + 1); ++e)
+      for (int a = 0; a < ND; ++a)
+        for (int b = 0; b < ND; ++b) L[(size_t)(i * ND + a) * nr + col(e) * ND + b] = W(e, a, b);
+  }
+  // M = L Dinv L^T
+  std::vector<double> T((size_t)nr * nr, 0.0), Mm((size_t)nr * nr, 0.0);
+  for (int r = 0; r < nr; ++r)
+    for (int k = 0; k < nr; ++k) {
+      const double l = L[(size_t)r * nr + k];
+      if (l == 0) continue;
+      for (int c = 0; c < nr; ++c) T[(size_t)r * nr + c] += l * Dinvm[(size_t)k * nr + c];
+    }
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < nr; ++c) {
+      double s = 0;
+      for (int k = 0; k < nr; ++k) s += T[(size_t)r * nr + k] * L[(size_t)c * nr + k];
+      Mm[(size_t)r * nr + c] = s;
+    }
+  return Mm;
+}
+
+template <class Exec, int DIM>
+void ic0_defining_property() {
+  using Mem = typename Exec::memory_space;
+  constexpr int ND = DimTraits<DIM>::ndof;
+  auto s = hydro_test::jittered_scene<Exec>(DIM, 21 + DIM);
+  ResistanceOperator<Exec, DIM> R;
+  R.build(s.parts, s.pt, IView1D<Mem>(), hs_ic0());
+  REQUIRE(R.lubricated_pairs() > 0);
+  REQUIRE(R.dashpot_pairs() > 0);
+  BlockIC0<Exec, DIM> M;
+  REQUIRE(M.factor(R));
+  CHECK(M.shift() == 0.0);
+  CHECK(M.lower_blocks() == R.active_pairs());
+  const int n = s.parts.n, nr = n * ND;
+  auto A = hydro_test::dense_of<Exec>(R, nr);
+  auto Mm = dense_factor_product<Exec, DIM>(M);
+  // block pattern: diagonal blocks and every active pair block
+  std::vector<char> pat((size_t)n * n, 0);
+  auto kd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), R.kind);
+  auto p0 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), s.pt.p0);
+  auto p1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), s.pt.p1);
+  for (int i = 0; i < n; ++i) pat[(size_t)i * n + i] = 1;
+  for (int k = 0; k < s.pt.npairs; ++k)
+    if (kd(k) != PairNone) pat[(size_t)p0(k) * n + p1(k)] = pat[(size_t)p1(k) * n + p0(k)] = 1;
+  double amax = 0, on_pat = 0, off_pat = 0;
+  for (double v : A) amax = std::max(amax, std::fabs(v));
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < nr; ++c) {
+      const double d = std::fabs(A[(size_t)r * nr + c] - Mm[(size_t)r * nr + c]);
+      if (pat[(size_t)(r / ND) * n + c / ND]) on_pat = std::max(on_pat, d);
+      else off_pat = std::max(off_pat, d);
+    }
+  INFO("max |A - M| on the pattern " << on_pat << ", off it " << off_pat << ", max |A| " << amax);
+  CHECK(on_pat <= 1e-10 * amax);
+  CHECK(off_pat > 1e-6 * amax);  // the scene has cycles: IC(0) is not exact
+  // the sweeps invert M: (M^-1 applied) . M = I
+  struct Inv {
+    const BlockIC0<Exec, DIM>& m;
+    void apply(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int nc) const { m.apply(x, y, nc); }
+  } inv{M};
+  auto Mi = hydro_test::dense_of<Exec>(inv, nr);
+  double err = 0;
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < nr; ++c) {
+      double v = 0;
+      for (int k = 0; k < nr; ++k) v += Mi[(size_t)r * nr + k] * Mm[(size_t)k * nr + c];
+      err = std::max(err, std::fabs(v - (r == c ? 1.0 : 0.0)));
+    }
+  INFO("max |M^-1 M - I| = " << err);
+  CHECK(err < 1e-9);
+  // M^-1 is symmetric (a requirement of PCG)
+  double asym = 0, mimax = 0;
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < nr; ++c) {
+      asym = std::max(asym, std::fabs(Mi[(size_t)r * nr + c] - Mi[(size_t)c * nr + r]));
+      mimax = std::max(mimax, std::fabs(Mi[(size_t)r * nr + c]));
+    }
+  CHECK(asym <= 1e-10 * mimax);
+}
+
+// Random right-hand sides; PCG with IC(0) against the dense solve and block Jacobi.
+template <class Exec, int DIM>
+void ic0_pcg() {
+  using Mem = typename Exec::memory_space;
+  constexpr int ND = DimTraits<DIM>::ndof;
+  auto s = hydro_test::jittered_scene<Exec>(DIM, 31 + DIM);
+  ResistanceOperator<Exec, DIM> R;
+  R.build(s.parts, s.pt, IView1D<Mem>(), hs_ic0());
+  BlockIC0<Exec, DIM> M;
+  REQUIRE(M.factor(R));
+  const int nr = s.parts.n * ND;
+  auto A = hydro_test::dense_of<Exec>(R, nr);
+  MultiVec<Mem> b("b", nr, 2), x("x", nr, 2), xj("xj", nr, 2);
+  auto hb = Kokkos::create_mirror_view(b);
+  unsigned long long sd = 17;
+  std::vector<double> b0(nr), b1(nr), x0, x1;
+  for (int r = 0; r < nr; ++r) {
+    hb(r, 0) = b0[r] = hydro_test::urand(sd) - 0.5;
+    hb(r, 1) = b1[r] = hydro_test::urand(sd) - 0.5;
+  }
+  Kokkos::deep_copy(b, hb);
+  REQUIRE(hydro_test::dense_cholesky_solve(A, nr, b0, x0));
+  REQUIRE(hydro_test::dense_cholesky_solve(A, nr, b1, x1));
+  CGWorkspace<Exec> ws;
+  IC0PreconditionedOperator<Exec, DIM> op{R, M};
+  auto ric = pcg_solve<Exec>(op, b, x, 2, 1e-12, 10000, ws);
+  auto rbj = pcg_solve<Exec>(R, b, xj, 2, 1e-12, 10000, ws);
+  INFO("IC(0) iterations " << ric.iterations[0] << "/" << ric.iterations[1] << ", block Jacobi "
+                           << rbj.iterations[0] << "/" << rbj.iterations[1]);
+  REQUIRE(ric.converged);
+  REQUIRE(rbj.converged);
+  CHECK(ric.max_iterations() < rbj.max_iterations());
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
+  double e0 = 0, e1 = 0, n0 = 0, n1 = 0;
+  for (int r = 0; r < nr; ++r) {
+    e0 += (hx(r, 0) - x0[r]) * (hx(r, 0) - x0[r]);
+    e1 += (hx(r, 1) - x1[r]) * (hx(r, 1) - x1[r]);
+    n0 += x0[r] * x0[r];
+    n1 += x1[r] * x1[r];
+  }
+  CHECK(std::sqrt(e0 / n0) < 1e-9);
+  CHECK(std::sqrt(e1 / n1) < 1e-9);
+}
+
+// A chain of spheres along x: the pair graph is a path, IC(0) has no fill to drop and is the
+// exact Cholesky factorisation, so PCG converges in one iteration.
+template <class Exec, int DIM>
+void ic0_exact_on_chain() {
+  using Mem = typename Exec::memory_space;
+  constexpr int ND = DimTraits<DIM>::ndof;
+  const int n = 8;
+  std::vector<double> pos, rad;
+  double x = 1;
+  unsigned long long sd = 3;
+  for (int i = 0; i < n; ++i) {
+    const double a = i % 2 ? 1.4 : 1.0;
+    if (i > 0) x += rad.back() + a + (i == 3 ? -0.01 : 0.02 + 0.1 * hydro_test::urand(sd));
+    pos.insert(pos.end(), {x, DIM == 3 ? 20.0 : 0.0, 20.0 + 0.3 * (hydro_test::urand(sd) - 0.5)});
+    rad.push_back(a);
+  }
+  auto s = hydro_test::make_scene<Exec>(DIM, pos, rad, 60, 40, 40, 0.0);
+  ResistanceOperator<Exec, DIM> R;
+  R.build(s.parts, s.pt, IView1D<Mem>(), hs_ic0());
+  REQUIRE(R.active_pairs() == n - 1);
+  BlockIC0<Exec, DIM> M;
+  REQUIRE(M.factor(R));
+  const int nr = n * ND;
+  MultiVec<Mem> b("b", nr, 2), xv("x", nr, 2);
+  auto hb = Kokkos::create_mirror_view(b);
+  for (int r = 0; r < nr; ++r) {
+    hb(r, 0) = hydro_test::urand(sd) - 0.5;
+    hb(r, 1) = hydro_test::urand(sd) - 0.5;
+  }
+  Kokkos::deep_copy(b, hb);
+  CGWorkspace<Exec> ws;
+  IC0PreconditionedOperator<Exec, DIM> op{R, M};
+  auto res = pcg_solve<Exec>(op, b, xv, 2, 1e-11, 100, ws);
+  CHECK(res.converged);
+  CHECK(res.max_iterations() == 1);
+}
+}  // namespace
+
+TEST_CASE("block IC(0): M equals R on the block pattern and the sweeps invert M", "[hydro][ic0]") {
+  ic0_defining_property<Kokkos::DefaultExecutionSpace, 2>();
+  ic0_defining_property<Kokkos::DefaultExecutionSpace, 3>();
+  ic0_defining_property<Kokkos::Serial, 2>();
+}
+
+TEST_CASE("block IC(0) PCG matches a dense solve in fewer iterations than block Jacobi", "[hydro][ic0]") {
+  ic0_pcg<Kokkos::DefaultExecutionSpace, 2>();
+  ic0_pcg<Kokkos::DefaultExecutionSpace, 3>();
+  ic0_pcg<Kokkos::Serial, 3>();
+}
+
+TEST_CASE("block IC(0) is exact on a chain (no fill-in)", "[hydro][ic0]") {
+  ic0_exact_on_chain<Kokkos::DefaultExecutionSpace, 2>();
+  ic0_exact_on_chain<Kokkos::DefaultExecutionSpace, 3>();
+}
+
+TEST_CASE("block IC(0): Serial and OpenMP give bitwise the same preconditioned vector", "[hydro][ic0][backend]") {
+  using D = Kokkos::DefaultExecutionSpace;
+  using S = Kokkos::Serial;
+  auto sd_ = hydro_test::jittered_scene<D>(3, 5);
+  auto ss_ = hydro_test::jittered_scene<S>(3, 5);
+  ResistanceOperator<D, 3> Rd;
+  ResistanceOperator<S, 3> Rs;
+  Rd.build(sd_.parts, sd_.pt, IView1D<D::memory_space>(), hs_ic0());
+  Rs.build(ss_.parts, ss_.pt, IView1D<S::memory_space>(), hs_ic0());
+  BlockIC0<D, 3> Md;
+  BlockIC0<S, 3> Ms;
+  REQUIRE(Md.factor(Rd));
+  REQUIRE(Ms.factor(Rs));
+  const int nr = sd_.parts.n * 6;
+  MultiVec<D::memory_space> bd("bd", nr, 2), zd("zd", nr, 2);
+  MultiVec<S::memory_space> bs("bs", nr, 2), zs("zs", nr, 2);
+  auto hb = Kokkos::create_mirror_view(bd);
+  unsigned long long sd = 8;
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < 2; ++c) hb(r, c) = hydro_test::urand(sd) - 0.5;
+  Kokkos::deep_copy(bd, hb);
+  Kokkos::deep_copy(bs, hb);
+  Md.apply(bd, zd, 2);
+  Ms.apply(bs, zs, 2);
+  auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), zd);
+  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), zs);
+  int diff = 0;
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < 2; ++c) diff += hd(r, c) != hs(r, c);
+  CHECK(diff == 0);
+}

@@ -13,6 +13,11 @@
 //     share every launch.
 //   The result reports iterations and the final relative residual of every column; the caller
 //   decides what to do with a failure (the Simulation throws DivergenceError).
+//   pcg_solve fuses the vector work of an iteration into three small kernels (x/r update with
+//   |r|^2, r.z, p update) plus one p.q reduction, and returns the scalars by value: at the
+//   sizes of a DEM step (10^3-10^5 rows) launch and host-copy overhead, not bandwidth, bound
+//   the Kokkos Kernels BLAS-1 sequence, which pcg_solve_kkblas keeps as the reference
+//   (same iterates up to rounding; tested against each other, compared in perf/bench_operator).
 #include "kernels/types.hpp"  // Kokkos_Core first
 
 #include <KokkosBlas1_axpby.hpp>
@@ -68,11 +73,11 @@ template <class Exec>
 using Coef = Kokkos::View<double*, Kokkos::Device<Exec, typename Exec::memory_space>>;
 }  // namespace cg_detail
 
-// Both columns advance together: every vector operation is ONE multivector Kokkos Kernels
-// call (dot, nrm2, axpby with per-column coefficient views), so a two-column solve costs the
+// Reference variant (pcg_solve_kkblas): both columns advance together, every vector operation
+// is ONE multivector Kokkos Kernels call (dot, nrm2, axpby with per-column coefficient views), so a two-column solve costs the
 // kernel launches of a one-column solve. A converged column gets zero coefficients (frozen).
 template <class Exec, class Op>
-CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
+CGResult pcg_solve_kkblas(const Op& A, const MultiVec<typename Exec::memory_space>& b,
                    const MultiVec<typename Exec::memory_space>& x, int ncols, double tol,
                    int max_iter, CGWorkspace<Exec>& ws) {
   using namespace cg_detail;
@@ -182,6 +187,170 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
     }
     set_coefs(a, beta);
     KokkosBlas::axpby(ca, Z, cb, P);  // p = z + beta p
+  }
+  res.converged = !res.breakdown;
+  for (int c = 0; c < ncols; ++c)
+    if (!(res.residual[c] <= tol)) res.converged = false;
+  return res;
+}
+
+namespace cg_detail {
+// sum_r a(r,c) b(r,c) for c < ncols, both columns in one pass
+template <class Exec>
+void dot_cols(const MultiVec<typename Exec::memory_space>& a, const MultiVec<typename Exec::memory_space>& b,
+              int nrows, int ncols, double out[2]) {
+  double s0 = 0, s1 = 0;
+  if (ncols == 2)
+    Kokkos::parallel_reduce(
+        "lfdem::cg_dot2", Kokkos::RangePolicy<Exec>(0, nrows),
+        KOKKOS_LAMBDA(const int r, double& u0, double& u1) {
+          u0 += a(r, 0) * b(r, 0);
+          u1 += a(r, 1) * b(r, 1);
+        },
+        s0, s1);
+  else
+    Kokkos::parallel_reduce(
+        "lfdem::cg_dot1", Kokkos::RangePolicy<Exec>(0, nrows),
+        KOKKOS_LAMBDA(const int r, double& u0) { u0 += a(r, 0) * b(r, 0); }, s0);
+  out[0] = s0;
+  out[1] = s1;
+}
+}  // namespace cg_detail
+
+template <class Exec, class Op>
+CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
+                   const MultiVec<typename Exec::memory_space>& x, int ncols, double tol,
+                   int max_iter, CGWorkspace<Exec>& ws) {
+  using Mem = typename Exec::memory_space;
+  const int nrows = (int)b.extent(0);
+  ws.resize(nrows);
+  CGResult res;
+  res.ncols = ncols;
+  if (nrows == 0 || ncols < 1) return res;
+  const MultiVec<Mem> B = b, X = x, R = ws.r, Z = ws.z, P = ws.p, Q = ws.q;
+  const bool two = ncols == 2;
+  bool done[2] = {true, true};
+  double bnorm[2] = {0, 0}, rz[2] = {0, 0}, red[2];
+  auto all_done = [&]() { return done[0] && (!two || done[1]); };
+  // r = b - A x, with |b|^2 and |r|^2
+  A.apply(x, ws.q, ncols);
+  double bb0 = 0, bb1 = 0, rr0 = 0, rr1 = 0;
+  Kokkos::parallel_reduce(
+      "lfdem::cg_init", Kokkos::RangePolicy<Exec>(0, nrows),
+      KOKKOS_LAMBDA(const int r, double& sb0, double& sb1, double& sr0, double& sr1) {
+        const double v0 = B(r, 0) - Q(r, 0);
+        R(r, 0) = v0;
+        sb0 += B(r, 0) * B(r, 0);
+        sr0 += v0 * v0;
+        if (two) {
+          const double v1 = B(r, 1) - Q(r, 1);
+          R(r, 1) = v1;
+          sb1 += B(r, 1) * B(r, 1);
+          sr1 += v1 * v1;
+        }
+      },
+      bb0, bb1, rr0, rr1);
+  const double bbs[2] = {bb0, bb1}, rrs[2] = {rr0, rr1};
+  bool zero_col[2] = {false, false};
+  for (int c = 0; c < ncols; ++c) {
+    bnorm[c] = std::sqrt(bbs[c]);
+    if (bnorm[c] == 0.0) {
+      zero_col[c] = true;
+      res.residual[c] = 0;
+      done[c] = true;
+      continue;
+    }
+    res.residual[c] = std::sqrt(rrs[c]) / bnorm[c];
+    done[c] = res.residual[c] <= tol;
+  }
+  if (zero_col[0] || zero_col[1]) {  // b = 0: x = 0 exactly
+    const bool z0 = zero_col[0], z1 = zero_col[1];
+    Kokkos::parallel_for(
+        "lfdem::cg_zero_cols", Kokkos::RangePolicy<Exec>(0, nrows), KOKKOS_LAMBDA(const int r) {
+          if (z0) X(r, 0) = R(r, 0) = 0;
+          if (z1 && two) X(r, 1) = R(r, 1) = 0;
+        });
+  }
+  if (all_done()) return res;
+  A.precondition(ws.r, ws.z, ncols);
+  {  // p = z for active columns, 0 for converged ones
+    const double g0 = done[0] ? 0.0 : 1.0, g1 = done[1] ? 0.0 : 1.0;
+    Kokkos::parallel_for(
+        "lfdem::cg_p0", Kokkos::RangePolicy<Exec>(0, nrows), KOKKOS_LAMBDA(const int r) {
+          P(r, 0) = g0 * Z(r, 0);
+          if (two) P(r, 1) = g1 * Z(r, 1);
+        });
+  }
+  cg_detail::dot_cols<Exec>(ws.r, ws.z, nrows, ncols, red);
+  rz[0] = red[0];
+  rz[1] = red[1];
+  for (int it = 1; it <= max_iter; ++it) {
+    A.apply(ws.p, ws.q, ncols);
+    cg_detail::dot_cols<Exec>(ws.p, ws.q, nrows, ncols, red);
+    double alpha[2] = {0, 0};
+    for (int c = 0; c < ncols; ++c) {
+      if (done[c]) continue;
+      const double pq = red[c];
+      if (!(pq > 0) || !std::isfinite(pq) || !std::isfinite(rz[c])) {
+        res.breakdown = true;
+        res.iterations[c] = it;
+        done[c] = true;
+        res.residual[c] = std::isfinite(res.residual[c]) ? res.residual[c] : 1e300;
+        continue;
+      }
+      alpha[c] = rz[c] / pq;
+      res.iterations[c] = it;
+    }
+    {  // x += alpha p, r -= alpha q, |r|^2
+      const double a0 = alpha[0], a1 = alpha[1];
+      double s0 = 0, s1 = 0;
+      Kokkos::parallel_reduce(
+          "lfdem::cg_update_xr", Kokkos::RangePolicy<Exec>(0, nrows),
+          KOKKOS_LAMBDA(const int r, double& u0, double& u1) {
+            X(r, 0) += a0 * P(r, 0);
+            const double v0 = R(r, 0) - a0 * Q(r, 0);
+            R(r, 0) = v0;
+            u0 += v0 * v0;
+            if (two) {
+              X(r, 1) += a1 * P(r, 1);
+              const double v1 = R(r, 1) - a1 * Q(r, 1);
+              R(r, 1) = v1;
+              u1 += v1 * v1;
+            }
+          },
+          s0, s1);
+      red[0] = s0;
+      red[1] = s1;
+    }
+    for (int c = 0; c < ncols; ++c) {
+      if (done[c]) continue;
+      const double rn = std::sqrt(red[c]);
+      res.residual[c] = rn / bnorm[c];
+      if (!std::isfinite(rn)) {
+        res.breakdown = true;
+        done[c] = true;
+      } else if (res.residual[c] <= tol) {
+        done[c] = true;
+      }
+    }
+    if (all_done()) break;
+    A.precondition(ws.r, ws.z, ncols);
+    cg_detail::dot_cols<Exec>(ws.r, ws.z, nrows, ncols, red);
+    double g[2] = {0, 0}, beta[2] = {0, 0};
+    for (int c = 0; c < ncols; ++c) {
+      if (done[c]) continue;  // g = beta = 0: p = 0, the column is frozen
+      beta[c] = red[c] / rz[c];
+      rz[c] = red[c];
+      g[c] = 1.0;
+    }
+    {  // p = z + beta p
+      const double g0 = g[0], g1 = g[1], b0 = beta[0], b1 = beta[1];
+      Kokkos::parallel_for(
+          "lfdem::cg_update_p", Kokkos::RangePolicy<Exec>(0, nrows), KOKKOS_LAMBDA(const int r) {
+            P(r, 0) = g0 * Z(r, 0) + b0 * P(r, 0);
+            if (two) P(r, 1) = g1 * Z(r, 1) + b1 * P(r, 1);
+          });
+    }
   }
   res.converged = !res.breakdown;
   for (int c = 0; c < ncols; ++c)

@@ -64,6 +64,18 @@ void cg_vs_dense() {
   }
   CHECK(std::sqrt(e0 / n0) < 1e-10);
   CHECK(std::sqrt(e1 / n1) < 1e-10);
+  // the Kokkos Kernels BLAS-1 reference variant takes the same iterates up to rounding
+  {
+    MultiVec<Mem> xk("xk", nr, 2);
+    auto rk = pcg_solve_kkblas<Exec>(R, b, xk, 2, 1e-14, 10000, ws);
+    CHECK(rk.converged);
+    CHECK(std::abs(rk.iterations[0] - res.iterations[0]) <= 2);
+    CHECK(std::abs(rk.iterations[1] - res.iterations[1]) <= 2);
+    auto hk = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), xk);
+    double ek = 0;
+    for (int r = 0; r < nr; ++r) ek += (hk(r, 0) - x0[r]) * (hk(r, 0) - x0[r]);
+    CHECK(std::sqrt(ek / n0) < 1e-10);
+  }
   // warm start from the solution: converges at once
   auto res2 = pcg_solve<Exec>(R, b, x, 2, 1e-10, 10000, ws);
   CHECK(res2.total_iterations() <= 2);

@@ -20,6 +20,13 @@
 //       error from 8 block means (set --window 0 to skip); difference vs the reference's mean
 //       and its error bar sqrt(se^2 + se_ref^2).
 // A setting that stops with DivergenceError is reported with its message (errors NaN).
+//
+// --restart CKPT starts every setting from a checkpoint of `lfdem run` instead (its scene,
+// N and exact state, contact history included): use a checkpoint in the steady state (e.g.
+// the seed scene at strain >= 1) so that (c) measures steady-state bias. Strains (b) and (c)
+// are then counted from the checkpoint's strain.
+// Extra knobs: preconditioner (ic0 = reference, block_jacobi) and defaults (the tightest
+// settings = reference, then the scene's own numerics: what a user gets without tuning).
 #include <Kokkos_Core.hpp>
 
 #include <chrono>
@@ -30,8 +37,10 @@
 #include <string>
 #include <vector>
 
+#include "src/checkpoint.hpp"
 #include "src/errors.hpp"
 #include "src/initial_config.hpp"
+#include "src/scene.hpp"
 #include "src/simulation.hpp"
 
 using namespace lfdem;
@@ -81,10 +90,15 @@ void mean_se(const std::vector<double>& v, double& mean, double& se) {
   se = std::sqrt(s2 / (nb - 1) / nb);
 }
 
-Result run_setting(const SimParams& p, const InitialConfig& c, double strain_b, double window) {
+Result run_setting(const SimParams& p, const InitialConfig& c, const RestartState* st, double strain_b,
+                   double window) {
   Result r;
   try {
     Simulation sim(p, c);
+    if (st) sim.import_state(*st);
+    const double s_start = sim.strain();
+    const long n_start = sim.steps();
+    strain_b += s_start;
     r.gdot0 = sim.observables().shear_rate;
     r.eta0 = sim.observables().viscosity;
     long cg = 0;
@@ -95,8 +109,8 @@ Result run_setting(const SimParams& p, const InitialConfig& c, double strain_b, 
       cg += sim.observables().cg_iterations;
     }
     r.wall_b = now() - t0;
-    r.steps_b = sim.steps();
-    r.strain_b = sim.strain();
+    r.steps_b = sim.steps() - n_start;
+    r.strain_b = sim.strain() - s_start;
     r.cg_per_step = r.steps_b > 0 ? double(cg) / r.steps_b : 0;
     sim.snapshot(r.frame);
     if (window > 0) {
@@ -151,30 +165,51 @@ std::vector<std::string> split(const std::string& s) {
 int main(int argc, char** argv) {
   int N = 500;
   double strain_b = 0.005, window = 0.01;
-  std::string knobs = "cg_tol,disp_max,integrator,lub_delta", csv = "work_precision.csv";
+  std::string knobs = "cg_tol,disp_max,integrator,lub_delta", csv = "work_precision.csv", restart;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--N") && i + 1 < argc) N = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--strain") && i + 1 < argc) strain_b = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--window") && i + 1 < argc) window = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--knobs") && i + 1 < argc) knobs = argv[++i];
     else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
+    else if (!std::strcmp(argv[i], "--restart") && i + 1 < argc) restart = argv[++i];
     else if (argv[i][0] == '-' && argv[i][1] == '-' && std::strncmp(argv[i], "--kokkos", 8) != 0) {
-      std::fprintf(stderr, "usage: %s [--N n] [--strain s] [--window w] [--knobs a,b] [--csv file]\n", argv[0]);
+      std::fprintf(stderr, "usage: %s [--N n] [--strain s] [--window w] [--knobs a,b] [--csv file] [--restart CKPT]\n", argv[0]);
       return 2;
     }
   }
   Kokkos::initialize(argc, argv);
   {
-    SimParams tight;  // the seed's 2D scene at the tightest numerics
-    tight.dim = 2;
-    tight.N = N;
+    SimParams base;  // the seed's 2D scene (or the checkpoint's scene)
+    base.dim = 2;
+    base.N = N;
+    InitialConfig c;
+    Checkpoint ck;
+    const RestartState* st = nullptr;
+    if (!restart.empty()) {
+      try {
+        ck = read_checkpoint(restart);
+        base = parse_scene(ck.scene_toml, restart + " (scene)", "", false);
+      } catch (std::exception& e) {
+        std::fprintf(stderr, "bench_work_precision: %s\n", e.what());
+        Kokkos::finalize();
+        return 2;
+      }
+      c = ck.config;
+      st = &ck.state;
+      N = base.N;
+    } else {
+      c = generate_bidisperse(2, N, base.size_ratio, base.large_share, base.phi, 1);
+    }
+    SimParams tight = base;  // the tightest numerics
     tight.cg_tol = 1e-12;
     tight.cg_max_iter = 50000;
     tight.disp_max = 5e-4;
     tight.integrator = Integrator::PredictorCorrector;
     tight.lub_delta = 1e-3;
-    InitialConfig c = generate_bidisperse(2, N, tight.size_ratio, tight.large_share, tight.phi, 1);
-    std::printf("# bench_work_precision: 2D seed scene N %d, %s concurrency %d, strain (b) %.3g, window (c) %.3g\n", N,
+    tight.preconditioner = Preconditioner::IC0;
+    std::printf("# bench_work_precision: %dD %s N %d, %s concurrency %d, strain (b) %.3g, window (c) %.3g\n",
+                base.dim, restart.empty() ? "seed scene from the generated configuration" : restart.c_str(), N,
                 Kokkos::DefaultExecutionSpace::name(), Kokkos::DefaultExecutionSpace().concurrency(), strain_b,
                 window);
     std::vector<Setting> all;
@@ -212,7 +247,18 @@ int main(int argc, char** argv) {
           s.p.lub_delta = v;
           all.push_back(s);
         }
-      else {
+      else if (k == "preconditioner") {
+        Setting a{k, "ic0", tight};
+        Setting b{k, "bjacobi", tight};
+        b.p.preconditioner = Preconditioner::BlockJacobi;
+        all.push_back(a);
+        all.push_back(b);
+      } else if (k == "defaults") {
+        Setting a{k, "tightest", tight};
+        Setting b{k, "scene", base};
+        all.push_back(a);
+        all.push_back(b);
+      } else {
         std::fprintf(stderr, "unknown knob %s\n", k.c_str());
         return 2;
       }
@@ -229,7 +275,7 @@ int main(int argc, char** argv) {
     Result ref;
     for (const Setting& s : all) {
       const bool is_ref = s.knob != cur;  // the first value of each knob is its tightest
-      Result r = run_setting(s.p, c, strain_b, window);
+      Result r = run_setting(s.p, c, st, strain_b, window);
       if (is_ref) {
         cur = s.knob;
         ref = r;

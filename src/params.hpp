@@ -29,6 +29,10 @@ struct SimParams {
   // control
   Control control = Control::Stress;
   double control_value = 100.0;  // sigma/sigma0 (stress) or gammadot/gammadot0 (rate)
+  // Stress control: gamma_dot <= 0 is integrated as is (the flow stops or reverses, as a
+  // dense suspension can transiently); the run stops as "shear jammed" once gamma_dot has
+  // stayed <= 0 for jam_steps consecutive steps. 0 = stop at the first gamma_dot <= 0.
+  int jam_steps = 1000;
 
   // hydrodynamics
   LubModel lubrication = LubModel::Tangential;

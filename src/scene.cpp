@@ -38,6 +38,7 @@ seed = 1
 [control]
 mode = "stress"
 value = 100.0
+jam_steps = 1000
 
 [hydrodynamics]
 lubrication = "tangential"
@@ -193,6 +194,9 @@ const std::vector<KeyDef>& key_table() {
                   "\"stress\" (imposed sigma/sigma0) or \"rate\" (imposed gammadot/gammadot0)"));
     v.push_back(R("control", "value", &P::control_value, 0, true, kInf, true,
                   "sigma/sigma0 (stress control) or gammadot/gammadot0 (rate control), > 0"));
+    v.push_back(I("control", "jam_steps", &P::jam_steps, 0, 100000000,
+                  "stress control: stop as shear jammed after this many consecutive steps with "
+                  "gammadot <= 0 (integrated as is until then), >= 0; 0 = at the first"));
     // hydrodynamics
     v.push_back(E("hydrodynamics", "lubrication", {"none", "normal", "tangential"},
                   [](const P& p) { return (int)p.lubrication; },

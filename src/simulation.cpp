@@ -245,6 +245,7 @@ class SimImpl final : public SimulationBase {
     Box box;
     double strain, time, dt, rate, vmax, smax;
     long step;
+    int jam_run;
     Observables obs;
     int rebuilds;
   };
@@ -305,6 +306,7 @@ class SimImpl final : public SimulationBase {
     b.vmax = max_vna_;
     b.smax = max_slide_;
     b.step = step_;
+    b.jam_run = jam_run_;
     b.obs = obs_;
     b.rebuilds = nl_.rebuild_count();
     return b;
@@ -338,6 +340,7 @@ class SimImpl final : public SimulationBase {
     max_vna_ = b.vmax;
     max_slide_ = b.smax;
     step_ = b.step;
+    jam_run_ = b.jam_run;
     obs_ = b.obs;
     if (nl_.rebuild_count() != b.rebuilds) force_rebuild_ = true;
     update_pair_geometry<Exec, DIM>(parts_, box_, pt_);  // the step moved the geometry in place
@@ -345,9 +348,9 @@ class SimImpl final : public SimulationBase {
   }
 
   double adapt_dt() const {
-    const double g = shear_rate_;
+    const double g = std::fabs(shear_rate_);  // stress control: gamma_dot may be <= 0 (jam_steps)
     const double vm = std::max(max_vna_, max_slide_);
-    double dt = vm > 0 ? p_.disp_max / vm : p_.disp_max / g;
+    double dt = vm > 0 ? p_.disp_max / vm : (g > 0 ? p_.disp_max / g : p_.disp_max);
     if (dt * g > p_.disp_max) dt = p_.disp_max / g;
     if (q_.dt_max > 0 && dt > q_.dt_max) dt = q_.dt_max;
     if (q_.dt_min > 0 && dt < q_.dt_min) dt = q_.dt_min;
@@ -458,7 +461,8 @@ class SimImpl final : public SimulationBase {
       // corrector
       const double g1 = shear_rate_;
       const double gav = 0.5 * (g0 + g1);
-      const double dtc = target > 0 ? target / gav : dt;
+      const bool land = target > 0 && gav > 0;  // gamma_dot may turn <= 0 in the predictor
+      const double dtc = land ? target / gav : dt;
       const double dgam = gav * dtc;
       const double extra = dgam - g0 * dt;
       const double D_before = box_.shear_disp;
@@ -479,7 +483,7 @@ class SimImpl final : public SimulationBase {
       tangential_increment<Exec, DIM>(pt_, parts_, hist_, ut0, ur0, dtc, gav, box_, cp_);
       lap(pht_.forces);
       move(dtc, dt, true, false, gav);
-      strain_ = target > 0 ? stop_strain_ : strain0 + dgam;
+      strain_ = land ? stop_strain_ : strain0 + dgam;
       time_ += dtc;
       dt_ = dtc;
       lap(pht_.update);
@@ -489,6 +493,15 @@ class SimImpl final : public SimulationBase {
     }
     ++step_;
     ++pht_.steps;
+    if (!u_.rate) {
+      if (shear_rate_ > 0) {
+        jam_run_ = 0;
+      } else if (++jam_run_ >= p_.jam_steps) {
+        throw DivergenceError("shear jammed: gamma_dot <= 0 for " + std::to_string(jam_run_) +
+                              " consecutive steps (jam_steps) at strain " + fmtg(strain_) + " (gamma_dot = " +
+                              fmtg(shear_rate_) + ")");
+      }
+    }
     obs_.step = step_;
     obs_.dt = dt_ / u_.X;
   }
@@ -526,6 +539,7 @@ class SimImpl final : public SimulationBase {
   double target_stress_ = 0;
   double shear_rate_ = 1;
   double max_vna_ = 0, max_slide_ = 0;
+  int jam_run_ = 0;  // consecutive steps ending with gamma_dot <= 0 (stress control)
   bool force_rebuild_ = false;
   Observables obs_;
 
@@ -636,7 +650,7 @@ void SimImpl<Exec, DIM>::evaluate() {
     rate = (target_stress_ - ri) / rpz;
     if (!std::isfinite(rate))
       throw DivergenceError("non-finite shear rate (" + fmtg(rate) + ") at strain " + fmtg(strain_));
-    if (!(rate > 0))
+    if (!(rate > 0) && p_.jam_steps == 0)
       throw DivergenceError("shear jammed: gamma_dot <= 0 at strain " + fmtg(strain_) + " (gamma_dot = " +
                             fmtg(rate) + ")");
   }
@@ -878,6 +892,7 @@ void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
   s.ints["dim"] = {DIM};
   s.ints["N"] = {n_};
   s.ints["step"] = {step_};
+  s.ints["jam_run"] = {jam_run_};
   s.ints["control_rate"] = {u_.rate ? 1 : 0};
   s.reals["pos"] = to_host_vec(parts_.pos);
   s.reals["vel"] = to_host_vec(parts_.vel);
@@ -966,6 +981,10 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
   max_slide_ = ck[5];
   stop_strain_ = ck[6];
   step_ = geti("step").at(0);
+  {  // absent in checkpoints written before jam_steps existed
+    auto it = s.ints.find("jam_run");
+    jam_run_ = it != s.ints.end() && !it->second.empty() ? (int)it->second[0] : 0;
+  }
   {
     const auto& xv = getr("cg_warm_start");
     const auto& uv = getr("u_nonaffine");

@@ -123,14 +123,7 @@ Outcome run_case(const std::string& name, const SimParams& p, const InitialConfi
 
 // The common checks of every case.
 void check_outcome(Outcome r, Expect ex, double overlap_bound) {
-  if (r.max_overlap < 0) {
-    // BUG (src/simulation.cpp evaluate()): Kokkos::Max reducers start from -DBL_MAX, not from
-    // the 0 the code initialises, so max_overlap is -1.8e308 when pairs exist but none is in
-    // contact (the documented value is 0). Reported; treated as 0 here.
-    WARN("case " << r.name << ": Observables::max_overlap = " << r.max_overlap
-                 << " with no contact (simulation.cpp reducer-identity bug); treated as 0");
-    r.max_overlap = 0;
-  }
+  CHECK(r.max_overlap >= 0);  // 0 when no pair is in contact
   print_outcome(r);
   INFO("case " << r.name << ": " << r.message);
   CHECK_FALSE(r.nonfinite);
@@ -476,6 +469,26 @@ TEST_CASE("phi = 0.5 .. beyond jamming, stress 1e-2 .. 1e4", "[stiff]") {
     c3.push_back({"3D phi=" + std::to_string(phi), [phi](SimParams& p) { p.phi = phi; },
                   phi >= 0.6 ? Expect::MayDiverge : Expect::Complete, 0.1, 0.01, 150});
   run_cases(c3, b3);
+}
+
+TEST_CASE("stress control: gamma_dot <= 0 is integrated through, shear jammed after jam_steps", "[stiff]") {
+  // Beyond jamming at a stress far below the repulsive yield stress the imposed stress cannot
+  // drive the flow: gamma_dot <= 0 from the start.
+  SimParams p = base2d();
+  p.N = 64;
+  p.phi = 0.80;
+  p.control_value = 1e-2;
+  const InitialConfig c = generate_bidisperse(2, p.N, p.size_ratio, p.large_share, p.phi, p.seed);
+  p.jam_steps = 0;  // stop at the first gamma_dot <= 0
+  const Outcome a = run_case("sigma=1e-2 phi=0.80 jam_steps=0", p, c, 0.05, 100000);
+  print_outcome(a);
+  REQUIRE(a.diverged);
+  CHECK(a.message.find("shear jammed: gamma_dot <= 0 at strain") != std::string::npos);
+  p.jam_steps = 40;  // integrate through gamma_dot <= 0 for up to 40 consecutive steps
+  const Outcome b = run_case("sigma=1e-2 phi=0.80 jam_steps=40", p, c, 0.05, 3000);
+  check_outcome(b, Expect::MayDiverge, 0.1);
+  CHECK(b.steps > a.steps + 40);  // it went on through the first gamma_dot <= 0
+  if (b.diverged) CHECK(b.message.find("40 consecutive steps (jam_steps)") != std::string::npos);
 }
 
 TEST_CASE("friction mu = 0, 1, 100, infinite; size ratio 1.4 and 4", "[stiff]") {

@@ -13,8 +13,9 @@
 //     share every launch.
 //   The result reports iterations and the final relative residual of every column; the caller
 //   decides what to do with a failure (the Simulation throws DivergenceError).
-//   pcg_solve fuses the vector work of an iteration into three small kernels (x/r update with
-//   |r|^2, r.z, p update) plus one p.q reduction, and returns the scalars by value: at the
+//   pcg_solve fuses the vector work of an iteration into two small kernels (x/r update with
+//   |r|^2; p update) and takes p.Ap and r.z from the operator's apply_dot/precondition_dot
+//   when it has them (else one reduction each), returning the scalars by value: at the
 //   sizes of a DEM step (10^3-10^5 rows) launch and host-copy overhead, not bandwidth, bound
 //   the Kokkos Kernels BLAS-1 sequence, which pcg_solve_kkblas keeps as the reference
 //   (same iterates up to rounding; tested against each other, compared in perf/bench_operator).
@@ -26,6 +27,8 @@
 #include <KokkosBlas1_update.hpp>
 #include <cmath>
 #include <string>
+#include <type_traits>
+#include <utility>
 
 namespace lfdem {
 
@@ -215,6 +218,46 @@ void dot_cols(const MultiVec<typename Exec::memory_space>& a, const MultiVec<typ
   out[0] = s0;
   out[1] = s1;
 }
+
+// Optional fused members of an operator: apply_dot(x, y, ncols, xy) = apply + x.y per column,
+// precondition_dot(r, z, ncols, rz) = precondition + r.z per column.
+template <class Op, class MV, class = void>
+struct has_apply_dot : std::false_type {};
+template <class Op, class MV>
+struct has_apply_dot<Op, MV,
+                     std::void_t<decltype(std::declval<const Op&>().apply_dot(
+                         std::declval<const MV&>(), std::declval<const MV&>(), 0, std::declval<double*>()))>>
+    : std::true_type {};
+template <class Op, class MV, class = void>
+struct has_precondition_dot : std::false_type {};
+template <class Op, class MV>
+struct has_precondition_dot<Op, MV,
+                            std::void_t<decltype(std::declval<const Op&>().precondition_dot(
+                                std::declval<const MV&>(), std::declval<const MV&>(), 0, std::declval<double*>()))>>
+    : std::true_type {};
+
+template <class Exec, class Op>
+void apply_and_dot(const Op& A, const MultiVec<typename Exec::memory_space>& x,
+                   const MultiVec<typename Exec::memory_space>& y, int nrows, int ncols, double out[2]) {
+  if constexpr (has_apply_dot<Op, MultiVec<typename Exec::memory_space>>::value) {
+    (void)nrows;
+    A.apply_dot(x, y, ncols, out);
+  } else {
+    A.apply(x, y, ncols);
+    dot_cols<Exec>(x, y, nrows, ncols, out);
+  }
+}
+template <class Exec, class Op>
+void precondition_and_dot(const Op& A, const MultiVec<typename Exec::memory_space>& r,
+                          const MultiVec<typename Exec::memory_space>& z, int nrows, int ncols, double out[2]) {
+  if constexpr (has_precondition_dot<Op, MultiVec<typename Exec::memory_space>>::value) {
+    (void)nrows;
+    A.precondition_dot(r, z, ncols, out);
+  } else {
+    A.precondition(r, z, ncols);
+    dot_cols<Exec>(r, z, nrows, ncols, out);
+  }
+}
 }  // namespace cg_detail
 
 template <class Exec, class Op>
@@ -272,7 +315,9 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
         });
   }
   if (all_done()) return res;
-  A.precondition(ws.r, ws.z, ncols);
+  cg_detail::precondition_and_dot<Exec>(A, ws.r, ws.z, nrows, ncols, red);
+  rz[0] = red[0];
+  rz[1] = red[1];
   {  // p = z for active columns, 0 for converged ones
     const double g0 = done[0] ? 0.0 : 1.0, g1 = done[1] ? 0.0 : 1.0;
     Kokkos::parallel_for(
@@ -281,12 +326,8 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
           if (two) P(r, 1) = g1 * Z(r, 1);
         });
   }
-  cg_detail::dot_cols<Exec>(ws.r, ws.z, nrows, ncols, red);
-  rz[0] = red[0];
-  rz[1] = red[1];
   for (int it = 1; it <= max_iter; ++it) {
-    A.apply(ws.p, ws.q, ncols);
-    cg_detail::dot_cols<Exec>(ws.p, ws.q, nrows, ncols, red);
+    cg_detail::apply_and_dot<Exec>(A, ws.p, ws.q, nrows, ncols, red);
     double alpha[2] = {0, 0};
     for (int c = 0; c < ncols; ++c) {
       if (done[c]) continue;
@@ -334,8 +375,7 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
       }
     }
     if (all_done()) break;
-    A.precondition(ws.r, ws.z, ncols);
-    cg_detail::dot_cols<Exec>(ws.r, ws.z, nrows, ncols, red);
+    cg_detail::precondition_and_dot<Exec>(A, ws.r, ws.z, nrows, ncols, red);
     double g[2] = {0, 0}, beta[2] = {0, 0};
     for (int c = 0; c < ncols; ++c) {
       if (done[c]) continue;  // g = beta = 0: p = 0, the column is frozen

@@ -158,6 +158,7 @@ template <class Exec, int DIM>
 bool BlockIC0<Exec, DIM>::factor(const ResistanceOperator<Exec, DIM>& R) {
   build_pattern(R);
   if ((int)t_.extent(0) != n_ * ND) t_ = MultiVec<Mem>("lfdem::ic0_t", n_ * ND, 2);
+  if (dots_.extent(0) != 2) dots_ = View1D<Mem>("lfdem::ic0_dots", 2);
   static const double shifts[] = {0.0, 1e-3, 1e-2, 1e-1, 1.0};
   for (double a : shifts) {
     if (numeric(R, a)) {
@@ -171,58 +172,102 @@ bool BlockIC0<Exec, DIM>::factor(const ResistanceOperator<Exec, DIM>& R) {
 
 template <class Exec, int DIM>
 void BlockIC0<Exec, DIM>::apply(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const {
+  double rz[2];
+  apply_dot(r, z, ncols, rz);
+}
+
+template <class Exec, int DIM>
+void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols, double rz[2]) const {
   if (ncols < 1 || ncols > 2) throw std::invalid_argument("BlockIC0::apply: 1 or 2 columns");
   const int n = n_;
+  rz[0] = rz[1] = 0;
   if (n == 0) return;
+  auto DOT = dots_;
   auto lo = lo_offsets;
   auto col = lo_col;
   auto WW = W, DI = Dinv;
   auto R = r, Z = z, T = t_;
   const bool pairs = nnz_ > 0;
-  // one work item per right-hand side: each column's sweeps are sequential recurrences
+  // Each column's sweeps are sequential recurrences. With two columns and two or more
+  // threads, one work item per column (the two run side by side); otherwise one work item
+  // sweeps both columns together, reading every block once for both.
+  const int nwork = (ncols == 2 && Exec().concurrency() >= 2) ? 2 : 1;
+  const int cpw = ncols / nwork;
   Kokkos::parallel_for(
-      "lfdem::ic0_sweeps", Kokkos::RangePolicy<Exec>(0, ncols), KOKKOS_LAMBDA(const int c) {
+      "lfdem::ic0_sweeps", Kokkos::RangePolicy<Exec>(0, nwork), KOKKOS_LAMBDA(const int w) {
+        const int c0 = w * cpw, nc = cpw;
         // forward: u_i = D_i^-1 (r_i - sum_k W_ik u_k)   (u stored in z)
         for (int i = 0; i < n; ++i) {
-          double s[ND];
-          for (int a = 0; a < ND; ++a) s[a] = R(i * ND + a, c);
+          double s[2][ND];
+          for (int c = 0; c < nc; ++c)
+            for (int a = 0; a < ND; ++a) s[c][a] = R(i * ND + a, c0 + c);
           if (pairs)
             for (int e = lo(i); e < lo(i + 1); ++e) {
               const int rj = col(e) * ND;
-              for (int a = 0; a < ND; ++a) {
-                double acc = 0;
-                for (int b = 0; b < ND; ++b) acc += WW(e, a, b) * Z(rj + b, c);
-                s[a] -= acc;
-              }
+              double u[2][ND];
+              for (int c = 0; c < nc; ++c)
+                for (int b = 0; b < ND; ++b) u[c][b] = Z(rj + b, c0 + c);
+              for (int a = 0; a < ND; ++a)
+                for (int b = 0; b < ND; ++b) {
+                  const double wab = WW(e, a, b);
+                  for (int c = 0; c < nc; ++c) s[c][a] -= wab * u[c][b];
+                }
             }
           for (int a = 0; a < ND; ++a) {
-            double acc = 0;
-            for (int b = 0; b < ND; ++b) acc += DI(i, a, b) * s[b];
-            Z(i * ND + a, c) = acc;
+            double acc[2] = {0, 0};
+            for (int b = 0; b < ND; ++b) {
+              const double d = DI(i, a, b);
+              for (int c = 0; c < nc; ++c) acc[c] += d * s[c][b];
+            }
+            for (int c = 0; c < nc; ++c) Z(i * ND + a, c0 + c) = acc[c];
           }
         }
-        if (!pairs) return;
+        if (!pairs) {
+          for (int c = 0; c < nc; ++c) {
+            double d = 0;
+            for (int q = 0; q < n * ND; ++q) d += R(q, c0 + c) * Z(q, c0 + c);
+            DOT(c0 + c) = d;
+          }
+          return;
+        }
         // backward: z_i = u_i - D_i^-1 t_i with t_i = sum_{j > i} W_ji^T z_j, scattered
         // from row j to its lower neighbours once z_j is final.
-        for (int q = 0; q < n * ND; ++q) T(q, c) = 0;
+        for (int c = 0; c < nc; ++c)
+          for (int q = 0; q < n * ND; ++q) T(q, c0 + c) = 0;
         for (int i = n - 1; i >= 0; --i) {
-          double zi[ND];
+          double zi[2][ND];
           for (int a = 0; a < ND; ++a) {
-            double acc = 0;
-            for (int b = 0; b < ND; ++b) acc += DI(i, a, b) * T(i * ND + b, c);
-            zi[a] = Z(i * ND + a, c) - acc;
-            Z(i * ND + a, c) = zi[a];
+            double acc[2] = {0, 0};
+            for (int b = 0; b < ND; ++b) {
+              const double d = DI(i, a, b);
+              for (int c = 0; c < nc; ++c) acc[c] += d * T(i * ND + b, c0 + c);
+            }
+            for (int c = 0; c < nc; ++c) {
+              zi[c][a] = Z(i * ND + a, c0 + c) - acc[c];
+              Z(i * ND + a, c0 + c) = zi[c][a];
+            }
           }
           for (int e = lo(i); e < lo(i + 1); ++e) {
             const int rj = col(e) * ND;
             for (int b = 0; b < ND; ++b) {
-              double acc = 0;
-              for (int a = 0; a < ND; ++a) acc += WW(e, a, b) * zi[a];
-              T(rj + b, c) += acc;
+              double acc[2] = {0, 0};
+              for (int a = 0; a < ND; ++a) {
+                const double wab = WW(e, a, b);
+                for (int c = 0; c < nc; ++c) acc[c] += wab * zi[c][a];
+              }
+              for (int c = 0; c < nc; ++c) T(rj + b, c0 + c) += acc[c];
             }
           }
         }
+        for (int c = 0; c < nc; ++c) {
+          double d = 0;
+          for (int q = 0; q < n * ND; ++q) d += R(q, c0 + c) * Z(q, c0 + c);
+          DOT(c0 + c) = d;
+        }
       });
+  auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), dots_);
+  rz[0] = hd(0);
+  rz[1] = ncols > 1 ? hd(1) : 0.0;
 }
 
 template class BlockIC0<Kokkos::DefaultExecutionSpace, 2>;

@@ -42,6 +42,8 @@ class BlockIC0 {
 
   bool factor(const ResistanceOperator<Exec, DIM>& R);
   void apply(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const;
+  // the same, also returning rz[c] = r(:,c) . z(:,c) (CG's r.z, summed in the sweep's order)
+  void apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols, double rz[2]) const;
 
   double shift() const { return shift_; }
   int lower_blocks() const { return nnz_; }
@@ -59,6 +61,7 @@ class BlockIC0 {
   int n_ = 0, nnz_ = 0;
   double shift_ = 0;
   MultiVec<Mem> t_;  // backward-sweep accumulator
+  View1D<Mem> dots_;  // r.z per column
 };
 
 // z = M^-1 r where M is R's preconditioner of choice: used by pcg_solve as "op".
@@ -68,8 +71,14 @@ struct IC0PreconditionedOperator {
   const ResistanceOperator<Exec, DIM>& R;
   const BlockIC0<Exec, DIM>& M;
   void apply(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int ncols) const { R.apply(x, y, ncols); }
+  void apply_dot(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int ncols, double xy[2]) const {
+    R.apply_dot(x, y, ncols, xy);
+  }
   void precondition(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const {
     M.apply(r, z, ncols);
+  }
+  void precondition_dot(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols, double rz[2]) const {
+    M.apply_dot(r, z, ncols, rz);
   }
 };
 

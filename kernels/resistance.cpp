@@ -157,10 +157,11 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
 }
 
 template <class Exec, int DIM>
-void ResistanceOperator<Exec, DIM>::apply(const MultiVec<Mem>& x, const MultiVec<Mem>& y,
-                                          int ncols) const {
+void ResistanceOperator<Exec, DIM>::apply_dot(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int ncols,
+                                              double xy[2]) const {
   if (ncols < 1 || ncols > 2) throw std::invalid_argument("ResistanceOperator::apply: 1 or 2 columns");
   const int n = n_;
+  xy[0] = xy[1] = 0;
   if (n == 0) return;
   auto offs = pt.full_offsets;
   auto fp = pt.full_pairs;
@@ -171,8 +172,9 @@ void ResistanceOperator<Exec, DIM>::apply(const MultiVec<Mem>& x, const MultiVec
   auto X = x, Y = y;
   const bool pairs = n_active_ > 0 && offs.extent(0) > 0;
   const int nc = ncols;
-  Kokkos::parallel_for(
-      "lfdem::R_apply", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+  double d0 = 0, d1 = 0;
+  Kokkos::parallel_reduce(
+      "lfdem::R_apply", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i, double& s0, double& s1) {
         double acc[2][ND];
         const int ri = i * ND;
         for (int c = 0; c < nc; ++c)
@@ -206,30 +208,58 @@ void ResistanceOperator<Exec, DIM>::apply(const MultiVec<Mem>& x, const MultiVec
         }
         for (int c = 0; c < nc; ++c)
           for (int a = 0; a < ND; ++a) Y(ri + a, c) = acc[c][a];
-      });
+        for (int a = 0; a < ND; ++a) s0 += X(ri + a, 0) * acc[0][a];
+        if (nc > 1)
+          for (int a = 0; a < ND; ++a) s1 += X(ri + a, 1) * acc[1][a];
+      },
+      d0, d1);
+  xy[0] = d0;
+  xy[1] = d1;
 }
 
 template <class Exec, int DIM>
-void ResistanceOperator<Exec, DIM>::precondition(const MultiVec<Mem>& r, const MultiVec<Mem>& z,
-                                                 int ncols) const {
+void ResistanceOperator<Exec, DIM>::apply(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int ncols) const {
+  double xy[2];
+  apply_dot(x, y, ncols, xy);  // the dot products ride along with the gather at no extra traffic
+}
+
+template <class Exec, int DIM>
+void ResistanceOperator<Exec, DIM>::precondition_dot(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols,
+                                                     double rz[2]) const {
   const int n = n_;
+  rz[0] = rz[1] = 0;
   if (n == 0) return;
   auto DI = dinv;
   auto R = r, Z = z;
   const int nc = ncols;
-  Kokkos::parallel_for(
-      "lfdem::R_precondition", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+  double d0 = 0, d1 = 0;
+  Kokkos::parallel_reduce(
+      "lfdem::R_precondition", Kokkos::RangePolicy<Exec>(0, n),
+      KOKKOS_LAMBDA(const int i, double& s0, double& s1) {
         const int ri = i * ND;
         for (int c = 0; c < nc; ++c) {
           double v[ND];
           for (int b = 0; b < ND; ++b) v[b] = R(ri + b, c);
+          double d = 0;
           for (int a = 0; a < ND; ++a) {
             double s = 0;
             for (int b = 0; b < ND; ++b) s += DI(i, a, b) * v[b];
             Z(ri + a, c) = s;
+            d += v[a] * s;
           }
+          if (c == 0) s0 += d;
+          else s1 += d;
         }
-      });
+      },
+      d0, d1);
+  rz[0] = d0;
+  rz[1] = d1;
+}
+
+template <class Exec, int DIM>
+void ResistanceOperator<Exec, DIM>::precondition(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const {
+  double rz[2];
+  precondition_dot(r, z, ncols, rz);
 }
 
 template <class Exec, int DIM>

@@ -11,6 +11,7 @@
 //     R.apply(x, y, ncols)       y = R x for the first ncols columns (gather over the full CSR:
 //                                deterministic, no atomics)
 //     R.precondition(r, z, ncols)  z = D^-1 r (per-particle block inverse)
+//     R.apply_dot / R.precondition_dot  the same, also returning x.y per column (fused for CG)
 //     R.has_pair_blocks()        false: R is block diagonal (no lubrication, no dashpot active)
 //     R.hydro_rhs(b, col, accumulate)   column col (+)= R_FE:E^ - R_dash . U^inf at unit rate
 //     R.assemble()               the same operator as a KokkosSparse::CrsMatrix (for spmv)
@@ -175,7 +176,11 @@ class ResistanceOperator {
              const HydroSettings& hs);
 
   void apply(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int ncols) const;
+  // y = R x and xy[c] = x(:,c) . y(:,c) in the same pass (CG's p.Ap)
+  void apply_dot(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int ncols, double xy[2]) const;
   void precondition(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const;
+  // z = D^-1 r and rz[c] = r(:,c) . z(:,c) in the same pass (CG's r.z)
+  void precondition_dot(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols, double rz[2]) const;
   // b(:, col) (+)= R_FE:E^ - R_dash . U^inf(E^), unit shear rate (spec §3.7, §4.2)
   void hydro_rhs(const MultiVec<Mem>& b, int col, bool accumulate) const;
   Crs assemble() const;

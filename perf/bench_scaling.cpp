@@ -43,6 +43,7 @@
 #include "kernels/cg.hpp"
 #include "kernels/contact.hpp"
 #include "kernels/neighbor_list.hpp"
+#include "kernels/ic0.hpp"
 #include "kernels/resistance.hpp"
 #include "src/errors.hpp"
 #include "src/initial_config.hpp"
@@ -117,6 +118,8 @@ struct Row {
   int dim = 2, N = 0, threads = 1, npairs = 0, active = 0, steps = 0;
   double t_step = 0, strain_per_step = 0, cg_per_step = 0;
   double t_nl = 0, t_rbuild = 0, t_apply = 0, t_spmv = 0, t_asm = 0, t_prec = 0, t_blas = 0;
+  double t_ic_factor = 0, t_ic_sweep = 0;
+  PhaseTimes ph;  // Simulation::phase_times() over the timed steps
   double bytes_apply = 0, bw_apply = 0, bw_stream = 0, mem_per_particle = 0;
   std::string note;
 };
@@ -220,6 +223,19 @@ void pieces(const InitialConfig& c, const SimParams& q, int reps, Row& row) {
   for (int r = 0; r < reps; ++r) R.precondition(x, w, 2);
   Kokkos::fence();
   row.t_prec = (now() - t0) / reps;
+  {  // block IC(0): factorisation and the two-column sweeps
+    BlockIC0<Exec, DIM> M;
+    M.factor(R);
+    Kokkos::fence();
+    t0 = now();
+    for (int r = 0; r < reps; ++r) M.factor(R);
+    Kokkos::fence();
+    row.t_ic_factor = (now() - t0) / reps;
+    t0 = now();
+    for (int r = 0; r < reps; ++r) M.apply(x, w, 2);
+    Kokkos::fence();
+    row.t_ic_sweep = (now() - t0) / reps;
+  }
   // BLAS-1 of one CG iteration (kernels/cg.hpp): dot(p,q), x += a p, r -= a q, nrm2(r), dot(r,z),
   // p = z + b p on two-column multivectors, each reduction copied to the host
   Kokkos::View<double*, Mem> red("red", 2);
@@ -262,6 +278,7 @@ Row run(int N, int nsteps, int reps) {
     if (rss0 > 0 && rss1 > 0) row.mem_per_particle = (rss1 - rss0) / N;
     const double s0 = sim.strain();
     long cg = 0;
+    sim.reset_phase_times();
     Kokkos::fence();
     const double t0 = now();
     for (int k = 0; k < nsteps; ++k) {
@@ -273,6 +290,7 @@ Row run(int N, int nsteps, int reps) {
     row.steps = nsteps;
     row.strain_per_step = (sim.strain() - s0) / nsteps;
     row.cg_per_step = double(cg) / nsteps;
+    row.ph = sim.phase_times();
   } catch (std::exception& e) {
     row.note = std::string("Simulation: ") + e.what();
   }
@@ -313,13 +331,16 @@ int main(int argc, char** argv) {
     std::printf("%3s %7s %8s %7s %10s %12s %8s %9s | %8s %8s %8s %8s %8s %8s %8s | %7s %6s %8s\n", "dim", "N",
                 "pairs", "active", "step[ms]", "t/strain[s]", "cg/step", "dstrain", "nl[ms]", "Rbld[ms]",
                 "apply[ms]", "spmv[ms]", "asm[ms]", "prec[ms]", "blas1[ms]", "GB/s", "/STRM", "B/part");
+    std::printf("%3s %7s   step phases [%% of step()]: %5s %5s %5s %5s %5s %5s %5s | %9s %9s\n", "", "", "nl", "frc",
+                "R", "ic0f", "cg", "str", "oth", "ic0f[ms]", "ic0s[ms]");
     FILE* f = std::fopen(csv.c_str(), "w");
     if (f)
       std::fprintf(f,
                    "dim,N,threads,backend,pairs,active_pairs,steps,step_s,strain_per_step,time_per_strain_s,"
                    "cg_iter_per_step,nl_build_s,pair_block_build_s,apply_2col_s,spmv_2col_s,assemble_s,"
                    "precond_2col_s,blas1_round_s,apply_bytes,apply_GBps,stream_triad_GBps,apply_over_stream,"
-                   "mem_bytes_per_particle,note\n");
+                   "mem_bytes_per_particle,phase_neighbor_s,phase_forces_s,phase_resistance_s,phase_ic0_factor_s,phase_cg_s,"
+                   "phase_stress_s,phase_other_s,ic0_factor_s,ic0_sweeps_2col_s,note\n");
     std::vector<std::pair<int, int>> jobs;
     for (int n : s2) jobs.push_back({2, n});
     for (int n : s3) jobs.push_back({3, n});
@@ -332,13 +353,21 @@ int main(int argc, char** argv) {
                   1e3 * r.t_nl, 1e3 * r.t_rbuild, 1e3 * r.t_apply, 1e3 * r.t_spmv, 1e3 * r.t_asm,
                   1e3 * r.t_prec, 1e3 * r.t_blas, 1e-9 * r.bw_apply, r.bw_apply / bw_stream,
                   r.mem_per_particle, r.note.empty() ? "" : "  # ", r.note.c_str());
+      {
+        const double tt = r.ph.total() > 0 ? r.ph.total() : 1;
+        std::printf("%3s %7s   step phases [%% of step()]: %5.1f %5.1f %5.1f %5.1f %5.1f %5.1f %5.1f | %9.3f %9.3f\n", "",
+                    "", 100 * r.ph.neighbor / tt, 100 * r.ph.forces / tt, 100 * r.ph.resistance / tt,
+                    100 * r.ph.precond / tt, 100 * r.ph.solve / tt, 100 * r.ph.stress / tt, 100 * r.ph.update / tt,
+                    1e3 * r.t_ic_factor, 1e3 * r.t_ic_sweep);
+      }
       std::fflush(stdout);
       if (f) {
-        std::fprintf(f, "%d,%d,%d,%s,%d,%d,%d,%.6e,%.6e,%.6e,%.3f,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.4f,%.4f,%.4f,%.1f,\"%s\"\n",
+        std::fprintf(f, "%d,%d,%d,%s,%d,%d,%d,%.6e,%.6e,%.6e,%.3f,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.4f,%.4f,%.4f,%.1f,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,\"%s\"\n",
                      r.dim, r.N, r.threads, Exec::name(), r.npairs, r.active, r.steps, r.t_step, r.strain_per_step,
                      tps, r.cg_per_step, r.t_nl, r.t_rbuild, r.t_apply, r.t_spmv, r.t_asm, r.t_prec, r.t_blas,
                      r.bytes_apply, 1e-9 * r.bw_apply, 1e-9 * bw_stream, r.bw_apply / bw_stream, r.mem_per_particle,
-                     r.note.c_str());
+                     r.ph.neighbor, r.ph.forces, r.ph.resistance, r.ph.precond, r.ph.solve, r.ph.stress, r.ph.update,
+                     r.t_ic_factor, r.t_ic_sweep, r.note.c_str());
         std::fflush(f);
       }
     }

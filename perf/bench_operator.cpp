@@ -7,7 +7,10 @@
 // alternative the block IC(0) was chosen over -- for 2D bidisperse packings at a few N.
 //
 //   OMP_NUM_THREADS=2 OMP_PROC_BIND=false ./perf/bench_operator [--sizes 500,2000,8000]
-//       [--phi 0.76] [--reps 50] [--tol 1e-8] [--csv file]
+//       [--phi 0.76] [--reps 50] [--tol 1e-8] [--csv file] [--generator-order]
+//
+// Particles are put in the Simulation's internal spatial order (src/initial_config.hpp
+// spatial_order) unless --generator-order keeps the generator's (spatially random) order.
 //
 // Scene: generate_bidisperse(2, N, 1.4, 0.5, phi, seed 1) (its overlaps, if any, become
 // dashpot contacts), tangential lubrication delta = 1e-3, dashpots c_n = 40, c_t = ln(1/delta),
@@ -133,11 +136,12 @@ struct Row {
 };
 
 template <int DIM>
-Row run(int N, double phi, int reps, double tol) {
+Row run(int N, double phi, int reps, double tol, bool spatial) {
   using Exec = Kokkos::DefaultExecutionSpace;
   using Mem = Exec::memory_space;
   constexpr int ND = DimTraits<DIM>::ndof;
   InitialConfig c = generate_bidisperse(DIM, N, 1.4, 0.5, phi, 1);
+  if (spatial) c = reordered(c, spatial_order(c, 2 * 1.4));  // the Simulation's internal order
   Particles<Mem> p;
   p.n = c.n();
   p.pos = Vec3View<Mem>("pos", p.n);
@@ -309,6 +313,7 @@ int main(int argc, char** argv) {
   std::vector<int> sizes = {500, 2000, 8000};
   double phi = 0.76, tol = 1e-8;
   int reps = 50;
+  bool spatial = true;
   std::string csv;
   for (int i = 1; i < argc; ++i) {
     if (!std::strcmp(argv[i], "--sizes") && i + 1 < argc) {
@@ -325,6 +330,7 @@ int main(int argc, char** argv) {
     else if (!std::strcmp(argv[i], "--reps") && i + 1 < argc) reps = std::atoi(argv[++i]);
     else if (!std::strcmp(argv[i], "--tol") && i + 1 < argc) tol = std::atof(argv[++i]);
     else if (!std::strcmp(argv[i], "--csv") && i + 1 < argc) csv = argv[++i];
+    else if (!std::strcmp(argv[i], "--generator-order")) spatial = false;
     else if (argv[i][0] == '-' && argv[i][1] == '-') {
       std::fprintf(stderr, "usage: %s [--sizes a,b,c] [--phi x] [--reps n] [--tol t] [--csv file]\n", argv[0]);
       return 2;
@@ -332,9 +338,9 @@ int main(int argc, char** argv) {
   }
   Kokkos::initialize(argc, argv);
   {
-    std::printf("# bench_operator: 2D, %s, concurrency %d, phi %.3g, reps %d, cg tol %.1e\n",
+    std::printf("# bench_operator: 2D, %s, concurrency %d, phi %.3g, reps %d, cg tol %.1e, %s particle order\n",
                 Kokkos::DefaultExecutionSpace::name(), Kokkos::DefaultExecutionSpace().concurrency(), phi,
-                reps, tol);
+                reps, tol, spatial ? "spatial" : "generator");
     std::printf("%7s %8s %7s %6s %6s %9s %9s %9s %9s | %6s %8s %8s %8s | %7s %7s %8s %8s %8s %8s\n", "N", "pairs",
                 "active", "lub", "dash", "build", "mf_2col", "spmv_2c", "assemble", "BJ_it", "BJ_prec", "BJ_cg",
                 "BJ_cgKK", "IC_it", "IC_fact", "IC_sweep", "IC_cg", "IC_cgKK", "IC/BJ");
@@ -351,7 +357,7 @@ int main(int argc, char** argv) {
                       "ic0_cg_s,ic0_cg_kkblas_s,kkilu_iter_rp,kkilu_iter_rand,kkilu_levels,kkilu_symbolic_s,kkilu_numeric_s,"
                       "kkilu_sweeps_s,kkilu_cg_s\n");
     for (int N : sizes) {
-      Row r = run<2>(N, phi, reps, tol);
+      Row r = run<2>(N, phi, reps, tol, spatial);
       char bj[32], ic[32];
       std::snprintf(bj, sizeof bj, "%d/%d", r.cg_it0, r.cg_it1);
       std::snprintf(ic, sizeof ic, "%d/%d", r.ic_it0, r.ic_it1);

@@ -294,7 +294,7 @@ Row run(int N, int nsteps, int reps) {
   } catch (std::exception& e) {
     row.note = std::string("Simulation: ") + e.what();
   }
-  pieces<DIM>(c, p, reps, row);
+  pieces<DIM>(reordered(c, spatial_order(c, 2 * p.size_ratio)), p, reps, row);  // the Simulation's order
   return row;
 }
 }  // namespace

@@ -14,6 +14,7 @@
 #include "src/initial_config.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cerrno>
 #include <cmath>
 #include <cstdint>
@@ -473,6 +474,38 @@ void write_lfdem_config(const std::string& path, const InitialConfig& c) {
     out << c.pos[3 * i] << ' ' << (c.dim == 2 ? 0.0 : c.pos[3 * i + 1]) << ' ' << c.pos[3 * i + 2]
         << ' ' << c.radius[i] << '\n';
   if (!out) throw InputError("LF_DEM configuration " + path + ": write failed");
+}
+
+std::vector<int> spatial_order(const InitialConfig& c, double width) {
+  const int n = c.n();
+  std::vector<int> perm(n);
+  std::vector<std::array<double, 3>> key(n);
+  auto slab = [&](double v, double L) {
+    if (!(L > 0)) return 0;
+    const int ns = std::max(1, (int)std::floor(L / width));
+    double u = v / L;
+    u -= std::floor(u);
+    return std::min(ns - 1, (int)(u * ns));
+  };
+  for (int i = 0; i < n; ++i) {
+    perm[i] = i;
+    const double x = c.pos[3 * i], y = c.pos[3 * i + 1], z = c.pos[3 * i + 2];
+    key[i] = {(double)slab(z, c.lz), c.dim == 3 ? (double)slab(y, c.ly) : 0.0, x - c.lx * std::floor(x / c.lx)};
+  }
+  std::stable_sort(perm.begin(), perm.end(), [&](int a, int b) { return key[a] < key[b]; });
+  return perm;
+}
+
+InitialConfig reordered(const InitialConfig& c, const std::vector<int>& perm) {
+  InitialConfig o = c;
+  const int n = c.n();
+  for (int i = 0; i < n; ++i) {
+    const int q = perm[i];
+    for (int a = 0; a < 3; ++a) o.pos[3 * i + a] = c.pos[3 * q + a];
+    o.radius[i] = c.radius[q];
+    if ((int)c.species.size() == n) o.species[i] = c.species[q];
+  }
+  return o;
 }
 
 }  // namespace lfdem

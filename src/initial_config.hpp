@@ -24,6 +24,14 @@ struct InitialConfig {
 InitialConfig generate_bidisperse(int dim, int N, double size_ratio, double large_share,
                                   double phi, std::uint64_t seed);
 
+// Spatial order used inside the Simulation: by slab of z (gradient), then of y (3D), then by
+// x (flow); slabs of the given width (the Simulation uses 2 a_max). Slabs normal to the
+// gradient keep their members under shear, so the order stays local without re-sorting.
+// Deterministic (ties by index). Returns perm: new index -> index in c.
+std::vector<int> spatial_order(const InitialConfig& c, double width);
+// c with its particles in the order perm (new index -> index in c)
+InitialConfig reordered(const InitialConfig& c, const std::vector<int>& perm);
+
 // LF_DEM configuration text format (header with np1 np2 vf lx ly lz dispx dispy / disp).
 InitialConfig read_lfdem_config(const std::string& path);
 void write_lfdem_config(const std::string& path, const InitialConfig& c);

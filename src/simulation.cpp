@@ -12,6 +12,7 @@
 #include "src/simulation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -150,16 +151,23 @@ class SimImpl final : public SimulationBase {
       auto hp = Kokkos::create_mirror_view(parts_.pos);
       auto hr = Kokkos::create_mirror_view(parts_.radius);
       auto hs = Kokkos::create_mirror_view(parts_.species);
-      double amin = 1e300;
-      for (int i = 0; i < n_; ++i) amin = std::min(amin, c.radius[i]);
+      double amin = 1e300, amax = 0;
       for (int i = 0; i < n_; ++i) {
-        double x = c.pos[3 * i], y = DIM == 3 ? c.pos[3 * i + 1] : 0.0, z = c.pos[3 * i + 2];
+        amin = std::min(amin, c.radius[i]);
+        amax = std::max(amax, c.radius[i]);
+      }
+      // internal order: spatial (src/initial_config.hpp), so that the operator gather, the IC(0)
+      // sweeps and the neighbour list read neighbours' data from nearby memory
+      perm_ = spatial_order(c, 2 * amax);
+      for (int i = 0; i < n_; ++i) {
+        const int o = perm_[i];
+        double x = c.pos[3 * o], y = DIM == 3 ? c.pos[3 * o + 1] : 0.0, z = c.pos[3 * o + 2];
         box_.wrap(x, y, z);
         hp(i, 0) = x;
         hp(i, 1) = y;
         hp(i, 2) = z;
-        hr(i) = c.radius[i];
-        hs(i) = (int)c.species.size() == n_ ? c.species[i] : (c.radius[i] > amin * (1 + 1e-9) ? 1 : 0);
+        hr(i) = c.radius[o];
+        hs(i) = (int)c.species.size() == n_ ? c.species[o] : (c.radius[o] > amin * (1 + 1e-9) ? 1 : 0);
       }
       Kokkos::deep_copy(parts_.pos, hp);
       Kokkos::deep_copy(parts_.radius, hr);
@@ -521,6 +529,7 @@ class SimImpl final : public SimulationBase {
   }
   Kokkos::Timer timer_;
   PhaseTimes pht_;
+  std::vector<int> perm_;  // internal particle index -> index in the input configuration (I/O order)
   bool use_ic0_ = false;
   BlockIC0<Exec, DIM> ic_;
 
@@ -790,14 +799,15 @@ void SimImpl<Exec, DIM>::snapshot(HostFrame& f) const {
   f.omega.resize(3 * n_);
   f.radius.resize(n_);
   f.species.resize(n_);
-  for (int i = 0; i < n_; ++i) {
+  for (int i = 0; i < n_; ++i) {  // back to the input order
+    const int o = perm_[i];
     for (int a = 0; a < 3; ++a) {
-      f.pos[3 * i + a] = hp(i, a);
-      f.vel[3 * i + a] = hv(i, a) * vs;
-      f.omega[3 * i + a] = hw(i, a) * vs;
+      f.pos[3 * o + a] = hp(i, a);
+      f.vel[3 * o + a] = hv(i, a) * vs;
+      f.omega[3 * o + a] = hw(i, a) * vs;
     }
-    f.radius[i] = hr(i);
-    f.species[i] = hs(i);
+    f.radius[o] = hr(i);
+    f.species[o] = hs(i);
   }
   // contacts: spring + dashpot forces (force unit of the input: rate control F_H -> F_R is x X)
   f.c_p0.clear(); f.c_p1.clear(); f.c_state.clear(); f.c_fn.clear(); f.c_ft.clear(); f.c_image.clear();
@@ -855,15 +865,25 @@ void SimImpl<Exec, DIM>::snapshot(HostFrame& f) const {
   auto hfn = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pf_.fn);
   auto hft = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pf_.ft);
   const double fs = u_.X;  // internal force unit F_H = X F_R under rate control
+  // in input indices with p0 < p1: a pair whose order flips is seen from the other particle
+  // (tangential force on the new p0 and image of the new p1 change sign)
+  std::vector<std::array<int, 3>> order;  // (p0, p1, k)
   for (int k = 0; k < np; ++k) {
     if (hst(k) < 1) continue;
-    f.c_p0.push_back(hp0(k));
-    f.c_p1.push_back(hp1(k));
+    const int a = perm_[hp0(k)], b = perm_[hp1(k)];
+    order.push_back({std::min(a, b), std::max(a, b), k});
+  }
+  std::sort(order.begin(), order.end());
+  for (const auto& e : order) {
+    const int k = e[2];
+    const double sg = perm_[hp0(k)] < perm_[hp1(k)] ? 1.0 : -1.0;
+    f.c_p0.push_back(e[0]);
+    f.c_p1.push_back(e[1]);
     f.c_state.push_back(hst(k));
     f.c_fn.push_back((hfn(k) + hd(k, 0)) * fs);
     for (int a = 0; a < 3; ++a) {
-      f.c_ft.push_back((hft(k, a) + hd(k, 1 + a)) * fs);
-      f.c_image.push_back(him(k, a));
+      f.c_ft.push_back(sg * (hft(k, a) + hd(k, 1 + a)) * fs);
+      f.c_image.push_back((int)sg * him(k, a));
     }
   }
 }
@@ -894,6 +914,8 @@ void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
   s.ints["step"] = {step_};
   s.ints["jam_run"] = {jam_run_};
   s.ints["control_rate"] = {u_.rate ? 1 : 0};
+  // the arrays below are in the internal (spatial) order; perm maps it to the input order
+  s.ints["perm"] = std::vector<long long>(perm_.begin(), perm_.end());
   s.reals["pos"] = to_host_vec(parts_.pos);
   s.reals["vel"] = to_host_vec(parts_.vel);
   s.reals["omega"] = to_host_vec(parts_.omega);
@@ -961,9 +983,53 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
     throw InputError("restart state: dimension or particle number differs from the simulation");
   if (geti("control_rate").at(0) != (u_.rate ? 1 : 0))
     throw InputError("restart state: control mode differs from the simulation");
-  from_host_vec(getr("pos"), parts_.pos, "pos");
-  from_host_vec(getr("vel"), parts_.vel, "vel");
-  from_host_vec(getr("omega"), parts_.omega, "omega");
+  // Particle order of the stored arrays: "perm" (internal -> input index) of the run that
+  // wrote them, adopted as is (bitwise continuation); absent in checkpoints written before the
+  // spatial order existed: those arrays are in input order and are mapped into ours.
+  std::vector<int> map(n_);  // stored index -> internal index
+  {
+    auto it = s.ints.find("perm");
+    std::vector<int> inv(n_);
+    for (int i = 0; i < n_; ++i) inv[perm_[i]] = i;
+    if (it != s.ints.end()) {
+      if ((int)it->second.size() != n_) throw InputError("restart state: perm must have N entries");
+      std::vector<int> sp(n_);
+      std::vector<char> seen(n_, 0);
+      for (int i = 0; i < n_; ++i) {
+        const long long v = it->second[i];
+        if (v < 0 || v >= n_ || seen[v]) throw InputError("restart state: perm is not a permutation of 0..N-1");
+        seen[v] = 1;
+        sp[i] = (int)v;
+      }
+      if (sp != perm_) {  // re-order the per-particle constants to the stored order
+        auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.radius);
+        auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.species);
+        auto nr = Kokkos::create_mirror_view(parts_.radius);
+        auto ns = Kokkos::create_mirror_view(parts_.species);
+        for (int i = 0; i < n_; ++i) {
+          nr(i) = hr(inv[sp[i]]);
+          ns(i) = hs(inv[sp[i]]);
+        }
+        Kokkos::deep_copy(parts_.radius, nr);
+        Kokkos::deep_copy(parts_.species, ns);
+        perm_ = sp;
+      }
+      for (int i = 0; i < n_; ++i) map[i] = i;
+    } else {
+      for (int j = 0; j < n_; ++j) map[j] = inv[j];
+    }
+  }
+  auto load3 = [&](const char* name, const Vec3View<Mem>& v) {
+    const auto& o = getr(name);
+    if (o.size() != 3 * (size_t)n_) throw InputError(std::string("restart state: wrong size of ") + name);
+    std::vector<double> m(o.size());
+    for (int j = 0; j < n_; ++j)
+      for (int a = 0; a < 3; ++a) m[3 * map[j] + a] = o[3 * j + a];
+    from_host_vec(m, v, name);
+  };
+  load3("pos", parts_.pos);
+  load3("vel", parts_.vel);
+  load3("omega", parts_.omega);
   const auto& bx = getr("box");
   if (bx.size() != 4) throw InputError("restart state: box must have 4 entries");
   box_.lx = bx[0];
@@ -993,9 +1059,10 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
     auto hx = Kokkos::create_mirror_view(x_);
     auto hu = Kokkos::create_mirror_view(una_);
     for (size_t r = 0; r < hx.extent(0); ++r) {
-      hx(r, 0) = xv[r];
-      hx(r, 1) = xv[hx.extent(0) + r];
-      hu(r, 0) = uv[r];
+      const size_t q = (size_t)map[r / ND] * ND + r % ND;
+      hx(q, 0) = xv[r];
+      hx(q, 1) = xv[hx.extent(0) + r];
+      hu(q, 0) = uv[r];
     }
     Kokkos::deep_copy(x_, hx);
     Kokkos::deep_copy(una_, hu);
@@ -1022,13 +1089,26 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
     auto hs = Kokkos::create_mirror_view(oh.state);
     auto hu = Kokkos::create_mirror_view(oh.ut);
     auto hr = Kokkos::create_mirror_view(oh.ur);
+    // map the stored pair keys into the internal order; a pair whose order flips is seen from
+    // the other particle (u_t and u_r change sign); the table must be sorted by key
+    std::vector<std::array<long long, 3>> ord(m);  // (p0, p1, k)
     for (size_t k = 0; k < m; ++k) {
-      h0(k) = (int)keys[2 * k];
-      h1(k) = (int)keys[2 * k + 1];
-      hs(k) = (int)st[k];
+      const long long a = keys[2 * k], b = keys[2 * k + 1];
+      if (a < 0 || a >= n_ || b < 0 || b >= n_ || a == b)
+        throw InputError("restart state: contact pair index out of range");
+      const int ma = map[a], mb = map[b];
+      ord[k] = {std::min(ma, mb), std::max(ma, mb), (long long)k};
+    }
+    std::sort(ord.begin(), ord.end());
+    for (size_t q = 0; q < m; ++q) {
+      const size_t k = (size_t)ord[q][2];
+      const double sg = map[keys[2 * k]] < map[keys[2 * k + 1]] ? 1.0 : -1.0;
+      h0(q) = (int)ord[q][0];
+      h1(q) = (int)ord[q][1];
+      hs(q) = (int)st[k];
       for (int a = 0; a < 3; ++a) {
-        hu(k, a) = ut[3 * k + a];
-        if (hr.extent(0)) hr(k, a) = ur[3 * k + a];
+        hu(q, a) = sg * ut[3 * k + a];
+        if (hr.extent(0)) hr(q, a) = sg * ur[3 * k + a];
       }
     }
     Kokkos::deep_copy(old.p0, h0);

@@ -96,6 +96,107 @@ TEST_CASE("export_state / import_state continue bit-identically", "[hydro][sim]"
   CHECK(a.observables().viscosity == b.observables().viscosity);
 }
 
+TEST_CASE("particles are kept in a spatial order inside; I/O is in the input order", "[hydro][sim]") {
+  auto p = small_params();
+  p.N = 200;
+  p.integrator = Integrator::Euler;
+  auto c = small_config(p);
+  Simulation a(p, c);
+  HostFrame f;
+  a.snapshot(f);
+  REQUIRE((int)f.radius.size() == p.N);
+  for (int i = 0; i < p.N; ++i) {
+    CHECK(f.radius[i] == c.radius[i]);
+    for (int k : {0, 2}) CHECK(f.pos[3 * i + k] == c.pos[3 * i + k]);  // the generator's box frame
+  }
+  RestartState st;
+  a.export_state(st);
+  const auto& perm = st.ints.at("perm");
+  REQUIRE((int)perm.size() == p.N);
+  // internal order: z slabs ascending
+  const auto& pos = st.reals.at("pos");
+  int descents = 0;
+  for (int i = 1; i < p.N; ++i) descents += pos[3 * i + 2] < pos[3 * (i - 1) + 2] - 3.0;
+  CHECK(descents == 0);
+  int moved = 0;
+  for (int i = 0; i < p.N; ++i) moved += perm[i] != i;
+  CHECK(moved > p.N / 2);  // the generator's order is not spatial
+  // contacts in the snapshot: input indices, p0 < p1
+  for (int k = 0; k < 200; ++k) a.step();
+  a.snapshot(f);
+  REQUIRE(!f.c_p0.empty());
+  for (size_t k = 0; k < f.c_p0.size(); ++k) CHECK(f.c_p0[k] < f.c_p1[k]);
+}
+
+TEST_CASE("a restart state in input order (checkpoints before the spatial order) continues bit-identically",
+          "[hydro][sim]") {
+  auto p = small_params();
+  p.integrator = Integrator::Euler;
+  auto c = small_config(p);
+  Simulation a(p, c);
+  for (int k = 0; k < 30; ++k) a.step();
+  RestartState st;
+  a.export_state(st);
+  // rewrite it as a legacy state: no perm, every array in input order, pair keys (p0 < p1) in
+  // input indices with the tangential displacement of the re-oriented pairs negated
+  const auto perm = st.ints.at("perm");
+  const int n = p.N, nd = p.dim == 2 ? 3 : 6;
+  RestartState old = st;
+  old.ints.erase("perm");
+  for (const char* k : {"pos", "vel", "omega"}) {
+    const auto& v = st.reals.at(k);
+    auto& o = old.reals[k];
+    for (int i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) o[3 * perm[i] + a] = v[3 * i + a];
+  }
+  for (int i = 0; i < n; ++i) old.reals["radius"][perm[i]] = st.reals.at("radius")[i];
+  {
+    const auto& x = st.reals.at("cg_warm_start");
+    const auto& u = st.reals.at("u_nonaffine");
+    const size_t nr = (size_t)n * nd;
+    for (size_t r = 0; r < nr; ++r) {
+      const size_t q = (size_t)perm[r / nd] * nd + r % nd;
+      old.reals["cg_warm_start"][q] = x[r];
+      old.reals["cg_warm_start"][nr + q] = x[nr + r];
+      old.reals["u_nonaffine"][q] = u[r];
+    }
+  }
+  const auto& keys = st.ints.at("contact_pairs");
+  const size_t m = keys.size() / 2;
+  REQUIRE(m > 0);
+  int flipped = 0;
+  for (size_t k = 0; k < m; ++k) {
+    long long a0 = perm[keys[2 * k]], a1 = perm[keys[2 * k + 1]];
+    double sg = 1;
+    if (a0 > a1) {
+      std::swap(a0, a1);
+      sg = -1;
+      ++flipped;
+    }
+    old.ints["contact_pairs"][2 * k] = a0;
+    old.ints["contact_pairs"][2 * k + 1] = a1;
+    for (int a = 0; a < 3; ++a) {
+      old.reals["contact_ut"][3 * k + a] = sg * st.reals.at("contact_ut")[3 * k + a];
+      old.reals["contact_ur"][3 * k + a] = sg * st.reals.at("contact_ur")[3 * k + a];
+    }
+  }
+  CHECK(flipped > 0);  // the sign flip is exercised
+  Simulation b(p, c);
+  b.import_state(old);
+  for (int k = 0; k < 30; ++k) {
+    a.step();
+    b.step();
+  }
+  HostFrame fa, fb;
+  a.snapshot(fa);
+  b.snapshot(fb);
+  CHECK(fa.pos == fb.pos);
+  CHECK(fa.vel == fb.vel);
+  CHECK(fa.c_p0 == fb.c_p0);
+  CHECK(fa.c_ft == fb.c_ft);
+  CHECK(a.observables().viscosity == b.observables().viscosity);
+}
+
 TEST_CASE("divergence is reported with the strain and the last good state is kept", "[hydro][sim]") {
   auto p = small_params();
   auto c = small_config(p);

@@ -22,7 +22,9 @@ void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) 
   auto p0 = R.pt.p0, p1 = R.pt.p1;
   auto kd = R.kind;
   auto lo = lo_offsets;
-  // count -> scan: row i keeps the active pairs whose other particle has a lower index
+  const int cr = chunk_rows_;
+  // count -> scan: row i keeps the active pairs whose other particle has a lower index in
+  // the same chunk
   int nnz = 0;
   Kokkos::parallel_scan(
       "lfdem::ic0_pattern_scan", Kokkos::RangePolicy<Exec>(0, n),
@@ -32,7 +34,7 @@ void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) 
           const int k = fp(e);
           if (kd(k) == PairNone) continue;
           const int j = p0(k) == i ? p1(k) : p0(k);
-          if (j < i) ++c;
+          if (j < i && j >= (i / cr) * cr) ++c;
         }
         if (final) lo(i) = upd;
         upd += c;
@@ -56,7 +58,7 @@ void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) 
           const int k = fp(e);
           if (kd(k) == PairNone) continue;
           const int j = p0(k) == i ? p1(k) : p0(k);
-          if (j >= i) continue;
+          if (j >= i || j < (i / cr) * cr) continue;
           int q = pos++;
           while (q > b && col(q - 1) > j) {
             col(q) = col(q - 1);
@@ -78,12 +80,14 @@ bool BlockIC0<Exec, DIM>::numeric(const ResistanceOperator<Exec, DIM>& R, double
   auto WW = W, DI = Dinv;
   const bool pairs = nnz_ > 0;
   const double sc = 1.0 + alpha;
+  const int cr = chunk_rows_, nch = chunks();
   int bad = 0;
-  // One work item: the factorisation is a sequential recurrence over the rows.
+  // One work item per chunk: within a chunk the factorisation is a sequential recurrence.
   Kokkos::parallel_reduce(
-      "lfdem::ic0_factor", Kokkos::RangePolicy<Exec>(0, 1),
-      KOKKOS_LAMBDA(const int, int& nbad) {
-        for (int i = 0; i < n; ++i) {
+      "lfdem::ic0_factor", Kokkos::RangePolicy<Exec>(0, nch),
+      KOKKOS_LAMBDA(const int q, int& nbad) {
+        const int i_end = (q + 1) * cr < n ? (q + 1) * cr : n;
+        for (int i = q * cr; i < i_end; ++i) {
           double D[ND][ND];
           for (int a = 0; a < ND; ++a)
             for (int b = 0; b < ND; ++b) D[a][b] = DG(i, a, b);
@@ -143,7 +147,7 @@ bool BlockIC0<Exec, DIM>::numeric(const ResistanceOperator<Exec, DIM>& R, double
             }
           double Di[ND][ND];
           if (!spd_inverse<ND>(D, Di)) {
-            nbad = i + 1;
+            nbad += 1;
             return;
           }
           for (int a = 0; a < ND; ++a)
@@ -158,7 +162,7 @@ template <class Exec, int DIM>
 bool BlockIC0<Exec, DIM>::factor(const ResistanceOperator<Exec, DIM>& R) {
   build_pattern(R);
   if ((int)t_.extent(0) != n_ * ND) t_ = MultiVec<Mem>("lfdem::ic0_t", n_ * ND, 2);
-  if (dots_.extent(0) != 2) dots_ = View1D<Mem>("lfdem::ic0_dots", 2);
+  if ((int)dots_.extent(0) != chunks()) dots_ = Kokkos::View<double* [2], Mem>("lfdem::ic0_dots", chunks());
   static const double shifts[] = {0.0, 1e-3, 1e-2, 1e-1, 1.0};
   for (double a : shifts) {
     if (numeric(R, a)) {
@@ -188,16 +192,18 @@ void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>&
   auto WW = W, DI = Dinv;
   auto R = r, Z = z, T = t_;
   const bool pairs = nnz_ > 0;
-  // Each column's sweeps are sequential recurrences. With two columns and two or more
-  // threads, one work item per column (the two run side by side); otherwise one work item
-  // sweeps both columns together, reading every block once for both.
-  const int nwork = (ncols == 2 && Exec().concurrency() >= 2) ? 2 : 1;
-  const int cpw = ncols / nwork;
+  // Each chunk's sweeps are sequential recurrences, independent of the other chunks. With
+  // two columns and fewer chunks than threads, one work item per chunk and column; otherwise
+  // one per chunk sweeping both columns together (every block read once for both).
+  const int cr = chunk_rows_, nch = chunks();
+  const int ngroups = (ncols == 2 && nch < Exec().concurrency()) ? 2 : 1;
+  const int cpw = ncols / ngroups;
   Kokkos::parallel_for(
-      "lfdem::ic0_sweeps", Kokkos::RangePolicy<Exec>(0, nwork), KOKKOS_LAMBDA(const int w) {
-        const int c0 = w * cpw, nc = cpw;
+      "lfdem::ic0_sweeps", Kokkos::RangePolicy<Exec>(0, nch * ngroups), KOKKOS_LAMBDA(const int w) {
+        const int q = w / ngroups, c0 = (w % ngroups) * cpw, nc = cpw;
+        const int i_beg = q * cr, i_end = (q + 1) * cr < n ? (q + 1) * cr : n;
         // forward: u_i = D_i^-1 (r_i - sum_k W_ik u_k)   (u stored in z)
-        for (int i = 0; i < n; ++i) {
+        for (int i = i_beg; i < i_end; ++i) {
           double s[2][ND];
           for (int c = 0; c < nc; ++c)
             for (int a = 0; a < ND; ++a) s[c][a] = R(i * ND + a, c0 + c);
@@ -222,52 +228,48 @@ void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>&
             for (int c = 0; c < nc; ++c) Z(i * ND + a, c0 + c) = acc[c];
           }
         }
-        if (!pairs) {
-          for (int c = 0; c < nc; ++c) {
-            double d = 0;
-            for (int q = 0; q < n * ND; ++q) d += R(q, c0 + c) * Z(q, c0 + c);
-            DOT(c0 + c) = d;
-          }
-          return;
-        }
-        // backward: z_i = u_i - D_i^-1 t_i with t_i = sum_{j > i} W_ji^T z_j, scattered
-        // from row j to its lower neighbours once z_j is final.
-        for (int c = 0; c < nc; ++c)
-          for (int q = 0; q < n * ND; ++q) T(q, c0 + c) = 0;
-        for (int i = n - 1; i >= 0; --i) {
-          double zi[2][ND];
-          for (int a = 0; a < ND; ++a) {
-            double acc[2] = {0, 0};
-            for (int b = 0; b < ND; ++b) {
-              const double d = DI(i, a, b);
-              for (int c = 0; c < nc; ++c) acc[c] += d * T(i * ND + b, c0 + c);
-            }
-            for (int c = 0; c < nc; ++c) {
-              zi[c][a] = Z(i * ND + a, c0 + c) - acc[c];
-              Z(i * ND + a, c0 + c) = zi[c][a];
-            }
-          }
-          for (int e = lo(i); e < lo(i + 1); ++e) {
-            const int rj = col(e) * ND;
-            for (int b = 0; b < ND; ++b) {
+        if (pairs) {
+          // backward: z_i = u_i - D_i^-1 t_i with t_i = sum_{j > i} W_ji^T z_j, scattered
+          // from row j to its lower neighbours (same chunk) once z_j is final.
+          for (int c = 0; c < nc; ++c)
+            for (int r = i_beg * ND; r < i_end * ND; ++r) T(r, c0 + c) = 0;
+          for (int i = i_end - 1; i >= i_beg; --i) {
+            double zi[2][ND];
+            for (int a = 0; a < ND; ++a) {
               double acc[2] = {0, 0};
-              for (int a = 0; a < ND; ++a) {
-                const double wab = WW(e, a, b);
-                for (int c = 0; c < nc; ++c) acc[c] += wab * zi[c][a];
+              for (int b = 0; b < ND; ++b) {
+                const double d = DI(i, a, b);
+                for (int c = 0; c < nc; ++c) acc[c] += d * T(i * ND + b, c0 + c);
               }
-              for (int c = 0; c < nc; ++c) T(rj + b, c0 + c) += acc[c];
+              for (int c = 0; c < nc; ++c) {
+                zi[c][a] = Z(i * ND + a, c0 + c) - acc[c];
+                Z(i * ND + a, c0 + c) = zi[c][a];
+              }
+            }
+            for (int e = lo(i); e < lo(i + 1); ++e) {
+              const int rj = col(e) * ND;
+              for (int b = 0; b < ND; ++b) {
+                double acc[2] = {0, 0};
+                for (int a = 0; a < ND; ++a) {
+                  const double wab = WW(e, a, b);
+                  for (int c = 0; c < nc; ++c) acc[c] += wab * zi[c][a];
+                }
+                for (int c = 0; c < nc; ++c) T(rj + b, c0 + c) += acc[c];
+              }
             }
           }
         }
         for (int c = 0; c < nc; ++c) {
           double d = 0;
-          for (int q = 0; q < n * ND; ++q) d += R(q, c0 + c) * Z(q, c0 + c);
-          DOT(c0 + c) = d;
+          for (int r = i_beg * ND; r < i_end * ND; ++r) d += R(r, c0 + c) * Z(r, c0 + c);
+          DOT(q, c0 + c) = d;
         }
       });
   auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), dots_);
-  rz[0] = hd(0);
-  rz[1] = ncols > 1 ? hd(1) : 0.0;
+  for (int q = 0; q < nch; ++q) {  // chunk order: deterministic
+    rz[0] += hd(q, 0);
+    if (ncols > 1) rz[1] += hd(q, 1);
+  }
 }
 
 template class BlockIC0<Kokkos::DefaultExecutionSpace, 2>;

@@ -19,16 +19,20 @@
 // Jacobi for that solve. shift() reports the alpha used.
 //
 // Execution policy: the factorisation and each column's triangular sweeps are sequential
-// recurrences. They run as kernels of Exec with one work item (factorisation) or one per
-// right-hand-side column (sweeps: the two stress-control columns run on two host threads).
-// That is right for OpenMP/Serial hosts; on a GPU it would use one GPU thread per column,
-// so the Simulation's "auto" preconditioner stays block Jacobi on CUDA (see README).
+// recurrences. For parallelism the rows are cut into chunks of chunk_rows() particles
+// (default 4096; the Simulation's spatial order makes a chunk a band of z slabs) and the
+// couplings between chunks are left out of the factor (block Jacobi over chunks, IC(0) inside:
+// a few percent more CG iterations at large N). Chunks are factored and swept as independent
+// work items of Exec (with two columns and fewer chunks than threads, one item per chunk and
+// column). The chunking depends on N only, never on the thread count, so every backend gives
+// bitwise the same preconditioner. Right for OpenMP/Serial hosts; on a GPU the few work items
+// would leave the device idle, so the Simulation's "auto" stays block Jacobi on CUDA.
 //
 // PUBLIC API:
 //   BlockIC0<Exec, DIM> M;
 //   bool ok = M.factor(R);                 // R: a built ResistanceOperator<Exec, DIM>
 //   M.apply(r, z, ncols);                  // z = M^-1 r, first ncols columns
-//   M.shift(); M.lower_blocks();
+//   M.shift(); M.lower_blocks(); M.set_chunk_rows(r); M.chunks();
 #include "kernels/resistance.hpp"
 
 namespace lfdem {
@@ -48,6 +52,9 @@ class BlockIC0 {
   double shift() const { return shift_; }
   int lower_blocks() const { return nnz_; }
   int n() const { return n_; }
+  void set_chunk_rows(int r) { chunk_rows_ = r > 0 ? r : 1; }
+  int chunk_rows() const { return chunk_rows_; }
+  int chunks() const { return n_ > 0 ? (n_ + chunk_rows_ - 1) / chunk_rows_ : 0; }
 
   // the factor (valid after factor())
   IView1D<Mem> lo_offsets;  // n+1
@@ -58,10 +65,10 @@ class BlockIC0 {
  private:
   void build_pattern(const ResistanceOperator<Exec, DIM>& R);
   bool numeric(const ResistanceOperator<Exec, DIM>& R, double alpha);
-  int n_ = 0, nnz_ = 0;
+  int n_ = 0, nnz_ = 0, chunk_rows_ = 4096;
   double shift_ = 0;
   MultiVec<Mem> t_;  // backward-sweep accumulator
-  View1D<Mem> dots_;  // r.z per column
+  Kokkos::View<double* [2], Mem> dots_;  // r.z per chunk and column
 };
 
 // z = M^-1 r where M is R's preconditioner of choice: used by pcg_solve as "op".

@@ -257,3 +257,68 @@ TEST_CASE("block IC(0): Serial and OpenMP give bitwise the same preconditioned v
     for (int c = 0; c < 2; ++c) diff += hd(r, c) != hs(r, c);
   CHECK(diff == 0);
 }
+
+TEST_CASE("chunked block IC(0): independent chunks, same answer, Serial = OpenMP bitwise", "[hydro][ic0]") {
+  using D = Kokkos::DefaultExecutionSpace;
+  using S = Kokkos::Serial;
+  using Mem = D::memory_space;
+  auto s = hydro_test::jittered_scene<D>(2, 41);
+  auto ss = hydro_test::jittered_scene<S>(2, 41);
+  ResistanceOperator<D, 2> R;
+  ResistanceOperator<S, 2> Rs;
+  R.build(s.parts, s.pt, IView1D<Mem>(), hs_ic0());
+  Rs.build(ss.parts, ss.pt, IView1D<S::memory_space>(), hs_ic0());
+  const int n = s.parts.n, nr = n * 3;
+  BlockIC0<D, 2> M1, M3;
+  BlockIC0<S, 2> M3s;
+  M3.set_chunk_rows((n + 2) / 3);
+  M3s.set_chunk_rows((n + 2) / 3);
+  REQUIRE(M1.factor(R));
+  REQUIRE(M3.factor(R));
+  REQUIRE(M3s.factor(Rs));
+  CHECK(M1.chunks() == 1);
+  CHECK(M3.chunks() == 3);
+  CHECK(M3.lower_blocks() < M1.lower_blocks());  // couplings between chunks left out
+  MultiVec<Mem> b("b", nr, 2), x1("x1", nr, 2), x3("x3", nr, 2), xj("xj", nr, 2);
+  auto hb = Kokkos::create_mirror_view(b);
+  unsigned long long sd = 23;
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < 2; ++c) hb(r, c) = hydro_test::urand(sd) - 0.5;
+  Kokkos::deep_copy(b, hb);
+  CGWorkspace<D> ws;
+  auto r1 = pcg_solve<D>(IC0PreconditionedOperator<D, 2>{R, M1}, b, x1, 2, 1e-12, 10000, ws);
+  auto r3 = pcg_solve<D>(IC0PreconditionedOperator<D, 2>{R, M3}, b, x3, 2, 1e-12, 10000, ws);
+  auto rj = pcg_solve<D>(R, b, xj, 2, 1e-12, 10000, ws);
+  INFO("iterations IC(0) 1 chunk " << r1.max_iterations() << ", 3 chunks " << r3.max_iterations() << ", block Jacobi "
+                                   << rj.max_iterations());
+  REQUIRE(r1.converged);
+  REQUIRE(r3.converged);
+  CHECK(r3.max_iterations() < rj.max_iterations());
+  auto h1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x1);
+  auto h3 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x3);
+  double e = 0, nn = 0;
+  for (int r = 0; r < nr; ++r) {
+    e += (h1(r, 0) - h3(r, 0)) * (h1(r, 0) - h3(r, 0));
+    nn += h1(r, 0) * h1(r, 0);
+  }
+  CHECK(std::sqrt(e / nn) < 1e-9);
+  // bitwise the same preconditioned vector on Serial and on the default space
+  MultiVec<Mem> z("z", nr, 2);
+  MultiVec<S::memory_space> bs("bs", nr, 2), zs("zs", nr, 2);
+  Kokkos::deep_copy(bs, hb);
+  double rz[2], rzs[2];
+  M3.apply_dot(b, z, 2, rz);
+  M3s.apply_dot(bs, zs, 2, rzs);
+  auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
+  auto hzs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), zs);
+  int diff = 0;
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < 2; ++c) diff += hz(r, c) != hzs(r, c);
+  CHECK(diff == 0);
+  CHECK(rz[0] == rzs[0]);
+  CHECK(rz[1] == rzs[1]);
+  // the fused r.z equals a plain dot product
+  double d0 = 0;
+  for (int r = 0; r < nr; ++r) d0 += hb(r, 0) * hz(r, 0);
+  CHECK(rz[0] == Approx(d0).epsilon(1e-12));
+}

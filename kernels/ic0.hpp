@@ -20,9 +20,10 @@
 //
 // Execution policy: the factorisation and each column's triangular sweeps are sequential
 // recurrences. For parallelism the rows are cut into chunks of chunk_rows() particles
-// (default 4096; the Simulation's spatial order makes a chunk a band of z slabs) and the
-// couplings between chunks are left out of the factor (block Jacobi over chunks, IC(0) inside:
-// a few percent more CG iterations at large N). Chunks are factored and swept as independent
+// (default 16384, [solver].ic0_chunk; the Simulation's spatial order makes a chunk a band of
+// z slabs) and the couplings between chunks are left out of the factor (block Jacobi over
+// chunks, IC(0) inside). Measured on the 2D seed packing: 4096-particle chunks cost +33 % CG
+// iterations at N = 32000 (8 chunks), 16384 a few percent (perf/README.md). Chunks are factored and swept as independent
 // work items of Exec (with two columns and fewer chunks than threads, one item per chunk and
 // column). The chunking depends on N only, never on the thread count, so every backend gives
 // bitwise the same preconditioner. Right for OpenMP/Serial hosts; on a GPU the few work items
@@ -62,10 +63,12 @@ class BlockIC0 {
   IView1D<Mem> lo_pair;     // the pair it came from
   BlockView W, Dinv;
 
- private:
+  // (public: nvcc forbids extended lambdas in private member functions)
   void build_pattern(const ResistanceOperator<Exec, DIM>& R);
   bool numeric(const ResistanceOperator<Exec, DIM>& R, double alpha);
-  int n_ = 0, nnz_ = 0, chunk_rows_ = 4096;
+
+ private:
+  int n_ = 0, nnz_ = 0, chunk_rows_ = 16384;
   double shift_ = 0;
   MultiVec<Mem> t_;  // backward-sweep accumulator
   Kokkos::View<double* [2], Mem> dots_;  // r.z per chunk and column

@@ -24,7 +24,9 @@
 // --restart CKPT starts every setting from a checkpoint of `lfdem run` instead (its scene,
 // N and exact state, contact history included): use a checkpoint in the steady state (e.g.
 // the seed scene at strain >= 1) so that (c) measures steady-state bias. Strains (b) and (c)
-// are then counted from the checkpoint's strain.
+// are then counted from the checkpoint's strain; (a) is a fresh evaluation of the
+// checkpoint's configuration (positions; contacts from overlaps, no tangential history),
+// since the imported state carries the observables of the run that wrote it.
 // Extra knobs: preconditioner (ic0 = reference, block_jacobi) and defaults (the tightest
 // settings = reference, then the scene's own numerics: what a user gets without tuning).
 #include <Kokkos_Core.hpp>
@@ -94,13 +96,20 @@ Result run_setting(const SimParams& p, const InitialConfig& c, const RestartStat
                    double window) {
   Result r;
   try {
+    if (st) {  // (a): a fresh evaluation of the checkpoint's configuration under these settings
+      Simulation s0(p, c);
+      r.gdot0 = s0.observables().shear_rate;
+      r.eta0 = s0.observables().viscosity;
+    }
     Simulation sim(p, c);
     if (st) sim.import_state(*st);
     const double s_start = sim.strain();
     const long n_start = sim.steps();
     strain_b += s_start;
-    r.gdot0 = sim.observables().shear_rate;
-    r.eta0 = sim.observables().viscosity;
+    if (!st) {
+      r.gdot0 = sim.observables().shear_rate;
+      r.eta0 = sim.observables().viscosity;
+    }
     long cg = 0;
     double t0 = now();
     sim.set_next_stop_strain(strain_b);

@@ -74,6 +74,7 @@ struct SimParams {
   double cg_tol = 1e-8;       // relative residual
   int cg_max_iter = 2000;
   Preconditioner preconditioner = Preconditioner::Auto;
+  int ic0_chunk = 16384;      // particles per independently factored IC(0) chunk (parallelism)
 
   // run and output (strain units)
   double strain_end = 2.0;

@@ -69,6 +69,7 @@ disp_max = 1e-3
 cg_tol = 1e-8
 cg_max_iter = 2000
 preconditioner = "auto"
+ic0_chunk = 16384
 
 [run]
 strain = 2.0
@@ -281,6 +282,9 @@ const std::vector<KeyDef>& key_table() {
                   [](P& p, int i) { p.preconditioner = (Preconditioner)i; },
                   "\"auto\" (block IC(0) on CPU backends, block Jacobi on GPUs), \"block_jacobi\" or "
                   "\"ic0\" (block incomplete Cholesky)"));
+    v.push_back(I("solver", "ic0_chunk", &P::ic0_chunk, 1, 1000000000,
+                  "particles per IC(0) chunk: chunks are factored and swept in parallel, their "
+                  "couplings left out (fewer, larger chunks: fewer CG iterations), >= 1"));
     // run
     v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
                   "total strain to run, > 0"));

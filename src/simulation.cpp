@@ -118,6 +118,7 @@ class SimImpl final : public SimulationBase {
       target_stress_ = p_.control_value / (6 * M_PI);
     }
     hs_ = make_hydro(q_);
+    ic_.set_chunk_rows(p_.ic0_chunk);
     use_ic0_ = p_.preconditioner == Preconditioner::IC0 ||
                (p_.preconditioner == Preconditioner::Auto &&
                 Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible);
@@ -235,7 +236,8 @@ class SimImpl final : public SimulationBase {
     o << " | R_SU rotation uses " << (hs_.ym_in_su ? "Y^M (LF_DEM)" : "Y^H");
     o << " | einstein_term=" << (p_.einstein_term ? "on" : "off");
     o << " | integrator=" << (p_.integrator == Integrator::Euler ? "euler" : "predictor-corrector");
-    o << " | solver=" << (use_ic0_ ? "block-IC(0)" : "block-Jacobi") << " PCG(tol=" << fmtg(p_.cg_tol) << ", max_iter=" << p_.cg_max_iter
+    o << " | solver=" << (use_ic0_ ? "block-IC(0)(chunk=" + std::to_string(p_.ic0_chunk) + ")" : std::string("block-Jacobi"))
+      << " PCG(tol=" << fmtg(p_.cg_tol) << ", max_iter=" << p_.cg_max_iter
       << ")";
     return o.str();
   }

@@ -114,6 +114,13 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
   const bool have_pairs = np > 0 && offs.extent(0) > 0;
   auto DG = diag, DI = dinv;
   const double sd = hs.sd;
+  const size_t nfull = have_pairs ? fp.extent(0) : 0;
+  if (rowblk.extent(0) < nfull) {
+    rowblk = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rowblk"), nfull);
+    rownbr = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rownbr"), nfull);
+  }
+  auto RB = rowblk;
+  auto RN = rownbr;
   int bad = 0;
   Kokkos::parallel_reduce(
       "lfdem::R_diag", Kokkos::RangePolicy<Exec>(0, n),
@@ -128,13 +135,25 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
         if (have_pairs) {
           for (int e = offs(i); e < offs(i + 1); ++e) {
             const int k = fp(e);
-            if (kd(k) == PairNone) continue;
-            if (p0(k) == i) {
+            const bool mine0 = p0(k) == i;
+            RN(e) = mine0 ? p1(k) : p0(k);
+            if (kd(k) == PairNone) {
               for (int a = 0; a < ND; ++a)
-                for (int b = 0; b < ND; ++b) A[a][b] += D0(k, a, b);
+                for (int b = 0; b < ND; ++b) RB(e, a, b) = 0;
+              continue;
+            }
+            if (mine0) {
+              for (int a = 0; a < ND; ++a)
+                for (int b = 0; b < ND; ++b) {
+                  A[a][b] += D0(k, a, b);
+                  RB(e, a, b) = OF(k, b, a);  // block (p0, p1) = off^T
+                }
             } else {
               for (int a = 0; a < ND; ++a)
-                for (int b = 0; b < ND; ++b) A[a][b] += D1(k, a, b);
+                for (int b = 0; b < ND; ++b) {
+                  A[a][b] += D1(k, a, b);
+                  RB(e, a, b) = OF(k, a, b);  // block (p1, p0) = off
+                }
             }
           }
         }
@@ -164,11 +183,9 @@ void ResistanceOperator<Exec, DIM>::apply_dot(const MultiVec<Mem>& x, const Mult
   xy[0] = xy[1] = 0;
   if (n == 0) return;
   auto offs = pt.full_offsets;
-  auto fp = pt.full_pairs;
-  auto p0 = pt.p0;
-  auto p1 = pt.p1;
-  auto kd = kind;
-  auto DG = diag, OF = off;
+  auto RN = rownbr;
+  auto RB = rowblk;
+  auto DG = diag;
   auto X = x, Y = y;
   const bool pairs = n_active_ > 0 && offs.extent(0) > 0;
   const int nc = ncols;
@@ -184,25 +201,17 @@ void ResistanceOperator<Exec, DIM>::apply_dot(const MultiVec<Mem>& x, const Mult
             acc[c][a] = s;
           }
         if (pairs) {
+          // row-ordered blocks (zero for inactive pairs): contiguous reads
           for (int e = offs(i); e < offs(i + 1); ++e) {
-            const int k = fp(e);
-            if (kd(k) == PairNone) continue;
-            if (p1(k) == i) {
-              const int rj = p0(k) * ND;
-              for (int c = 0; c < nc; ++c)
-                for (int a = 0; a < ND; ++a) {
-                  double s = 0;
-                  for (int b = 0; b < ND; ++b) s += OF(k, a, b) * X(rj + b, c);
-                  acc[c][a] += s;
-                }
-            } else {
-              const int rj = p1(k) * ND;
-              for (int c = 0; c < nc; ++c)
-                for (int a = 0; a < ND; ++a) {
-                  double s = 0;
-                  for (int b = 0; b < ND; ++b) s += OF(k, b, a) * X(rj + b, c);
-                  acc[c][a] += s;
-                }
+            const int rj = RN(e) * ND;
+            for (int c = 0; c < nc; ++c) {
+              double xj[ND];
+              for (int b = 0; b < ND; ++b) xj[b] = X(rj + b, c);
+              for (int a = 0; a < ND; ++a) {
+                double s = 0;
+                for (int b = 0; b < ND; ++b) s += RB(e, a, b) * xj[b];
+                acc[c][a] += s;
+              }
             }
           }
         }

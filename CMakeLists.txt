@@ -35,7 +35,6 @@ file(GLOB LFDEM_KERNEL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/kernels/*
 add_library(lfdem_kernels STATIC ${LFDEM_KERNEL_SOURCES})
 target_include_directories(lfdem_kernels PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lfdem_kernels PUBLIC Kokkos::kokkos Kokkos::kokkoskernels)
-target_compile_definitions(lfdem_kernels PUBLIC LFDEM_VERSION_STRING="${PROJECT_VERSION}")
 
 # analysis/: host-side graph and statistics analyses.
 file(GLOB LFDEM_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/analysis/*.cpp)
@@ -55,6 +54,9 @@ set(LFDEM_HOST_ONLY_SOURCES ${PROJECT_SOURCE_DIR}/src/scene.cpp)
 if("CUDA" IN_LIST Kokkos_DEVICES AND CMAKE_CXX_COMPILER MATCHES "nvcc_wrapper")
   set_source_files_properties(${LFDEM_HOST_ONLY_SOURCES} PROPERTIES COMPILE_OPTIONS "--host-only")
 endif()
+# the version string only where it is used (a quoted -D through nvcc_wrapper --host-only breaks)
+set_source_files_properties(${PROJECT_SOURCE_DIR}/src/version.cpp PROPERTIES
+  COMPILE_DEFINITIONS "LFDEM_VERSION_STRING=\"${PROJECT_VERSION}\"")
 add_library(lfdem_core STATIC ${LFDEM_CORE_SOURCES} ${PROJECT_SOURCE_DIR}/src/version.cpp)
 target_include_directories(lfdem_core PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(lfdem_core PUBLIC lfdem_kernels lfdem_analysis ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus)

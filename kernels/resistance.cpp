@@ -176,9 +176,8 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
 }
 
 template <class Exec, int DIM>
-void ResistanceOperator<Exec, DIM>::apply_dot(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int ncols,
-                                              double xy[2]) const {
-  if (ncols < 1 || ncols > 2) throw std::invalid_argument("ResistanceOperator::apply: 1 or 2 columns");
+template <int NC>
+void ResistanceOperator<Exec, DIM>::apply_dot_nc(const MultiVec<Mem>& x, const MultiVec<Mem>& y, double xy[2]) const {
   const int n = n_;
   xy[0] = xy[1] = 0;
   if (n == 0) return;
@@ -188,11 +187,11 @@ void ResistanceOperator<Exec, DIM>::apply_dot(const MultiVec<Mem>& x, const Mult
   auto DG = diag;
   auto X = x, Y = y;
   const bool pairs = n_active_ > 0 && offs.extent(0) > 0;
-  const int nc = ncols;
+  constexpr int nc = NC;  // compile-time column count: the inner loops unroll
   double d0 = 0, d1 = 0;
   Kokkos::parallel_reduce(
       "lfdem::R_apply", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i, double& s0, double& s1) {
-        double acc[2][ND];
+        double acc[NC][ND];
         const int ri = i * ND;
         for (int c = 0; c < nc; ++c)
           for (int a = 0; a < ND; ++a) {
@@ -218,12 +217,20 @@ void ResistanceOperator<Exec, DIM>::apply_dot(const MultiVec<Mem>& x, const Mult
         for (int c = 0; c < nc; ++c)
           for (int a = 0; a < ND; ++a) Y(ri + a, c) = acc[c][a];
         for (int a = 0; a < ND; ++a) s0 += X(ri + a, 0) * acc[0][a];
-        if (nc > 1)
+        if constexpr (NC > 1)
           for (int a = 0; a < ND; ++a) s1 += X(ri + a, 1) * acc[1][a];
       },
       d0, d1);
   xy[0] = d0;
   xy[1] = d1;
+}
+
+template <class Exec, int DIM>
+void ResistanceOperator<Exec, DIM>::apply_dot(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int ncols,
+                                              double xy[2]) const {
+  if (ncols < 1 || ncols > 2) throw std::invalid_argument("ResistanceOperator::apply: 1 or 2 columns");
+  if (ncols == 2) apply_dot_nc<2>(x, y, xy);
+  else apply_dot_nc<1>(x, y, xy);
 }
 
 template <class Exec, int DIM>

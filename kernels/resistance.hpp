@@ -178,6 +178,8 @@ class ResistanceOperator {
   void apply(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int ncols) const;
   // y = R x and xy[c] = x(:,c) . y(:,c) in the same pass (CG's p.Ap)
   void apply_dot(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int ncols, double xy[2]) const;
+  template <int NC>  // (public: nvcc forbids extended lambdas in private member functions)
+  void apply_dot_nc(const MultiVec<Mem>& x, const MultiVec<Mem>& y, double xy[2]) const;
   void precondition(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const;
   // z = D^-1 r and rz[c] = r(:,c) . z(:,c) in the same pass (CG's r.z)
   void precondition_dot(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols, double rz[2]) const;

@@ -22,6 +22,7 @@
 #include <string>
 #include <vector>
 
+#include "perf/bench_util.hpp"
 #include "src/checkpoint.hpp"
 #include "src/errors.hpp"
 #include "src/initial_config.hpp"
@@ -29,23 +30,8 @@
 #include "src/simulation.hpp"
 
 using namespace lfdem;
-
-namespace {
-double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> v;
-  size_t pos = 0;
-  while (pos <= s.size()) {
-    size_t q = s.find(',', pos);
-    v.push_back(s.substr(pos, q == std::string::npos ? std::string::npos : q - pos));
-    if (q == std::string::npos) break;
-    pos = q + 1;
-  }
-  return v;
-}
-}  // namespace
+using lfdem_bench::now;
+using lfdem_bench::split;
 
 int main(int argc, char** argv) {
   std::string restart, precs = "block_jacobi,ic0", tols = "1e-8", csv = "bench_solver.csv";

@@ -39,6 +39,7 @@
 #include <string>
 #include <vector>
 
+#include "perf/bench_util.hpp"
 #include "src/checkpoint.hpp"
 #include "src/errors.hpp"
 #include "src/initial_config.hpp"
@@ -46,11 +47,10 @@
 #include "src/simulation.hpp"
 
 using namespace lfdem;
+using lfdem_bench::now;
+using lfdem_bench::split;
 
 namespace {
-double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
 
 struct Setting {
   std::string knob, value;
@@ -158,17 +158,6 @@ double max_dev(const HostFrame& a, const HostFrame& b) {
   return m;
 }
 
-std::vector<std::string> split(const std::string& s) {
-  std::vector<std::string> v;
-  size_t pos = 0;
-  while (pos <= s.size()) {
-    size_t q = s.find(',', pos);
-    v.push_back(s.substr(pos, q == std::string::npos ? std::string::npos : q - pos));
-    if (q == std::string::npos) break;
-    pos = q + 1;
-  }
-  return v;
-}
 }  // namespace
 
 int main(int argc, char** argv) {

@@ -114,10 +114,27 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
   const bool have_pairs = np > 0 && offs.extent(0) > 0;
   auto DG = diag, DI = dinv;
   const double sd = hs.sd;
-  const size_t nfull = have_pairs ? fp.extent(0) : 0;
-  if (rowblk.extent(0) < nfull) {
-    rowblk = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rowblk"), nfull);
-    rownbr = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rownbr"), nfull);
+  // active entries per row -> scan -> offsets of the compacted row-ordered block copy
+  if ((int)rowoff.extent(0) != n + 1) rowoff = IView1D<Mem>("lfdem::R_rowoff", n + 1);
+  auto RO = rowoff;
+  int nrow_entries = 0;
+  if (have_pairs) {
+    Kokkos::parallel_scan(
+        "lfdem::R_row_scan", Kokkos::RangePolicy<Exec>(0, n),
+        KOKKOS_LAMBDA(const int i, int& upd, const bool final) {
+          int c = 0;
+          for (int e = offs(i); e < offs(i + 1); ++e) c += kd(fp(e)) != PairNone ? 1 : 0;
+          if (final) RO(i) = upd;
+          upd += c;
+          if (final && i == n - 1) RO(n) = upd;
+        },
+        nrow_entries);
+  } else {
+    Kokkos::deep_copy(rowoff, 0);
+  }
+  if ((int)rowblk.extent(0) < nrow_entries) {
+    rowblk = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rowblk"), nrow_entries);
+    rownbr = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rownbr"), nrow_entries);
   }
   auto RB = rowblk;
   auto RN = rownbr;
@@ -133,28 +150,26 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
         for (int a = 0; a < ntr; ++a) A[a][a] = sd * ai;
         for (int a = ntr; a < ND; ++a) A[a][a] = sd * ai * ai * ai * (4.0 / 3);
         if (have_pairs) {
+          int q = RO(i);  // next entry of the compacted row copy (active pairs, full-list order)
           for (int e = offs(i); e < offs(i + 1); ++e) {
             const int k = fp(e);
+            if (kd(k) == PairNone) continue;
             const bool mine0 = p0(k) == i;
-            RN(e) = mine0 ? p1(k) : p0(k);
-            if (kd(k) == PairNone) {
-              for (int a = 0; a < ND; ++a)
-                for (int b = 0; b < ND; ++b) RB(e, a, b) = 0;
-              continue;
-            }
+            RN(q) = mine0 ? p1(k) : p0(k);
             if (mine0) {
               for (int a = 0; a < ND; ++a)
                 for (int b = 0; b < ND; ++b) {
                   A[a][b] += D0(k, a, b);
-                  RB(e, a, b) = OF(k, b, a);  // block (p0, p1) = off^T
+                  RB(q, a, b) = OF(k, b, a);  // block (p0, p1) = off^T
                 }
             } else {
               for (int a = 0; a < ND; ++a)
                 for (int b = 0; b < ND; ++b) {
                   A[a][b] += D1(k, a, b);
-                  RB(e, a, b) = OF(k, a, b);  // block (p1, p0) = off
+                  RB(q, a, b) = OF(k, a, b);  // block (p1, p0) = off
                 }
             }
+            ++q;
           }
         }
         double Ai[ND][ND];
@@ -182,6 +197,7 @@ void ResistanceOperator<Exec, DIM>::apply_dot_nc(const MultiVec<Mem>& x, const M
   xy[0] = xy[1] = 0;
   if (n == 0) return;
   auto offs = pt.full_offsets;
+  auto RO = rowoff;
   auto RN = rownbr;
   auto RB = rowblk;
   auto DG = diag;
@@ -200,8 +216,8 @@ void ResistanceOperator<Exec, DIM>::apply_dot_nc(const MultiVec<Mem>& x, const M
             acc[c][a] = s;
           }
         if (pairs) {
-          // row-ordered blocks (zero for inactive pairs): contiguous reads
-          for (int e = offs(i); e < offs(i + 1); ++e) {
+          // row-ordered copy of the active blocks: contiguous reads
+          for (int e = RO(i); e < RO(i + 1); ++e) {
             const int rj = RN(e) * ND;
             for (int c = 0; c < nc; ++c) {
               double xj[ND];

@@ -201,11 +201,11 @@ class ResistanceOperator {
   View1D<Mem> sx, sy;  // c_X, c_Y (lubrication) or c_n, c_t (dashpot); 0 otherwise
   BlockView d0, d1, off;
   BlockView diag, dinv;  // per particle
-  // Row-ordered copy of the off-diagonal blocks, aligned with the full CSR list: entry e of
-  // row i holds the block (row i, column rownbr(e)) -- off or its transpose, zero for an
-  // inactive pair -- so that the apply streams through memory instead of jumping to pair k.
+  // Row-ordered copy of the active off-diagonal blocks (CSR: rowoff, n+1): entry e of row i
+  // holds the block (row i, column rownbr(e)) -- off or its transpose -- in full-list order,
+  // so that the apply streams through memory instead of jumping to pair k.
+  IView1D<Mem> rowoff, rownbr;
   BlockView rowblk;
-  IView1D<Mem> rownbr;
   PairTable<Mem> pt;     // shallow copy of the table used by the last build
   Particles<Mem> parts;  // shallow copy
 

@@ -1004,13 +1004,16 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
         sp[i] = (int)v;
       }
       if (sp != perm_) {  // re-order the per-particle constants to the stored order
-        auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.radius);
-        auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.species);
-        auto nr = Kokkos::create_mirror_view(parts_.radius);
-        auto ns = Kokkos::create_mirror_view(parts_.species);
-        for (int i = 0; i < n_; ++i) {
-          nr(i) = hr(inv[sp[i]]);
-          ns(i) = hs(inv[sp[i]]);
+        // (separate host buffers: on a host backend a mirror view IS the device view)
+        View1D<Kokkos::HostSpace> nr("lfdem::imp_radius", n_);
+        IView1D<Kokkos::HostSpace> ns("lfdem::imp_species", n_);
+        {
+          auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.radius);
+          auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.species);
+          for (int i = 0; i < n_; ++i) {
+            nr(i) = hr(inv[sp[i]]);
+            ns(i) = hs(inv[sp[i]]);
+          }
         }
         Kokkos::deep_copy(parts_.radius, nr);
         Kokkos::deep_copy(parts_.species, ns);

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <string>
 
+#include "src/convert.hpp"
 #include "src/errors.hpp"
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
@@ -195,6 +196,59 @@ TEST_CASE("a restart state in input order (checkpoints before the spatial order)
   CHECK(fa.c_p0 == fb.c_p0);
   CHECK(fa.c_ft == fb.c_ft);
   CHECK(a.observables().viscosity == b.observables().viscosity);
+}
+
+TEST_CASE("restart as the run loop does it (configuration of the checkpoint, whose spatial order differs) is bit-identical",
+          "[hydro][sim]") {
+  auto p = small_params();
+  p.N = 100;
+  p.integrator = Integrator::Euler;
+  auto c = small_config(p);
+  double amax = 0;
+  for (double r : c.radius) amax = std::max(amax, r);
+  Simulation a(p, c);
+  RestartState st;
+  HostFrame f;
+  bool differs = false;
+  for (int k = 0; k < 4000 && !differs; ++k) {
+    a.step();
+    if (k % 10 != 9) continue;
+    a.snapshot(f);
+    const auto sp = spatial_order(frame_to_config(f), 2 * amax);
+    a.export_state(st);
+    const auto& perm = st.ints.at("perm");
+    // the orders differ at a place where the radii differ (what a wrong re-ordering would show)
+    for (int i = 0; i < p.N && !differs; ++i) differs = c.radius[sp[i]] != c.radius[perm[i]];
+  }
+  REQUIRE(differs);  // a fresh Simulation of this configuration would order the particles otherwise
+  InitialConfig c2 = frame_to_config(f);
+  c2.strain = a.strain();
+  Simulation b(p, c2);
+  b.import_state(st);
+  // the same with the configuration translated by lx/2 (a symmetry; import_state sets the
+  // positions anyway): the fresh spatial order differs from the stored one almost everywhere
+  InitialConfig c3 = c2;
+  for (int i = 0; i < p.N; ++i) c3.pos[3 * i] = std::fmod(c3.pos[3 * i] + 0.5 * c3.lx, c3.lx);
+  Simulation b3(p, c3);
+  b3.import_state(st);
+  for (int k = 0; k < 30; ++k) {
+    a.step();
+    b.step();
+    b3.step();
+  }
+  HostFrame fa, fb, fb3;
+  a.snapshot(fa);
+  b.snapshot(fb);
+  b3.snapshot(fb3);
+  for (const HostFrame* g : {&fb, &fb3}) {
+    CHECK(fa.radius == g->radius);
+    CHECK(fa.pos == g->pos);
+    CHECK(fa.vel == g->vel);
+    CHECK(fa.c_p0 == g->c_p0);
+    CHECK(fa.c_ft == g->c_ft);
+  }
+  CHECK(a.observables().viscosity == b.observables().viscosity);
+  CHECK(a.observables().viscosity == b3.observables().viscosity);
 }
 
 TEST_CASE("divergence is reported with the strain and the last good state is kept", "[hydro][sim]") {

@@ -32,6 +32,7 @@
 #include <vector>
 
 #include "kernels/cg.hpp"
+#include "perf/bench_util.hpp"
 #include "kernels/contact.hpp"
 #include "kernels/ic0.hpp"
 #include "kernels/neighbor_list.hpp"
@@ -122,9 +123,7 @@ struct KKIlu0Op {
   void precondition(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const { M.solve(r, z, ncols); }
 };
 
-double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+using lfdem_bench::now;
 
 struct Row {
   int N, npairs, active, lub, dash, cg_it0, cg_it1;
@@ -142,28 +141,8 @@ Row run(int N, double phi, int reps, double tol, bool spatial) {
   constexpr int ND = DimTraits<DIM>::ndof;
   InitialConfig c = generate_bidisperse(DIM, N, 1.4, 0.5, phi, 1);
   if (spatial) c = reordered(c, spatial_order(c, 2 * 1.4));  // the Simulation's internal order
-  Particles<Mem> p;
-  p.n = c.n();
-  p.pos = Vec3View<Mem>("pos", p.n);
-  p.vel = Vec3View<Mem>("vel", p.n);
-  p.omega = Vec3View<Mem>("om", p.n);
-  p.radius = View1D<Mem>("rad", p.n);
-  p.species = IView1D<Mem>("sp", p.n);
-  {
-    auto hp = Kokkos::create_mirror_view(p.pos);
-    auto hr = Kokkos::create_mirror_view(p.radius);
-    for (int i = 0; i < p.n; ++i) {
-      for (int a = 0; a < 3; ++a) hp(i, a) = c.pos[3 * i + a];
-      hr(i) = c.radius[i];
-    }
-    Kokkos::deep_copy(p.pos, hp);
-    Kokkos::deep_copy(p.radius, hr);
-  }
-  Box box;
-  box.lx = c.lx;
-  box.ly = DIM == 3 ? c.ly : 0.0;
-  box.lz = c.lz;
-  box.twod = DIM == 2;
+  Particles<Mem> p = lfdem_bench::particles_from_config<Mem>(c);
+  const Box box = lfdem_bench::box_from_config(c);
   NeighborList<Exec, DIM> nl(0.5);
   PairTable<Mem> pt;
   nl.build(p, box, 0.0, pt);

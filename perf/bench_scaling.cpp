@@ -41,6 +41,7 @@
 #include <vector>
 
 #include "kernels/cg.hpp"
+#include "perf/bench_util.hpp"
 #include "kernels/contact.hpp"
 #include "kernels/neighbor_list.hpp"
 #include "kernels/ic0.hpp"
@@ -55,9 +56,7 @@ namespace {
 using Exec = Kokkos::DefaultExecutionSpace;
 using Mem = Exec::memory_space;
 
-double now() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+using lfdem_bench::now;
 
 double rss_bytes() {
   std::ifstream f("/proc/self/status");
@@ -127,28 +126,8 @@ struct Row {
 template <int DIM>
 void pieces(const InitialConfig& c, const SimParams& q, int reps, Row& row) {
   constexpr int ND = DimTraits<DIM>::ndof;
-  Particles<Mem> p;
-  p.n = c.n();
-  p.pos = Vec3View<Mem>("pos", p.n);
-  p.vel = Vec3View<Mem>("vel", p.n);
-  p.omega = Vec3View<Mem>("om", p.n);
-  p.radius = View1D<Mem>("rad", p.n);
-  p.species = IView1D<Mem>("sp", p.n);
-  {
-    auto hp = Kokkos::create_mirror_view(p.pos);
-    auto hr = Kokkos::create_mirror_view(p.radius);
-    for (int i = 0; i < p.n; ++i) {
-      for (int a = 0; a < 3; ++a) hp(i, a) = c.pos[3 * i + a];
-      hr(i) = c.radius[i];
-    }
-    Kokkos::deep_copy(p.pos, hp);
-    Kokkos::deep_copy(p.radius, hr);
-  }
-  Box box;
-  box.lx = c.lx;
-  box.ly = DIM == 3 ? c.ly : 0.0;
-  box.lz = c.lz;
-  box.twod = DIM == 2;
+  Particles<Mem> p = lfdem_bench::particles_from_config<Mem>(c);
+  const Box box = lfdem_bench::box_from_config(c);
   NeighborList<Exec, DIM> nl(q.lub_max_gap);
   PairTable<Mem> pt;
   nl.build(p, box, 0.0, pt);

@@ -74,6 +74,55 @@ Cols<Exec> cols(const MultiVec<typename Exec::memory_space>& v, int ncols) {
 }
 template <class Exec>
 using Coef = Kokkos::View<double*, Kokkos::Device<Exec, typename Exec::memory_space>>;
+// The per-column scalar recurrences of PCG, shared by both variants. A column that is done
+// keeps zero coefficients (frozen).
+// alpha = r.z / p.Ap; p.Ap <= 0 or non-finite is a breakdown that ends the column.
+inline void cg_step_lengths(CGResult& res, bool done[2], const double rz[2], const double pq[2], int ncols, int it,
+                            double alpha[2]) {
+  alpha[0] = alpha[1] = 0;
+  for (int c = 0; c < ncols; ++c) {
+    if (done[c]) continue;
+    if (!(pq[c] > 0) || !std::isfinite(pq[c]) || !std::isfinite(rz[c])) {
+      res.breakdown = true;
+      res.iterations[c] = it;
+      done[c] = true;
+      res.residual[c] = std::isfinite(res.residual[c]) ? res.residual[c] : 1e300;
+      continue;
+    }
+    alpha[c] = rz[c] / pq[c];
+    res.iterations[c] = it;
+  }
+}
+// relative residuals from |r|; a column is done when converged or non-finite (breakdown)
+inline void cg_check_residuals(CGResult& res, bool done[2], const double rnorm[2], const double bnorm[2], double tol,
+                               int ncols) {
+  for (int c = 0; c < ncols; ++c) {
+    if (done[c]) continue;
+    res.residual[c] = rnorm[c] / bnorm[c];
+    if (!std::isfinite(rnorm[c])) {
+      res.breakdown = true;
+      done[c] = true;
+    } else if (res.residual[c] <= tol) {
+      done[c] = true;
+    }
+  }
+}
+// p = g z + beta p with beta = (r.z)_new / (r.z)_old and g = 1 for active columns, 0 for done
+inline void cg_directions(const bool done[2], double rz[2], const double rzn[2], int ncols, double g[2],
+                          double beta[2]) {
+  g[0] = g[1] = beta[0] = beta[1] = 0;
+  for (int c = 0; c < ncols; ++c) {
+    if (done[c]) continue;
+    beta[c] = rzn[c] / rz[c];
+    rz[c] = rzn[c];
+    g[c] = 1.0;
+  }
+}
+inline void cg_finish(CGResult& res, double tol, int ncols) {
+  res.converged = !res.breakdown;
+  for (int c = 0; c < ncols; ++c)
+    if (!(res.residual[c] <= tol)) res.converged = false;
+}
 }  // namespace cg_detail
 
 // Reference variant (pcg_solve_kkblas): both columns advance together, every vector operation
@@ -144,20 +193,12 @@ CGResult pcg_solve_kkblas(const Op& A, const MultiVec<typename Exec::memory_spac
     A.apply(ws.p, ws.q, ncols);
     KokkosBlas::dot(red, P, Q);
     Kokkos::deep_copy(hred, red);
-    double alpha[2] = {0, 0}, malpha[2] = {0, 0}, one[2] = {1, 1};
-    for (int c = 0; c < ncols; ++c) {
-      if (done[c]) continue;
-      const double pq = hred(c);
-      if (!(pq > 0) || !std::isfinite(pq) || !std::isfinite(rz[c])) {
-        res.breakdown = true;
-        res.iterations[c] = it;
-        done[c] = true;
-        res.residual[c] = std::isfinite(res.residual[c]) ? res.residual[c] : 1e300;
-        continue;
-      }
-      alpha[c] = rz[c] / pq;
-      malpha[c] = -alpha[c];
-      res.iterations[c] = it;
+    double alpha[2], malpha[2], one[2] = {1, 1};
+    {
+      const double pq[2] = {hred(0), ncols > 1 ? hred(1) : 0.0};
+      cg_step_lengths(res, done, rz, pq, ncols, it, alpha);
+      malpha[0] = -alpha[0];
+      malpha[1] = -alpha[1];
     }
     set_coefs(alpha, one);
     KokkosBlas::axpby(ca, P, cb, X);  // x += alpha p
@@ -165,35 +206,23 @@ CGResult pcg_solve_kkblas(const Op& A, const MultiVec<typename Exec::memory_spac
     KokkosBlas::axpby(ca, Q, cb, R);  // r -= alpha q
     KokkosBlas::nrm2(red, R);
     Kokkos::deep_copy(hred, red);
-    for (int c = 0; c < ncols; ++c) {
-      if (done[c]) continue;
-      const double rn = hred(c);
-      res.residual[c] = rn / bnorm[c];
-      if (!std::isfinite(rn)) {
-        res.breakdown = true;
-        done[c] = true;
-      } else if (res.residual[c] <= tol) {
-        done[c] = true;
-      }
+    {
+      const double rn[2] = {hred(0), ncols > 1 ? hred(1) : 0.0};
+      cg_check_residuals(res, done, rn, bnorm, tol, ncols);
     }
     if (all_done()) break;
     A.precondition(ws.r, ws.z, ncols);
     KokkosBlas::dot(red, R, Z);
     Kokkos::deep_copy(hred, red);
-    double a[2] = {0, 0}, beta[2] = {0, 0};
-    for (int c = 0; c < ncols; ++c) {
-      if (done[c]) continue;  // a = beta = 0: p = 0, the column is frozen
-      const double rzn = hred(c);
-      beta[c] = rzn / rz[c];
-      rz[c] = rzn;
-      a[c] = 1.0;
+    double a[2], beta[2];
+    {
+      const double rzn[2] = {hred(0), ncols > 1 ? hred(1) : 0.0};
+      cg_directions(done, rz, rzn, ncols, a, beta);
     }
     set_coefs(a, beta);
     KokkosBlas::axpby(ca, Z, cb, P);  // p = z + beta p
   }
-  res.converged = !res.breakdown;
-  for (int c = 0; c < ncols; ++c)
-    if (!(res.residual[c] <= tol)) res.converged = false;
+  cg_finish(res, tol, ncols);
   return res;
 }
 
@@ -328,20 +357,8 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
   }
   for (int it = 1; it <= max_iter; ++it) {
     cg_detail::apply_and_dot<Exec>(A, ws.p, ws.q, nrows, ncols, red);
-    double alpha[2] = {0, 0};
-    for (int c = 0; c < ncols; ++c) {
-      if (done[c]) continue;
-      const double pq = red[c];
-      if (!(pq > 0) || !std::isfinite(pq) || !std::isfinite(rz[c])) {
-        res.breakdown = true;
-        res.iterations[c] = it;
-        done[c] = true;
-        res.residual[c] = std::isfinite(res.residual[c]) ? res.residual[c] : 1e300;
-        continue;
-      }
-      alpha[c] = rz[c] / pq;
-      res.iterations[c] = it;
-    }
+    double alpha[2];
+    cg_detail::cg_step_lengths(res, done, rz, red, ncols, it, alpha);
     {  // x += alpha p, r -= alpha q, |r|^2
       const double a0 = alpha[0], a1 = alpha[1];
       double s0 = 0, s1 = 0;
@@ -363,26 +380,14 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
       red[0] = s0;
       red[1] = s1;
     }
-    for (int c = 0; c < ncols; ++c) {
-      if (done[c]) continue;
-      const double rn = std::sqrt(red[c]);
-      res.residual[c] = rn / bnorm[c];
-      if (!std::isfinite(rn)) {
-        res.breakdown = true;
-        done[c] = true;
-      } else if (res.residual[c] <= tol) {
-        done[c] = true;
-      }
+    {
+      const double rn[2] = {std::sqrt(red[0]), std::sqrt(red[1])};
+      cg_detail::cg_check_residuals(res, done, rn, bnorm, tol, ncols);
     }
     if (all_done()) break;
     cg_detail::precondition_and_dot<Exec>(A, ws.r, ws.z, nrows, ncols, red);
-    double g[2] = {0, 0}, beta[2] = {0, 0};
-    for (int c = 0; c < ncols; ++c) {
-      if (done[c]) continue;  // g = beta = 0: p = 0, the column is frozen
-      beta[c] = red[c] / rz[c];
-      rz[c] = red[c];
-      g[c] = 1.0;
-    }
+    double g[2], beta[2];
+    cg_detail::cg_directions(done, rz, red, ncols, g, beta);
     {  // p = z + beta p
       const double g0 = g[0], g1 = g[1], b0 = beta[0], b1 = beta[1];
       Kokkos::parallel_for(
@@ -392,9 +397,7 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
           });
     }
   }
-  res.converged = !res.breakdown;
-  for (int c = 0; c < ncols; ++c)
-    if (!(res.residual[c] <= tol)) res.converged = false;
+  cg_detail::cg_finish(res, tol, ncols);
   return res;
 }
 

@@ -162,7 +162,10 @@ template <class Exec, int DIM>
 bool BlockIC0<Exec, DIM>::factor(const ResistanceOperator<Exec, DIM>& R) {
   build_pattern(R);
   if ((int)t_.extent(0) != n_ * ND) t_ = MultiVec<Mem>("lfdem::ic0_t", n_ * ND, 2);
-  if ((int)dots_.extent(0) != chunks()) dots_ = Kokkos::View<double* [2], Mem>("lfdem::ic0_dots", chunks());
+  if ((int)dots_.extent(0) != chunks()) {
+    dots_ = Kokkos::View<double* [2], Mem>("lfdem::ic0_dots", chunks());
+    dots_host_ = Kokkos::create_mirror_view(dots_);
+  }
   static const double shifts[] = {0.0, 1e-3, 1e-2, 1e-1, 1.0};
   for (double a : shifts) {
     if (numeric(R, a)) {
@@ -265,7 +268,8 @@ void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>&
           DOT(q, c0 + c) = d;
         }
       });
-  auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), dots_);
+  auto hd = dots_host_;
+  Kokkos::deep_copy(hd, dots_);
   for (int q = 0; q < nch; ++q) {  // chunk order: deterministic
     rz[0] += hd(q, 0);
     if (ncols > 1) rz[1] += hd(q, 1);

@@ -72,6 +72,7 @@ class BlockIC0 {
   double shift_ = 0;
   MultiVec<Mem> t_;  // backward-sweep accumulator
   Kokkos::View<double* [2], Mem> dots_;  // r.z per chunk and column
+  typename Kokkos::View<double* [2], Mem>::HostMirror dots_host_;  // kept: no allocation per CG iteration
 };
 
 // z = M^-1 r where M is R's preconditioner of choice: used by pcg_solve as "op".

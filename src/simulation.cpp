@@ -62,6 +62,29 @@ struct Units {
   bool rate = false;
 };
 
+// Pairs (i_k, j_k) renumbered through a particle map (new index of particle i = idx(i)),
+// re-oriented so that p0 < p1 and sorted by (p0, p1). A re-oriented pair is seen from the other
+// particle: quantities of p0 relative to p1 (tangential force or displacement, image) change
+// sign, which `sign` carries.
+struct MappedPair {
+  int p0, p1;
+  long long k;  // index of the pair in the input list
+  double sign;  // +1 kept, -1 re-oriented
+};
+template <class I, class J, class Idx>
+std::vector<MappedPair> map_pairs(const std::vector<long long>& ks, I i_of, J j_of, Idx idx) {
+  std::vector<MappedPair> out;
+  out.reserve(ks.size());
+  for (long long k : ks) {
+    const int a = idx(i_of(k)), b = idx(j_of(k));
+    out.push_back({std::min(a, b), std::max(a, b), k, a < b ? 1.0 : -1.0});
+  }
+  std::sort(out.begin(), out.end(), [](const MappedPair& x, const MappedPair& y) {
+    return x.p0 != y.p0 ? x.p0 < y.p0 : (x.p1 != y.p1 ? x.p1 < y.p1 : x.k < y.k);
+  });
+  return out;
+}
+
 HydroSettings make_hydro(const SimParams& q) {
   HydroSettings h;
   h.lub_model = q.lubrication == LubModel::None ? 0 : (q.lubrication == LubModel::Normal ? 1 : 2);
@@ -869,18 +892,17 @@ void SimImpl<Exec, DIM>::snapshot(HostFrame& f) const {
   const double fs = u_.X;  // internal force unit F_H = X F_R under rate control
   // in input indices with p0 < p1: a pair whose order flips is seen from the other particle
   // (tangential force on the new p0 and image of the new p1 change sign)
-  std::vector<std::array<int, 3>> order;  // (p0, p1, k)
-  for (int k = 0; k < np; ++k) {
-    if (hst(k) < 1) continue;
-    const int a = perm_[hp0(k)], b = perm_[hp1(k)];
-    order.push_back({std::min(a, b), std::max(a, b), k});
-  }
-  std::sort(order.begin(), order.end());
-  for (const auto& e : order) {
-    const int k = e[2];
-    const double sg = perm_[hp0(k)] < perm_[hp1(k)] ? 1.0 : -1.0;
-    f.c_p0.push_back(e[0]);
-    f.c_p1.push_back(e[1]);
+  std::vector<long long> contacts;
+  for (int k = 0; k < np; ++k)
+    if (hst(k) >= 1) contacts.push_back(k);
+  const auto order = map_pairs(
+      contacts, [&](long long k) { return hp0(k); }, [&](long long k) { return hp1(k); },
+      [&](int i) { return perm_[i]; });
+  for (const MappedPair& e : order) {
+    const int k = (int)e.k;
+    const double sg = e.sign;
+    f.c_p0.push_back(e.p0);
+    f.c_p1.push_back(e.p1);
     f.c_state.push_back(hst(k));
     f.c_fn.push_back((hfn(k) + hd(k, 0)) * fs);
     for (int a = 0; a < 3; ++a) {
@@ -1096,20 +1118,21 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
     auto hr = Kokkos::create_mirror_view(oh.ur);
     // map the stored pair keys into the internal order; a pair whose order flips is seen from
     // the other particle (u_t and u_r change sign); the table must be sorted by key
-    std::vector<std::array<long long, 3>> ord(m);  // (p0, p1, k)
+    std::vector<long long> all(m);
     for (size_t k = 0; k < m; ++k) {
       const long long a = keys[2 * k], b = keys[2 * k + 1];
       if (a < 0 || a >= n_ || b < 0 || b >= n_ || a == b)
         throw InputError("restart state: contact pair index out of range");
-      const int ma = map[a], mb = map[b];
-      ord[k] = {std::min(ma, mb), std::max(ma, mb), (long long)k};
+      all[k] = (long long)k;
     }
-    std::sort(ord.begin(), ord.end());
+    const auto ord = map_pairs(
+        all, [&](long long k) { return keys[2 * k]; }, [&](long long k) { return keys[2 * k + 1]; },
+        [&](long long i) { return map[i]; });
     for (size_t q = 0; q < m; ++q) {
-      const size_t k = (size_t)ord[q][2];
-      const double sg = map[keys[2 * k]] < map[keys[2 * k + 1]] ? 1.0 : -1.0;
-      h0(q) = (int)ord[q][0];
-      h1(q) = (int)ord[q][1];
+      const size_t k = (size_t)ord[q].k;
+      const double sg = ord[q].sign;
+      h0(q) = ord[q].p0;
+      h1(q) = ord[q].p1;
       hs(q) = (int)st[k];
       for (int a = 0; a < 3; ++a) {
         hu(q, a) = sg * ut[3 * k + a];

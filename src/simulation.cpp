@@ -12,7 +12,6 @@
 #include "src/simulation.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdio>
 #include <memory>

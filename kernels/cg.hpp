@@ -20,6 +20,7 @@
 //   the Kokkos Kernels BLAS-1 sequence, which pcg_solve_kkblas keeps as the reference
 //   (same iterates up to rounding; tested against each other, compared in perf/bench_operator).
 #include "kernels/types.hpp"  // Kokkos_Core first
+#include "kernels/row_reduce.hpp"
 
 #include <KokkosBlas1_axpby.hpp>
 #include <KokkosBlas1_dot.hpp>
@@ -233,16 +234,16 @@ void dot_cols(const MultiVec<typename Exec::memory_space>& a, const MultiVec<typ
               int nrows, int ncols, double out[2]) {
   double s0 = 0, s1 = 0;
   if (ncols == 2)
-    Kokkos::parallel_reduce(
-        "lfdem::cg_dot2", Kokkos::RangePolicy<Exec>(0, nrows),
+    reduce_rows<Exec>(
+        "lfdem::cg_dot2", nrows,
         KOKKOS_LAMBDA(const int r, double& u0, double& u1) {
           u0 += a(r, 0) * b(r, 0);
           u1 += a(r, 1) * b(r, 1);
         },
         s0, s1);
   else
-    Kokkos::parallel_reduce(
-        "lfdem::cg_dot1", Kokkos::RangePolicy<Exec>(0, nrows),
+    reduce_rows<Exec>(
+        "lfdem::cg_dot1", nrows,
         KOKKOS_LAMBDA(const int r, double& u0) { u0 += a(r, 0) * b(r, 0); }, s0);
   out[0] = s0;
   out[1] = s1;
@@ -307,8 +308,8 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
   // r = b - A x, with |b|^2 and |r|^2
   A.apply(x, ws.q, ncols);
   double bb0 = 0, bb1 = 0, rr0 = 0, rr1 = 0;
-  Kokkos::parallel_reduce(
-      "lfdem::cg_init", Kokkos::RangePolicy<Exec>(0, nrows),
+  reduce_rows<Exec>(
+      "lfdem::cg_init", nrows,
       KOKKOS_LAMBDA(const int r, double& sb0, double& sb1, double& sr0, double& sr1) {
         const double v0 = B(r, 0) - Q(r, 0);
         R(r, 0) = v0;
@@ -362,8 +363,8 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
     {  // x += alpha p, r -= alpha q, |r|^2
       const double a0 = alpha[0], a1 = alpha[1];
       double s0 = 0, s1 = 0;
-      Kokkos::parallel_reduce(
-          "lfdem::cg_update_xr", Kokkos::RangePolicy<Exec>(0, nrows),
+      reduce_rows<Exec>(
+          "lfdem::cg_update_xr", nrows,
           KOKKOS_LAMBDA(const int r, double& u0, double& u1) {
             X(r, 0) += a0 * P(r, 0);
             const double v0 = R(r, 0) - a0 * Q(r, 0);

@@ -2,6 +2,8 @@
 // right-hand side and the assembled CrsMatrix. See kernels/resistance.hpp.
 #include "kernels/resistance.hpp"
 
+#include "kernels/row_reduce.hpp"
+
 #include <stdexcept>
 
 namespace lfdem {
@@ -205,8 +207,8 @@ void ResistanceOperator<Exec, DIM>::apply_dot_nc(const MultiVec<Mem>& x, const M
   const bool pairs = n_active_ > 0 && offs.extent(0) > 0;
   constexpr int nc = NC;  // compile-time column count: the inner loops unroll
   double d0 = 0, d1 = 0;
-  Kokkos::parallel_reduce(
-      "lfdem::R_apply", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i, double& s0, double& s1) {
+  reduce_rows<Exec>(
+      "lfdem::R_apply", n, KOKKOS_LAMBDA(const int i, double& s0, double& s1) {
         double acc[NC][ND];
         const int ri = i * ND;
         for (int c = 0; c < nc; ++c)
@@ -265,9 +267,8 @@ void ResistanceOperator<Exec, DIM>::precondition_dot(const MultiVec<Mem>& r, con
   auto R = r, Z = z;
   const int nc = ncols;
   double d0 = 0, d1 = 0;
-  Kokkos::parallel_reduce(
-      "lfdem::R_precondition", Kokkos::RangePolicy<Exec>(0, n),
-      KOKKOS_LAMBDA(const int i, double& s0, double& s1) {
+  reduce_rows<Exec>(
+      "lfdem::R_precondition", n, KOKKOS_LAMBDA(const int i, double& s0, double& s1) {
         const int ri = i * ND;
         for (int c = 0; c < nc; ++c) {
           double v[ND];

@@ -1,0 +1,80 @@
+#pragma once
+// Sums over rows with the partial sums kept in registers on host backends.
+//
+// Kokkos hands a reduction functor its thread's partial sum by reference, so with one row per
+// work item the compiler stores it to the reduction buffer and reloads it after every row: a
+// store-to-load chain per row that cost 20-30 % of the operator apply (perf annotate of the
+// 2D N = 128000 apply). Host backends therefore give each work item a chunk of rows and add the
+// chunk's sums once; GPUs keep one row per work item (coalesced loads). Chunks depend on the row
+// count only, so a chunk's partial sum is the same on every host backend and thread count
+// (only the order in which Kokkos joins the chunks varies).
+//
+//   reduce_rows<Exec>(label, n, f, s0)               f(int row, double& a0)
+//   reduce_rows<Exec>(label, n, f, s0, s1)           f(int row, double& a0, double& a1)
+//   reduce_rows<Exec>(label, n, f, s0, s1, s2, s3)   f(int row, double& a0, ..., double& a3)
+// f adds its row's contributions to the a's (a KOKKOS_LAMBDA or functor, not a generic lambda).
+#include <Kokkos_Core.hpp>
+
+namespace lfdem {
+
+template <class Exec>
+struct RowChunk {
+  static constexpr int rows = Kokkos::SpaceAccessibility<Exec, Kokkos::HostSpace>::accessible ? 64 : 1;
+};
+
+template <class Exec, class F>
+void reduce_rows(const char* label, int n, const F& f, double& s0) {
+  constexpr int CH = RowChunk<Exec>::rows;
+  const int items = (n + CH - 1) / CH;
+  s0 = 0;
+  Kokkos::parallel_reduce(
+      label, Kokkos::RangePolicy<Exec>(0, items),
+      KOKKOS_LAMBDA(const int it, double& t0) {
+        double l0 = 0;
+        const int r0 = it * RowChunk<Exec>::rows;
+        const int r1 = r0 + RowChunk<Exec>::rows < n ? r0 + RowChunk<Exec>::rows : n;
+        for (int r = r0; r < r1; ++r) f(r, l0);
+        t0 += l0;
+      },
+      s0);
+}
+
+template <class Exec, class F>
+void reduce_rows(const char* label, int n, const F& f, double& s0, double& s1) {
+  constexpr int CH = RowChunk<Exec>::rows;
+  const int items = (n + CH - 1) / CH;
+  s0 = s1 = 0;
+  Kokkos::parallel_reduce(
+      label, Kokkos::RangePolicy<Exec>(0, items),
+      KOKKOS_LAMBDA(const int it, double& t0, double& t1) {
+        double l0 = 0, l1 = 0;
+        const int r0 = it * RowChunk<Exec>::rows;
+        const int r1 = r0 + RowChunk<Exec>::rows < n ? r0 + RowChunk<Exec>::rows : n;
+        for (int r = r0; r < r1; ++r) f(r, l0, l1);
+        t0 += l0;
+        t1 += l1;
+      },
+      s0, s1);
+}
+
+template <class Exec, class F>
+void reduce_rows(const char* label, int n, const F& f, double& s0, double& s1, double& s2, double& s3) {
+  constexpr int CH = RowChunk<Exec>::rows;
+  const int items = (n + CH - 1) / CH;
+  s0 = s1 = s2 = s3 = 0;
+  Kokkos::parallel_reduce(
+      label, Kokkos::RangePolicy<Exec>(0, items),
+      KOKKOS_LAMBDA(const int it, double& t0, double& t1, double& t2, double& t3) {
+        double l0 = 0, l1 = 0, l2 = 0, l3 = 0;
+        const int r0 = it * RowChunk<Exec>::rows;
+        const int r1 = r0 + RowChunk<Exec>::rows < n ? r0 + RowChunk<Exec>::rows : n;
+        for (int r = r0; r < r1; ++r) f(r, l0, l1, l2, l3);
+        t0 += l0;
+        t1 += l1;
+        t2 += l2;
+        t3 += l3;
+      },
+      s0, s1, s2, s3);
+}
+
+}  // namespace lfdem

@@ -2,7 +2,7 @@
 // for 2D and 3D bidisperse suspensions over N, on the thread count given by the environment.
 //
 //   OMP_NUM_THREADS=1 OMP_PROC_BIND=false ./perf/bench_scaling [--large] [--steps 10]
-//       [--sizes2d 500,2000,8000] [--sizes3d 500,2000] [--reps 20] [--csv bench_scaling.csv]
+//       [--sizes2d 500,2000,8000|none] [--sizes3d 500,2000|none] [--reps 20] [--csv bench_scaling.csv]
 //
 // Default sizes: 2D N = 500, 2000, 8000; 3D N = 500, 2000. --large adds 2D 32000, 128000 and
 // 3D 8000, 32000 (minutes to tens of minutes on a 2-core box).
@@ -16,10 +16,13 @@
 //     apply (2 columns), the assembled CrsMatrix + KokkosSparse::spmv (2 columns), the block-
 //     Jacobi preconditioner apply, and one BLAS-1 round of a CG iteration (2 dots + 3 axpby on
 //     two-column multivectors, as in kernels/cg.hpp);
-//   * the operator apply's effective bandwidth (bytes of a minimal-traffic model: diagonal
-//     blocks, each active off-diagonal block read from both of its rows, CSR indices and kinds,
-//     x read once, y written once) and its ratio to a STREAM triad a = b + s c (3 arrays of
-//     2^23 doubles, bytes counted as 3 x 8 per element, best of 10) measured in the same run;
+//   * the operator apply's effective bandwidth (bytes of a minimal-traffic model of the kernel:
+//     diagonal blocks, the row-ordered copy of the active off-diagonal blocks -- each block
+//     once per row it sits in -- with its column indices and row offsets, x read once, y
+//     written once) and its ratio to a STREAM triad a = b + s c (3 arrays of 2^23 doubles,
+//     bytes counted as 3 x 8 per element): 5 rounds of (triad best of 3, applies) alternate,
+//     ratio = best apply / best triad of the same size's rounds (the header's triad is a
+//     separate best of 10);
 //   * memory per particle: the growth of the process' resident set (VmRSS, Linux) over the
 //     Simulation's construction and first steps, divided by N (host backends only).
 // Scenes: 2D = the seed's system (phi 0.76, sigma/sigma0 100, mu 100, kn 1e4, Euler,
@@ -70,6 +73,7 @@ std::vector<int> parse_list(const char* s) {
   std::vector<int> v;
   std::string t = s;
   size_t pos = 0;
+  if (t == "none") return v;  // e.g. --sizes3d none: 2D only
   while (pos < t.size()) {
     size_t q = t.find(',', pos);
     v.push_back(std::atoi(t.substr(pos, q - pos).c_str()));
@@ -79,24 +83,30 @@ std::vector<int> parse_list(const char* s) {
   return v;
 }
 
-// STREAM triad in the default execution space; returns bytes/s (best of reps).
-double stream_triad(int reps = 10) {
-  const size_t n = size_t(1) << 23;
-  View1D<Mem> a("a", n), b("b", n), c("c", n);
-  Kokkos::deep_copy(b, 1.0);
-  Kokkos::deep_copy(c, 2.0);
-  const double s = 3.0;
-  double best = 1e300;
-  for (int r = 0; r < reps; ++r) {
-    Kokkos::fence();
-    const double t0 = now();
-    Kokkos::parallel_for(
-        "stream_triad", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const size_t i) { a(i) = b(i) + s * c(i); });
-    Kokkos::fence();
-    best = std::min(best, now() - t0);
+// STREAM triad a = b + s c in the default execution space: 3 arrays of 2^23 doubles (far beyond
+// the last-level cache), bytes counted as 3 x 8 per element; best() returns bytes/s, best of reps.
+struct Triad {
+  static constexpr size_t n = size_t(1) << 23;
+  View1D<Mem> a{"a", n}, b{"b", n}, c{"c", n};
+  Triad() {
+    Kokkos::deep_copy(b, 1.0);
+    Kokkos::deep_copy(c, 2.0);
   }
-  return 3.0 * 8.0 * n / best;
-}
+  double best(int reps) const {
+    auto A = a, B = b, C = c;
+    const double s = 3.0;
+    double t = 1e300;
+    for (int r = 0; r < reps; ++r) {
+      Kokkos::fence();
+      const double t0 = now();
+      Kokkos::parallel_for(
+          "stream_triad", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const size_t i) { A(i) = B(i) + s * C(i); });
+      Kokkos::fence();
+      t = std::min(t, now() - t0);
+    }
+    return 3.0 * 8.0 * n / t;
+  }
+};
 
 SimParams params_for(int dim, int N) {
   SimParams p;  // the seed's 2D system
@@ -116,7 +126,7 @@ SimParams params_for(int dim, int N) {
 struct Row {
   int dim = 2, N = 0, threads = 1, npairs = 0, active = 0, steps = 0;
   double t_step = 0, strain_per_step = 0, cg_per_step = 0;
-  double t_nl = 0, t_rbuild = 0, t_apply = 0, t_spmv = 0, t_asm = 0, t_prec = 0, t_blas = 0;
+  double t_nl = 0, t_rbuild = 0, t_apply = 0, t_apply_best = 0, t_spmv = 0, t_asm = 0, t_prec = 0, t_blas = 0;
   double t_ic_factor = 0, t_ic_sweep = 0;
   PhaseTimes ph;  // Simulation::phase_times() over the timed steps
   double bytes_apply = 0, bw_apply = 0, bw_stream = 0, mem_per_particle = 0;
@@ -124,7 +134,7 @@ struct Row {
 };
 
 template <int DIM>
-void pieces(const InitialConfig& c, const SimParams& q, int reps, Row& row) {
+void pieces(const InitialConfig& c, const SimParams& q, int reps, const Triad& triad, Row& row) {
   constexpr int ND = DimTraits<DIM>::ndof;
   Particles<Mem> p = lfdem_bench::particles_from_config<Mem>(c);
   const Box box = lfdem_bench::box_from_config(c);
@@ -163,16 +173,37 @@ void pieces(const InitialConfig& c, const SimParams& q, int reps, Row& row) {
         x(i, 0) = 0.5 - ((i * 2654435761u) % 1000) / 1000.0;
         x(i, 1) = ((i * 40503u) % 997) / 997.0 - 0.5;
       });
+  // Operator apply against STREAM: rounds of (triad, best of 3; applies, one fenced launch each)
+  // alternate, so that both see the same state of the machine (a shared VM's bandwidth drifts
+  // by tens of per cent within minutes); the bandwidth ratio is best apply over best triad, the
+  // apply column of the table the mean.
   R.apply(x, y, 2);
-  Kokkos::fence();
-  t0 = now();
-  for (int r = 0; r < reps; ++r) R.apply(x, y, 2);
-  Kokkos::fence();
-  row.t_apply = (now() - t0) / reps;
+  {
+    const int rounds = 5, per = std::max(4, reps / rounds);
+    double best = 1e300, sum = 0, bst = 0;
+    for (int k = 0; k < rounds; ++k) {
+      bst = std::max(bst, triad.best(3));
+      for (int r = 0; r < per; ++r) {
+        Kokkos::fence();
+        t0 = now();
+        R.apply(x, y, 2);
+        Kokkos::fence();
+        const double dt = now() - t0;
+        best = std::min(best, dt);
+        sum += dt;
+      }
+    }
+    row.t_apply = sum / (rounds * per);
+    row.t_apply_best = best;
+    row.bw_stream = bst;
+  }
+  // Minimal traffic of this apply (kernels/resistance.cpp apply_dot_nc): the diagonal blocks,
+  // the row-ordered copy of the active off-diagonal blocks (each block twice, once per row) with
+  // its column indices and row offsets, x read once, y written once (two columns). Neighbour
+  // x's re-read from cache are not counted.
   const double blk = ND * ND * 8.0;
-  row.bytes_apply = p.n * blk + 2.0 * row.active * blk + (p.n + 1) * 4.0 + 2.0 * pt.npairs * (4.0 + 4.0 + 8.0) +
-                    2.0 * nr * 2 * 8.0;
-  row.bw_apply = row.bytes_apply / row.t_apply;
+  row.bytes_apply = p.n * blk + 2.0 * row.active * (blk + 4.0) + (p.n + 1) * 4.0 + 2.0 * nr * 2 * 8.0;
+  row.bw_apply = row.bytes_apply / row.t_apply_best;
   t0 = now();
   auto A = R.assemble();
   Kokkos::fence();
@@ -242,7 +273,7 @@ void pieces(const InitialConfig& c, const SimParams& q, int reps, Row& row) {
 }
 
 template <int DIM>
-Row run(int N, int nsteps, int reps) {
+Row run(int N, int nsteps, int reps, const Triad& triad) {
   Row row;
   row.dim = DIM;
   row.threads = Exec().concurrency();
@@ -273,7 +304,7 @@ Row run(int N, int nsteps, int reps) {
   } catch (std::exception& e) {
     row.note = std::string("Simulation: ") + e.what();
   }
-  pieces<DIM>(reordered(c, spatial_order(c, 2 * p.size_ratio)), p, reps, row);  // the Simulation's order
+  pieces<DIM>(reordered(c, spatial_order(c, 2 * p.size_ratio)), p, reps, triad, row);  // the Simulation's order
   return row;
 }
 }  // namespace
@@ -304,7 +335,8 @@ int main(int argc, char** argv) {
   }
   Kokkos::initialize(argc, argv);
   {
-    const double bw_stream = stream_triad();
+    const Triad triad;
+    const double bw_stream = triad.best(10);
     std::printf("# bench_scaling: %s, concurrency %d, steps %d, reps %d; STREAM triad %.2f GB/s\n", Exec::name(),
                 Exec().concurrency(), nsteps, reps, bw_stream * 1e-9);
     std::printf("%3s %7s %8s %7s %10s %12s %8s %9s | %8s %8s %8s %8s %8s %8s %8s | %7s %6s %8s\n", "dim", "N",
@@ -324,13 +356,12 @@ int main(int argc, char** argv) {
     for (int n : s2) jobs.push_back({2, n});
     for (int n : s3) jobs.push_back({3, n});
     for (auto [dim, N] : jobs) {
-      Row r = dim == 2 ? run<2>(N, nsteps, reps) : run<3>(N, nsteps, reps);
-      r.bw_stream = bw_stream;
+      Row r = dim == 2 ? run<2>(N, nsteps, reps, triad) : run<3>(N, nsteps, reps, triad);
       const double tps = r.strain_per_step > 0 ? r.t_step / r.strain_per_step : 0;
       std::printf("%3d %7d %8d %7d %10.2f %12.3g %8.1f %9.2e | %8.3f %8.3f %8.3f %8.3f %8.2f %8.3f %8.3f | %7.2f %6.2f %8.0f%s%s\n",
                   r.dim, r.N, r.npairs, r.active, 1e3 * r.t_step, tps, r.cg_per_step, r.strain_per_step,
                   1e3 * r.t_nl, 1e3 * r.t_rbuild, 1e3 * r.t_apply, 1e3 * r.t_spmv, 1e3 * r.t_asm,
-                  1e3 * r.t_prec, 1e3 * r.t_blas, 1e-9 * r.bw_apply, r.bw_apply / bw_stream,
+                  1e3 * r.t_prec, 1e3 * r.t_blas, 1e-9 * r.bw_apply, r.bw_apply / r.bw_stream,
                   r.mem_per_particle, r.note.empty() ? "" : "  # ", r.note.c_str());
       {
         const double tt = r.ph.total() > 0 ? r.ph.total() : 1;
@@ -344,7 +375,7 @@ int main(int argc, char** argv) {
         std::fprintf(f, "%d,%d,%d,%s,%d,%d,%d,%.6e,%.6e,%.6e,%.3f,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.4f,%.4f,%.4f,%.1f,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,\"%s\"\n",
                      r.dim, r.N, r.threads, Exec::name(), r.npairs, r.active, r.steps, r.t_step, r.strain_per_step,
                      tps, r.cg_per_step, r.t_nl, r.t_rbuild, r.t_apply, r.t_spmv, r.t_asm, r.t_prec, r.t_blas,
-                     r.bytes_apply, 1e-9 * r.bw_apply, 1e-9 * bw_stream, r.bw_apply / bw_stream, r.mem_per_particle,
+                     r.bytes_apply, 1e-9 * r.bw_apply, 1e-9 * r.bw_stream, r.bw_apply / r.bw_stream, r.mem_per_particle,
                      r.ph.neighbor, r.ph.forces, r.ph.resistance, r.ph.precond, r.ph.solve, r.ph.stress, r.ph.update,
                      r.t_ic_factor, r.t_ic_sweep, r.note.c_str());
         std::fflush(f);

@@ -3,7 +3,7 @@
 // two right-hand sides sharing every operator pass (spec §6.3).
 //
 // PUBLIC API (issue 4):
-//   CGWorkspace<Exec> ws;   ws.resize(nrows)       (reused between solves)
+//   CGWorkspace<Exec> ws;   ws.resize(nrows, ncols)       (reused between solves)
 //   CGResult r = pcg_solve<Exec>(op, b, x, ncols, tol, max_iter, ws)
 //     op: any type with op.apply(x, y, ncols) (y = A x) and op.precondition(r, z, ncols)
 //     (z = M^-1 r), e.g. ResistanceOperator. x holds the initial guess (warm start) and
@@ -48,30 +48,33 @@ template <class Exec>
 struct CGWorkspace {
   using Mem = typename Exec::memory_space;
   MultiVec<Mem> r, z, p, q;
-  void resize(int nrows) {
-    if ((int)r.extent(0) == nrows) return;
-    r = MultiVec<Mem>("lfdem::cg_r", nrows, 2);
-    z = MultiVec<Mem>("lfdem::cg_z", nrows, 2);
-    p = MultiVec<Mem>("lfdem::cg_p", nrows, 2);
-    q = MultiVec<Mem>("lfdem::cg_q", nrows, 2);
+  // exactly ncols columns: with interleaved columns a spare one would be streamed for nothing
+  void resize(int nrows, int ncols = 2) {
+    if ((int)r.extent(0) == nrows && (int)r.extent(1) == ncols) return;
+    r = MultiVec<Mem>("lfdem::cg_r", nrows, ncols);
+    z = MultiVec<Mem>("lfdem::cg_z", nrows, ncols);
+    p = MultiVec<Mem>("lfdem::cg_p", nrows, ncols);
+    q = MultiVec<Mem>("lfdem::cg_q", nrows, ncols);
   }
 };
 
 namespace cg_detail {
+// Columns of a MultiVec (interleaved, so strided) as views of Device<Exec, Mem>, which the
+// Kokkos Kernels calls take.
 template <class Exec>
-using Col = Kokkos::View<double*, Kokkos::LayoutLeft, Kokkos::Device<Exec, typename Exec::memory_space>,
+using Col = Kokkos::View<double*, Kokkos::LayoutStride, Kokkos::Device<Exec, typename Exec::memory_space>,
                          Kokkos::MemoryTraits<Kokkos::Unmanaged>>;
 template <class Exec>
-using Cols = Kokkos::View<double**, Kokkos::LayoutLeft, Kokkos::Device<Exec, typename Exec::memory_space>,
+using Cols = Kokkos::View<double**, Kokkos::LayoutStride, Kokkos::Device<Exec, typename Exec::memory_space>,
                           Kokkos::MemoryTraits<Kokkos::Unmanaged>>;
 template <class Exec>
 Col<Exec> col(const MultiVec<typename Exec::memory_space>& v, int c) {
-  return Col<Exec>(v.data() + (size_t)c * v.extent(0), v.extent(0));
+  return Col<Exec>(Kokkos::subview(v, Kokkos::ALL(), c));
 }
-// the first ncols columns (contiguous in LayoutLeft) as a multivector of Device<Exec, Mem>
+// the first ncols columns as a multivector
 template <class Exec>
 Cols<Exec> cols(const MultiVec<typename Exec::memory_space>& v, int ncols) {
-  return Cols<Exec>(v.data(), v.extent(0), ncols);
+  return Cols<Exec>(Kokkos::subview(v, Kokkos::ALL(), Kokkos::make_pair(0, ncols)));
 }
 template <class Exec>
 using Coef = Kokkos::View<double*, Kokkos::Device<Exec, typename Exec::memory_space>>;
@@ -135,7 +138,7 @@ CGResult pcg_solve_kkblas(const Op& A, const MultiVec<typename Exec::memory_spac
                    int max_iter, CGWorkspace<Exec>& ws) {
   using namespace cg_detail;
   const int nrows = (int)b.extent(0);
-  ws.resize(nrows);
+  ws.resize(nrows, ncols < 1 ? 1 : ncols);
   CGResult res;
   res.ncols = ncols;
   if (nrows == 0 || ncols < 1) return res;
@@ -296,7 +299,7 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
                    int max_iter, CGWorkspace<Exec>& ws) {
   using Mem = typename Exec::memory_space;
   const int nrows = (int)b.extent(0);
-  ws.resize(nrows);
+  ws.resize(nrows, ncols < 1 ? 1 : ncols);
   CGResult res;
   res.ncols = ncols;
   if (nrows == 0 || ncols < 1) return res;

@@ -161,7 +161,10 @@ bool BlockIC0<Exec, DIM>::numeric(const ResistanceOperator<Exec, DIM>& R, double
 template <class Exec, int DIM>
 bool BlockIC0<Exec, DIM>::factor(const ResistanceOperator<Exec, DIM>& R) {
   build_pattern(R);
-  if ((int)t_.extent(0) != n_ * ND) t_ = MultiVec<Mem>("lfdem::ic0_t", n_ * ND, 2);
+  if ((int)t_.extent(0) != n_ * ND) {
+    t_ = Scratch("lfdem::ic0_t", n_ * ND, 2);
+    zs_ = Scratch("lfdem::ic0_zs", n_ * ND, 2);
+  }
   if ((int)dots_.extent(0) != chunks()) {
     dots_ = Kokkos::View<double* [2], Mem>("lfdem::ic0_dots", chunks());
     dots_host_ = Kokkos::create_mirror_view(dots_);
@@ -186,20 +189,44 @@ void BlockIC0<Exec, DIM>::apply(const MultiVec<Mem>& r, const MultiVec<Mem>& z, 
 template <class Exec, int DIM>
 void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols, double rz[2]) const {
   if (ncols < 1 || ncols > 2) throw std::invalid_argument("BlockIC0::apply: 1 or 2 columns");
-  const int n = n_;
   rz[0] = rz[1] = 0;
-  if (n == 0) return;
+  if (n_ == 0) return;
+  // Each chunk's sweeps are sequential recurrences, independent of the other chunks. With
+  // two columns and fewer chunks than threads, one work item per chunk and column (into the
+  // column-separated scratch); otherwise one per chunk sweeping both columns together (every
+  // block read once for both), straight into z. Same arithmetic either way.
+  const int ngroups = (ncols == 2 && chunks() < Exec().concurrency()) ? 2 : 1;
+  if (ngroups == 1) {
+    sweeps(r, z, ncols, 1);
+  } else {
+    sweeps(r, zs_, ncols, 2);
+    auto Z = z;
+    auto ZS = zs_;
+    Kokkos::parallel_for(
+        "lfdem::ic0_scatter_cols", Kokkos::RangePolicy<Exec>(0, n_ * ND), KOKKOS_LAMBDA(const int q) {
+          Z(q, 0) = ZS(q, 0);
+          Z(q, 1) = ZS(q, 1);
+        });
+  }
+  auto hd = dots_host_;
+  Kokkos::deep_copy(hd, dots_);
+  for (int q = 0; q < chunks(); ++q) {  // chunk order: deterministic
+    rz[0] += hd(q, 0);
+    if (ncols > 1) rz[1] += hd(q, 1);
+  }
+}
+
+template <class Exec, int DIM>
+template <class ZV>
+void BlockIC0<Exec, DIM>::sweeps(const MultiVec<Mem>& r, const ZV& z, int ncols, int ngroups) const {
+  const int n = n_;
   auto DOT = dots_;
   auto lo = lo_offsets;
   auto col = lo_col;
   auto WW = W, DI = Dinv;
   auto R = r, Z = z, T = t_;
   const bool pairs = nnz_ > 0;
-  // Each chunk's sweeps are sequential recurrences, independent of the other chunks. With
-  // two columns and fewer chunks than threads, one work item per chunk and column; otherwise
-  // one per chunk sweeping both columns together (every block read once for both).
   const int cr = chunk_rows_, nch = chunks();
-  const int ngroups = (ncols == 2 && nch < Exec().concurrency()) ? 2 : 1;
   const int cpw = ncols / ngroups;
   Kokkos::parallel_for(
       "lfdem::ic0_sweeps", Kokkos::RangePolicy<Exec>(0, nch * ngroups), KOKKOS_LAMBDA(const int w) {
@@ -268,12 +295,6 @@ void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>&
           DOT(q, c0 + c) = d;
         }
       });
-  auto hd = dots_host_;
-  Kokkos::deep_copy(hd, dots_);
-  for (int q = 0; q < nch; ++q) {  // chunk order: deterministic
-    rz[0] += hd(q, 0);
-    if (ncols > 1) rz[1] += hd(q, 1);
-  }
 }
 
 template class BlockIC0<Kokkos::DefaultExecutionSpace, 2>;

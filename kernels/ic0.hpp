@@ -66,11 +66,18 @@ class BlockIC0 {
   // (public: nvcc forbids extended lambdas in private member functions)
   void build_pattern(const ResistanceOperator<Exec, DIM>& R);
   bool numeric(const ResistanceOperator<Exec, DIM>& R, double alpha);
+  // Private per-column scratch (columns apart, unlike MultiVec): with one work item per chunk
+  // and column, the sweeps write here instead of into z, whose interleaved columns would put
+  // both threads on the same cache lines (false sharing); z is filled row-parallel afterwards.
+  using Scratch = Kokkos::View<double**, Kokkos::LayoutLeft, Mem>;
+  template <class ZV>
+  void sweeps(const MultiVec<Mem>& r, const ZV& z, int ncols, int ngroups) const;
 
  private:
   int n_ = 0, nnz_ = 0, chunk_rows_ = 16384;
   double shift_ = 0;
-  MultiVec<Mem> t_;  // backward-sweep accumulator
+  Scratch t_;   // backward-sweep accumulator
+  Scratch zs_;  // the sweeps' output when the two columns are swept by different work items
   Kokkos::View<double* [2], Mem> dots_;  // r.z per chunk and column
   typename Kokkos::View<double* [2], Mem>::HostMirror dots_host_;  // kept: no allocation per CG iteration
 };

@@ -209,34 +209,42 @@ void ResistanceOperator<Exec, DIM>::apply_dot_nc(const MultiVec<Mem>& x, const M
   double d0 = 0, d1 = 0;
   reduce_rows<Exec>(
       "lfdem::R_apply", n, KOKKOS_LAMBDA(const int i, double& s0, double& s1) {
-        double acc[NC][ND];
+        // acc[a][c]: row dof a, column c -- the columns innermost, as x and y store them, so
+        // that each block entry multiplies a contiguous pair (one SIMD lane per column)
+        double acc[ND][NC];
         const int ri = i * ND;
-        for (int c = 0; c < nc; ++c)
-          for (int a = 0; a < ND; ++a) {
-            double s = 0;
-            for (int b = 0; b < ND; ++b) s += DG(i, a, b) * X(ri + b, c);
-            acc[c][a] = s;
+        for (int a = 0; a < ND; ++a) {
+          double s[NC];
+          for (int c = 0; c < nc; ++c) s[c] = 0;
+          for (int b = 0; b < ND; ++b) {
+            const double m = DG(i, a, b);
+            for (int c = 0; c < nc; ++c) s[c] += m * X(ri + b, c);
           }
+          for (int c = 0; c < nc; ++c) acc[a][c] = s[c];
+        }
         if (pairs) {
           // row-ordered copy of the active blocks: contiguous reads
           for (int e = RO(i); e < RO(i + 1); ++e) {
             const int rj = RN(e) * ND;
-            for (int c = 0; c < nc; ++c) {
-              double xj[ND];
-              for (int b = 0; b < ND; ++b) xj[b] = X(rj + b, c);
-              for (int a = 0; a < ND; ++a) {
-                double s = 0;
-                for (int b = 0; b < ND; ++b) s += RB(e, a, b) * xj[b];
-                acc[c][a] += s;
+            double xj[ND][NC];
+            for (int b = 0; b < ND; ++b)
+              for (int c = 0; c < nc; ++c) xj[b][c] = X(rj + b, c);
+            for (int a = 0; a < ND; ++a) {
+              double s[NC];
+              for (int c = 0; c < nc; ++c) s[c] = 0;
+              for (int b = 0; b < ND; ++b) {
+                const double m = RB(e, a, b);
+                for (int c = 0; c < nc; ++c) s[c] += m * xj[b][c];
               }
+              for (int c = 0; c < nc; ++c) acc[a][c] += s[c];
             }
           }
         }
-        for (int c = 0; c < nc; ++c)
-          for (int a = 0; a < ND; ++a) Y(ri + a, c) = acc[c][a];
-        for (int a = 0; a < ND; ++a) s0 += X(ri + a, 0) * acc[0][a];
+        for (int a = 0; a < ND; ++a)
+          for (int c = 0; c < nc; ++c) Y(ri + a, c) = acc[a][c];
+        for (int a = 0; a < ND; ++a) s0 += X(ri + a, 0) * acc[a][0];
         if constexpr (NC > 1)
-          for (int a = 0; a < ND; ++a) s1 += X(ri + a, 1) * acc[1][a];
+          for (int a = 0; a < ND; ++a) s1 += X(ri + a, 1) * acc[a][1];
       },
       d0, d1);
   xy[0] = d0;

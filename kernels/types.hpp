@@ -70,8 +70,11 @@ template <class Mem> using View1D = Kokkos::View<double*, Mem>;
 template <class Mem> using IView1D = Kokkos::View<int*, Mem>;
 template <class Mem> using Vec3View = Kokkos::View<double* [3], Kokkos::LayoutRight, Mem>;
 template <class Mem> using IVec3View = Kokkos::View<int* [3], Kokkos::LayoutRight, Mem>;
-// Solve vectors: row p*ndof + k, columns = right-hand sides (2 under stress control).
-template <class Mem> using MultiVec = Kokkos::View<double**, Kokkos::LayoutLeft, Mem>;
+// Solve vectors: row p*ndof + k, columns = right-hand sides (2 under stress control). The
+// columns are interleaved (LayoutRight): the operator apply and the preconditioner sweeps
+// gather a neighbour's dofs of both right-hand sides from one contiguous run (one cache line
+// in 2D instead of two), and the two-column vector updates stream one array instead of two.
+template <class Mem> using MultiVec = Kokkos::View<double**, Kokkos::LayoutRight, Mem>;
 
 // Particle state. Positions always have 3 components (y = 0 in 2D). Velocities are lab-frame.
 template <class Mem>

@@ -197,15 +197,18 @@ class SimImpl final : public SimulationBase {
       Kokkos::deep_copy(parts_.species, hs);
     }
     const int nrows = n_ * ND;
-    b_ = MultiVec<Mem>("lfdem::rhs", nrows, 2);
-    x_ = MultiVec<Mem>("lfdem::sol", nrows, 2);
+    // one column under rate control, two under stress control (rate-independent and
+    // rate-proportional parts, spec §6.2)
+    const int ncols = u_.rate ? 1 : 2;
+    b_ = MultiVec<Mem>("lfdem::rhs", nrows, ncols);
+    x_ = MultiVec<Mem>("lfdem::sol", nrows, ncols);
     una_ = MultiVec<Mem>("lfdem::u_na", nrows, 1);
     fbuf_ = Vec3View<Mem>("lfdem::fbuf", n_);
     tbuf_ = Vec3View<Mem>("lfdem::tbuf", n_);
     vpred_ = Vec3View<Mem>("lfdem::vpred", n_);
     wpred_ = Vec3View<Mem>("lfdem::wpred", n_);
     cross_ = IView1D<Mem>("lfdem::cross", n_);
-    ws_.resize(nrows);
+    ws_.resize(nrows, ncols);
 
     nl_ = NeighborList<Exec, DIM>(q_.lub_max_gap);
     nl_.build(parts_, box_, strain_, pt_);
@@ -325,7 +328,7 @@ class SimImpl final : public SimulationBase {
     Kokkos::deep_copy(b.hist.state, hist_.state);
     b.pt = pt_;
     if (b.x.extent(0) != x_.extent(0)) {
-      b.x = MultiVec<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::bk_x"), x_.extent(0), 2);
+      b.x = MultiVec<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::bk_x"), x_.extent(0), x_.extent(1));
       b.una = MultiVec<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::bk_u"), una_.extent(0), 1);
     }
     Kokkos::deep_copy(b.x, x_);

@@ -224,7 +224,9 @@ void BlockIC0<Exec, DIM>::sweeps(const MultiVec<Mem>& r, const ZV& z, int ncols,
   auto lo = lo_offsets;
   auto col = lo_col;
   auto WW = W, DI = Dinv;
-  auto R = r, Z = z, T = t_;
+  auto R = r;
+  auto Z = z;
+  auto T = t_;
   const bool pairs = nnz_ > 0;
   const int cr = chunk_rows_, nch = chunks();
   const int cpw = ncols / ngroups;

@@ -43,9 +43,10 @@ void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) 
       nnz);
   nnz_ = nnz;
   if ((int)lo_col.extent(0) < nnz) {
-    lo_col = IView1D<Mem>("lfdem::ic0_col", nnz);
-    lo_pair = IView1D<Mem>("lfdem::ic0_pair", nnz);
-    W = BlockView("lfdem::ic0_W", nnz);
+    const int cap = grown_capacity(nnz, R.npairs());  // one lower block per active pair at most
+    lo_col = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_col"), cap);
+    lo_pair = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_pair"), cap);
+    W = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_W"), cap);
   }
   auto col = lo_col, pr = lo_pair;
   // fill, then sort each row by column (insertion sort: rows hold a handful of entries);

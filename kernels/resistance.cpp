@@ -135,8 +135,9 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
     Kokkos::deep_copy(rowoff, 0);
   }
   if ((int)rowblk.extent(0) < nrow_entries) {
-    rowblk = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rowblk"), nrow_entries);
-    rownbr = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rownbr"), nrow_entries);
+    const int cap = grown_capacity(nrow_entries, 2 * np);  // each pair sits in two rows
+    rowblk = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rowblk"), cap);
+    rownbr = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rownbr"), cap);
   }
   auto RB = rowblk;
   auto RN = rownbr;

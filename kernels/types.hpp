@@ -66,6 +66,14 @@ struct Box {
   double area_or_volume() const { return twod ? lx * lz : lx * ly * lz; }
 };
 
+// Capacity for a per-step array that must hold `needed` entries and never more than `bound`:
+// 25 % headroom, so that a count creeping up from step to step (contacts forming) does not
+// reallocate -- and first-touch tens of MB of fresh pages -- at every step.
+inline int grown_capacity(int needed, int bound) {
+  const long c = (long)needed + needed / 4 + 16;
+  return (int)(c < bound ? (c > needed ? c : needed) : (bound > needed ? bound : needed));
+}
+
 template <class Mem> using View1D = Kokkos::View<double*, Mem>;
 template <class Mem> using IView1D = Kokkos::View<int*, Mem>;
 template <class Mem> using Vec3View = Kokkos::View<double* [3], Kokkos::LayoutRight, Mem>;

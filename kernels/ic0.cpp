@@ -162,10 +162,11 @@ bool BlockIC0<Exec, DIM>::numeric(const ResistanceOperator<Exec, DIM>& R, double
 template <class Exec, int DIM>
 bool BlockIC0<Exec, DIM>::factor(const ResistanceOperator<Exec, DIM>& R) {
   build_pattern(R);
-  if ((int)t_.extent(0) != n_ * ND) {
-    t_ = Scratch("lfdem::ic0_t", n_ * ND, 2);
-    zs_ = Scratch("lfdem::ic0_zs", n_ * ND, 2);
-  }
+  if ((int)t_.extent(0) != n_ * ND) t_ = Scratch("lfdem::ic0_t", n_ * ND, 2);
+  // the column-split sweeps' output, only where apply_dot splits the columns over threads
+  const bool split = chunks() < Exec().concurrency();
+  if (split && (int)zs_.extent(0) != n_ * ND) zs_ = Scratch("lfdem::ic0_zs", n_ * ND, 2);
+  if (!split) zs_ = Scratch();
   if ((int)dots_.extent(0) != chunks()) {
     dots_ = Kokkos::View<double* [2], Mem>("lfdem::ic0_dots", chunks());
     dots_host_ = Kokkos::create_mirror_view(dots_);
@@ -196,7 +197,7 @@ void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>&
   // two columns and fewer chunks than threads, one work item per chunk and column (into the
   // column-separated scratch); otherwise one per chunk sweeping both columns together (every
   // block read once for both), straight into z. Same arithmetic either way.
-  const int ngroups = (ncols == 2 && chunks() < Exec().concurrency()) ? 2 : 1;
+  const int ngroups = (ncols == 2 && chunks() < Exec().concurrency() && (int)zs_.extent(0) == n_ * ND) ? 2 : 1;
   if (ngroups == 1) {
     sweeps(r, z, ncols, 1);
   } else {

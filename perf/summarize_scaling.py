@@ -3,6 +3,8 @@
 
     /usr/bin/python3 perf/summarize_scaling.py [--sizes 2:32000,2:128000,3:32000] FILE.csv ...
 
+Default cases: every (dim, N) with N >= 32000 found in the files (the apply/STREAM target's range).
+
 Prints, per case: number of runs, the apply / STREAM ratio (median, min-max, how many >= 0.5),
 the whole-step time (best, median), and the 2-thread speed-up from best and from median step
 times. Runs with 1 and 2 threads alternate in time on a shared machine, so best-of is the
@@ -14,7 +16,7 @@ import sys
 
 
 def main(argv):
-    sizes = [("2", "32000"), ("2", "128000"), ("3", "32000")]
+    sizes = None
     files = []
     i = 0
     while i < len(argv):
@@ -27,6 +29,13 @@ def main(argv):
     if not files:
         print(__doc__)
         return 2
+    if sizes is None:
+        found = set()
+        for f in files:
+            for r in csv.DictReader(open(f)):
+                if int(r["N"]) >= 32000:
+                    found.add((r["dim"], r["N"]))
+        sizes = sorted(found, key=lambda k: (int(k[0]), int(k[1])))
     rows = {}
     for f in files:
         for r in csv.DictReader(open(f)):
@@ -45,7 +54,7 @@ def main(argv):
             ra = [x[0] for x in v]
             sp = [x[1] for x in v]
             allr += ra
-            print("| %sD %s | %s | %d | %.2f (%.2f-%.2f) | %d of %d | %.0f, %.0f |" % (
+            print("| %sD %s | %s | %d | %.2f (%.2f-%.2f) | %d of %d | %.3g, %.3g |" % (
                 k[0], k[1], t, len(v), st.median(ra), min(ra), max(ra), sum(x >= 0.5 for x in ra), len(ra),
                 min(sp), st.median(sp)))
     if allr:

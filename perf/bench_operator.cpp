@@ -123,6 +123,7 @@ struct KKIlu0Op {
   void precondition(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const { M.solve(r, z, ncols); }
 };
 
+using lfdem_bench::mean_seconds;
 using lfdem_bench::now;
 
 struct Row {
@@ -160,11 +161,8 @@ Row run(int N, double phi, int reps, double tol, bool spatial) {
   row.N = p.n;
   row.npairs = pt.npairs;
   R.build(p, pt, hist.state, hs);  // warm-up (allocation)
-  Kokkos::fence();
-  double t0 = now();
-  for (int r = 0; r < reps; ++r) R.build(p, pt, hist.state, hs);
-  Kokkos::fence();
-  row.t_build = (now() - t0) / reps;
+  row.t_build = mean_seconds(reps, [&] { R.build(p, pt, hist.state, hs); });
+  double t0 = 0;
   row.active = R.active_pairs();
   row.lub = R.lubricated_pairs();
   row.dash = R.dashpot_pairs();
@@ -181,21 +179,13 @@ Row run(int N, double phi, int reps, double tol, bool spatial) {
     Kokkos::deep_copy(x, hx);
   }
   R.apply(x, y, 2);
-  Kokkos::fence();
-  t0 = now();
-  for (int r = 0; r < reps; ++r) R.apply(x, y, 2);
-  Kokkos::fence();
-  row.t_mf = (now() - t0) / reps;
+  row.t_mf = mean_seconds(reps, [&] { R.apply(x, y, 2); });
   t0 = now();
   auto A = R.assemble();
   Kokkos::fence();
   row.t_asm = now() - t0;
   KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
-  Kokkos::fence();
-  t0 = now();
-  for (int r = 0; r < reps; ++r) KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
-  Kokkos::fence();
-  row.t_spmv = (now() - t0) / reps;
+  row.t_spmv = mean_seconds(reps, [&] { KokkosSparse::spmv("N", 1.0, A, x, 0.0, z); });
   // check
   {
     auto hy = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y);
@@ -226,22 +216,12 @@ Row run(int N, double phi, int reps, double tol, bool spatial) {
   pcg_solve_kkblas<Exec>(R, b, y, 2, tol, 100000, ws);
   Kokkos::fence();
   row.t_cg_kk = now() - t0;
-  t0 = now();
-  for (int r = 0; r < reps; ++r) R.precondition(x, z, 2);
-  Kokkos::fence();
-  row.t_prec_bj = (now() - t0) / reps;
+  row.t_prec_bj = mean_seconds(reps, [&] { R.precondition(x, z, 2); });
   // block IC(0)
   BlockIC0<Exec, DIM> M;
   M.factor(R);  // warm-up (allocation)
-  Kokkos::fence();
-  t0 = now();
-  for (int r = 0; r < reps; ++r) M.factor(R);
-  Kokkos::fence();
-  row.t_ic_factor = (now() - t0) / reps;
-  t0 = now();
-  for (int r = 0; r < reps; ++r) M.apply(x, z, 2);
-  Kokkos::fence();
-  row.t_ic_apply = (now() - t0) / reps;
+  row.t_ic_factor = mean_seconds(reps, [&] { M.factor(R); });
+  row.t_ic_apply = mean_seconds(reps, [&] { M.apply(x, z, 2); });
   IC0PreconditionedOperator<Exec, DIM> op{R, M};
   Kokkos::deep_copy(y, 0.0);
   t0 = now();
@@ -263,17 +243,10 @@ Row run(int N, double phi, int reps, double tol, bool spatial) {
     Kokkos::fence();
     row.t_kk_sym = now() - t0;
     K.numeric();
-    Kokkos::fence();
-    t0 = now();
     const int nrep = std::max(1, reps / 5);
-    for (int r = 0; r < nrep; ++r) K.numeric();
-    Kokkos::fence();
-    row.t_kk_num = (now() - t0) / nrep;
+    row.t_kk_num = mean_seconds(nrep, [&] { K.numeric(); });
     row.kk_levels = K.levels();
-    t0 = now();
-    for (int r = 0; r < nrep; ++r) K.solve(x, z, 2);
-    Kokkos::fence();
-    row.t_kk_apply = (now() - t0) / nrep;
+    row.t_kk_apply = mean_seconds(nrep, [&] { K.solve(x, z, 2); });
     KKIlu0Op<Exec, DIM> kop{R, K};
     Kokkos::deep_copy(y, 0.0);
     t0 = now();

@@ -59,6 +59,7 @@ namespace {
 using Exec = Kokkos::DefaultExecutionSpace;
 using Mem = Exec::memory_space;
 
+using lfdem_bench::mean_seconds;
 using lfdem_bench::now;
 
 double rss_bytes() {
@@ -141,12 +142,8 @@ void pieces(const InitialConfig& c, const SimParams& q, int reps, const Triad& t
   NeighborList<Exec, DIM> nl(q.lub_max_gap);
   PairTable<Mem> pt;
   nl.build(p, box, 0.0, pt);
-  Kokkos::fence();
-  double t0 = now();
-  const int nlreps = std::max(1, reps / 4);
-  for (int r = 0; r < nlreps; ++r) nl.build(p, box, 0.0, pt);
-  Kokkos::fence();
-  row.t_nl = (now() - t0) / nlreps;
+  row.t_nl = mean_seconds(std::max(1, reps / 4), [&] { nl.build(p, box, 0.0, pt); });
+  double t0 = 0;
   row.npairs = pt.npairs;
   ContactParams cp = ContactParams::from(q);
   auto hist = make_contact_history<Exec>(pt.npairs, false);
@@ -160,11 +157,7 @@ void pieces(const InitialConfig& c, const SimParams& q, int reps, const Triad& t
   hs.dash_ct = std::log(1.0 / q.lub_delta);
   ResistanceOperator<Exec, DIM> R;
   R.build(p, pt, hist.state, hs);
-  Kokkos::fence();
-  t0 = now();
-  for (int r = 0; r < reps; ++r) R.build(p, pt, hist.state, hs);
-  Kokkos::fence();
-  row.t_rbuild = (now() - t0) / reps;
+  row.t_rbuild = mean_seconds(reps, [&] { R.build(p, pt, hist.state, hs); });
   row.active = R.active_pairs();
   const int nr = p.n * ND;
   MultiVec<Mem> x("x", nr, 2), y("y", nr, 2), z("z", nr, 2), w("w", nr, 2);
@@ -209,11 +202,7 @@ void pieces(const InitialConfig& c, const SimParams& q, int reps, const Triad& t
   Kokkos::fence();
   row.t_asm = now() - t0;
   KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
-  Kokkos::fence();
-  t0 = now();
-  for (int r = 0; r < reps; ++r) KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
-  Kokkos::fence();
-  row.t_spmv = (now() - t0) / reps;
+  row.t_spmv = mean_seconds(reps, [&] { KokkosSparse::spmv("N", 1.0, A, x, 0.0, z); });
   {  // the two agree
     auto hy = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y);
     auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
@@ -229,22 +218,12 @@ void pieces(const InitialConfig& c, const SimParams& q, int reps, const Triad& t
       row.note = b;
     }
   }
-  t0 = now();
-  for (int r = 0; r < reps; ++r) R.precondition(x, w, 2);
-  Kokkos::fence();
-  row.t_prec = (now() - t0) / reps;
+  row.t_prec = mean_seconds(reps, [&] { R.precondition(x, w, 2); });
   {  // block IC(0): factorisation and the two-column sweeps
     BlockIC0<Exec, DIM> M;
     M.factor(R);
-    Kokkos::fence();
-    t0 = now();
-    for (int r = 0; r < reps; ++r) M.factor(R);
-    Kokkos::fence();
-    row.t_ic_factor = (now() - t0) / reps;
-    t0 = now();
-    for (int r = 0; r < reps; ++r) M.apply(x, w, 2);
-    Kokkos::fence();
-    row.t_ic_sweep = (now() - t0) / reps;
+    row.t_ic_factor = mean_seconds(reps, [&] { M.factor(R); });
+    row.t_ic_sweep = mean_seconds(reps, [&] { M.apply(x, w, 2); });
   }
   // BLAS-1 of one CG iteration (kernels/cg.hpp): dot(p,q), x += a p, r -= a q, nrm2(r), dot(r,z),
   // p = z + b p on two-column multivectors, each reduction copied to the host

@@ -12,6 +12,16 @@ namespace lfdem_bench {
 inline double now() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
+// mean wall seconds of fn() over reps calls, fenced before the clock starts and after the last
+// call (fn launches Kokkos work; a host lambda, not a device one)
+template <class F>
+double mean_seconds(int reps, F&& fn) {
+  Kokkos::fence();
+  const double t0 = now();
+  for (int r = 0; r < reps; ++r) fn();
+  Kokkos::fence();
+  return (now() - t0) / reps;
+}
 // "a,b,c" -> {"a", "b", "c"}
 inline std::vector<std::string> split(const std::string& s) {
   std::vector<std::string> v;

@@ -138,10 +138,10 @@ CGResult pcg_solve_kkblas(const Op& A, const MultiVec<typename Exec::memory_spac
                    int max_iter, CGWorkspace<Exec>& ws) {
   using namespace cg_detail;
   const int nrows = (int)b.extent(0);
-  ws.resize(nrows, ncols < 1 ? 1 : ncols);
   CGResult res;
   res.ncols = ncols;
   if (nrows == 0 || ncols < 1) return res;
+  ws.resize(nrows, ncols);
   auto B = cols<Exec>(b, ncols), X = cols<Exec>(x, ncols);
   auto R = cols<Exec>(ws.r, ncols), Z = cols<Exec>(ws.z, ncols), P = cols<Exec>(ws.p, ncols),
        Q = cols<Exec>(ws.q, ncols);
@@ -299,10 +299,10 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
                    int max_iter, CGWorkspace<Exec>& ws) {
   using Mem = typename Exec::memory_space;
   const int nrows = (int)b.extent(0);
-  ws.resize(nrows, ncols < 1 ? 1 : ncols);
   CGResult res;
   res.ncols = ncols;
   if (nrows == 0 || ncols < 1) return res;
+  ws.resize(nrows, ncols);
   const MultiVec<Mem> B = b, X = x, R = ws.r, Z = ws.z, P = ws.p, Q = ws.q;
   const bool two = ncols == 2;
   bool done[2] = {true, true};

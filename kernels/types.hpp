@@ -71,7 +71,8 @@ struct Box {
 // reallocate -- and first-touch tens of MB of fresh pages -- at every step.
 inline int grown_capacity(int needed, int bound) {
   const long c = (long)needed + needed / 4 + 16;
-  return (int)(c < bound ? (c > needed ? c : needed) : (bound > needed ? bound : needed));
+  const long capped = c < bound ? c : bound;
+  return (int)(capped > needed ? capped : needed);
 }
 
 template <class Mem> using View1D = Kokkos::View<double*, Mem>;

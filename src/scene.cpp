@@ -469,12 +469,13 @@ void set_key(SimParams& p, const KeyDef& d, const toml::node& n, const std::stri
 }  // namespace
 
 namespace {
-using KeyLines = std::map<std::string, std::pair<int, int>>;  // "[sec].key" -> line, column
+// "[sec].key" -> the message prefix of where it was set ("FILE:LINE:COL: " or "--set ...: ")
+using KeyLines = std::map<std::string, std::string>;
 void validate_impl(const SimParams& p, const std::string& source, const KeyLines& lines) {
   auto at = [&](const std::string& key) {
     auto it = lines.find(key);
     if (it == lines.end()) return source + ": ";
-    return source + ":" + std::to_string(it->second.first) + ":" + std::to_string(it->second.second) + ": ";
+    return it->second;
   };
   const std::string pre = source + ": ";
   for (const auto& d : key_table()) {
@@ -518,8 +519,52 @@ void validate_params(const SimParams& p, const std::string& source) {
   validate_impl(p, source, KeyLines{});
 }
 
+namespace {
+const KeyDef* find_key(const std::string& section, const std::string& key) {
+  for (const auto& e : key_table())
+    if (e.section == section && e.key == key) return &e;
+  return nullptr;
+}
+bool known_section(const std::string& s) {
+  return std::find(section_order().begin(), section_order().end(), s) != section_order().end();
+}
+std::string trim(const std::string& s) {
+  auto b = s.find_first_not_of(" \t"), e = s.find_last_not_of(" \t");
+  return b == std::string::npos ? std::string() : s.substr(b, e - b + 1);
+}
+}  // namespace
+
+SceneOverride parse_override(const std::string& text) {
+  const std::string pre = "--set " + text + ": ";
+  auto eq = text.find('=');
+  if (eq == std::string::npos)
+    throw InputError(pre + "expected section.key=value (e.g. --set system.phi=0.74)");
+  std::string path = trim(text.substr(0, eq)), value = trim(text.substr(eq + 1));
+  if (path.size() > 2 && path[0] == '[') {  // also "[section].key"
+    auto rb = path.find(']');
+    if (rb != std::string::npos) path = path.substr(1, rb - 1) + path.substr(rb + 1);
+  }
+  auto dot = path.find('.');
+  if (dot == std::string::npos || dot == 0 || dot + 1 == path.size())
+    throw InputError(pre + "expected section.key=value (e.g. --set system.phi=0.74), got key '" +
+                     path + "'");
+  SceneOverride o;
+  o.text = text;
+  o.section = path.substr(0, dot);
+  o.key = path.substr(dot + 1);
+  o.value = value;
+  if (!known_section(o.section))
+    throw InputError(pre + "unknown section [" + o.section + "]" + suggest_section(o.section));
+  if (!find_key(o.section, o.key))
+    throw InputError(pre + "unknown key '" + o.key + "' in [" + o.section + "]" +
+                     suggest_key(o.section, o.key));
+  if (value.empty()) throw InputError(pre + "no value after '='");
+  return o;
+}
+
 SimParams parse_scene(const std::string& text, const std::string& source,
-                      const std::string& base_dir, bool check_files) {
+                      const std::string& base_dir, bool check_files,
+                      const std::vector<std::string>& overrides) {
   toml::table root;
   try {
     root = toml::parse(text, source);
@@ -528,51 +573,64 @@ SimParams parse_scene(const std::string& text, const std::string& source,
                      std::string(e.description()));
   }
   SimParams p;
-  const auto& table = key_table();
   // explicit convention switches, to detect a conflict with lfdem_compat
-  std::vector<std::pair<const KeyDef*, toml::source_region>> conv_set;
-  toml::source_region compat_src;
-  bool compat_given = false;
+  std::vector<std::pair<const KeyDef*, std::string>> conv_set;
   KeyLines lines;
+  auto apply = [&](const KeyDef& d, const toml::node& n, const std::string& pre,
+                   const std::string& dir) {
+    set_key(p, d, n, pre, dir, check_files);
+    lines["[" + d.section + "]." + d.key] = pre;
+    if (d.section == "conventions" && d.key != "lfdem_compat") conv_set.push_back({&d, pre});
+  };
 
   for (auto&& [skey, snode] : root) {
     std::string sname(skey.str());
-    bool known = std::find(section_order().begin(), section_order().end(), sname) !=
-                 section_order().end();
     if (!snode.is_table()) {
       std::string hint = suggest_key("", sname);
       throw InputError(where(source, skey.source()) + "key '" + sname +
                        "' outside of a section" + (hint.empty() ? suggest_section(sname) : hint));
     }
-    if (!known)
+    if (!known_section(sname))
       throw InputError(where(source, skey.source()) + "unknown section [" + sname + "]" +
                        suggest_section(sname));
     for (auto&& [kkey, knode] : *snode.as_table()) {
       std::string kname(kkey.str());
-      const KeyDef* d = nullptr;
-      for (const auto& e : table)
-        if (e.section == sname && e.key == kname) { d = &e; break; }
+      const KeyDef* d = find_key(sname, kname);
       if (!d)
         throw InputError(where(source, kkey.source()) + "unknown key '" + kname + "' in [" +
                          sname + "]" + suggest_key(sname, kname));
-      const std::string pre = where(source, knode.source().begin.line > 0 ? knode.source()
-                                                                           : kkey.source());
-      set_key(p, *d, knode, pre, base_dir, check_files);
-      lines["[" + sname + "]." + kname] = {(int)kkey.source().begin.line,
-                                           (int)kkey.source().begin.column};
-      if (sname == "conventions") {
-        if (kname == "lfdem_compat") { compat_given = true; compat_src = kkey.source(); }
-        else conv_set.push_back({d, kkey.source()});
-      }
+      apply(*d, knode, where(source, knode.source().begin.line > 0 ? knode.source() : kkey.source()),
+            base_dir);
     }
   }
-  (void)compat_given;
+  // --set overrides, after the file, in order; a relative init_file is taken from the
+  // current directory (where the command line was typed)
+  for (const auto& text : overrides) {
+    SceneOverride o = parse_override(text);
+    const std::string pre = "--set " + o.text + ": ";
+    toml::table t;
+    bool parsed = false;
+    try {
+      t = toml::parse("v = " + o.value, std::string_view("--set"));
+      parsed = t.contains("v");
+    } catch (const toml::parse_error&) {
+    }
+    // a bare word (rate, tangential, a path) is taken as a string
+    if (!parsed || (!t["v"].is_value())) {
+      if (o.value.find_first_of("\"'[]{}") != std::string::npos)
+        throw InputError(pre + "cannot read the value '" + o.value + "' (a TOML value: a number, "
+                         "true/false, a quoted string or a bare word)");
+      t = toml::table{};
+      t.insert("v", o.value);
+    }
+    apply(*find_key(o.section, o.key), *t.get("v"), pre, "");
+  }
   if (p.lfdem_compat) {
     SimParams ref = p;
     ref.apply_lfdem_compat();
-    for (auto& [d, src] : conv_set)
+    for (auto& [d, pre] : conv_set)
       if (p.*(d->bp) != ref.*(d->bp))
-        throw InputError(where(source, src) + "[conventions]." + d->key + " = " +
+        throw InputError(pre + "[conventions]." + d->key + " = " +
                          (p.*(d->bp) ? "true" : "false") +
                          " contradicts [conventions].lfdem_compat = true (LF_DEM's value is " +
                          (ref.*(d->bp) ? "true" : "false") + ")");
@@ -582,7 +640,7 @@ SimParams parse_scene(const std::string& text, const std::string& source,
   return p;
 }
 
-SimParams load_scene_file(const std::string& path) {
+SimParams load_scene_file(const std::string& path, const std::vector<std::string>& overrides) {
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(path + ": cannot open scene file");
   std::stringstream ss;
@@ -590,7 +648,7 @@ SimParams load_scene_file(const std::string& path) {
   std::string dir;
   auto slash = path.find_last_of('/');
   if (slash != std::string::npos) dir = path.substr(0, slash);
-  return parse_scene(ss.str(), path, dir);
+  return parse_scene(ss.str(), path, dir, true, overrides);
 }
 
 std::string scene_to_toml(const SimParams& p) {

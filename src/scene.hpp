@@ -28,10 +28,22 @@ namespace lfdem {
 // `base_dir` resolves a relative [system].init_file ("" = current directory); the resolved
 // path is made absolute. `check_files` = false skips the check that init_file can be opened
 // (a restart does not read it: the checkpoint holds the configuration).
+//
+// `overrides` ("section.key=value", as `--set` takes them) are applied after the text, in
+// order, validated exactly like keys of the file; their errors start with
+// "--set section.key=value: ". A value is read as a TOML value (number, true/false, quoted
+// string); a bare word (`--set control.mode=rate`) is a string.
 SimParams parse_scene(const std::string& text, const std::string& source,
-                      const std::string& base_dir = "", bool check_files = true);
-// Read and parse a scene file (InputError if it cannot be read).
-SimParams load_scene_file(const std::string& path);
+                      const std::string& base_dir = "", bool check_files = true,
+                      const std::vector<std::string>& overrides = {});
+// Read and parse a scene file (InputError if it cannot be read), then the overrides.
+SimParams load_scene_file(const std::string& path, const std::vector<std::string>& overrides = {});
+
+// One "section.key=value" override, checked against the key table (section and key known).
+struct SceneOverride {
+  std::string text, section, key, value;
+};
+SceneOverride parse_override(const std::string& text);
 
 // The resolved scene: every key with its value, as TOML that parse_scene() reads back to the
 // identical SimParams (doubles printed with round-trip precision).

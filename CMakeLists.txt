@@ -50,7 +50,8 @@ list(REMOVE_ITEM LFDEM_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp)
 list(REMOVE_DUPLICATES LFDEM_CORE_SOURCES)
 # Host-only sources (no kernels). toml++ does not compile as CUDA, so with nvcc_wrapper these
 # are compiled by its host compiler (`--host-only`).
-set(LFDEM_HOST_ONLY_SOURCES ${PROJECT_SOURCE_DIR}/src/scene.cpp)
+set(LFDEM_HOST_ONLY_SOURCES ${PROJECT_SOURCE_DIR}/src/scene.cpp ${PROJECT_SOURCE_DIR}/src/sweep.cpp
+    ${PROJECT_SOURCE_DIR}/src/sweep_collect.cpp)
 if("CUDA" IN_LIST Kokkos_DEVICES AND CMAKE_CXX_COMPILER MATCHES "nvcc_wrapper")
   set_source_files_properties(${LFDEM_HOST_ONLY_SOURCES} PROPERTIES COMPILE_OPTIONS "--host-only")
 endif()

@@ -3,14 +3,18 @@
 // for --help, so help works anywhere.
 #include <Kokkos_Core.hpp>
 
+#include <cstdio>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "src/convert.hpp"
 #include "src/errors.hpp"
 #include "src/run.hpp"
 #include "src/scene.hpp"
+#include "src/sweep.hpp"
 
 #if __has_include("analysis/cli.hpp")
 #include "analysis/cli.hpp"
@@ -42,6 +46,9 @@ commands:
                       (--keys) or the embedded default scene (--default)
   convert IN OUT      between our HDF5 trajectories and LF_DEM's text formats (configuration
                       .dat, par_, int_), and LF_DEM parameter files to scenes
+  sweep SWEEP.toml    a grid of state points (phi, sigma/sigma0, seeds, any scene key): run
+                      locally (resumable) or as a Slurm job array; `sweep collect DIR`
+                      tabulates them (sweep.csv, sweep.h5) with the state-diagram lines
   analyze TRAJ.h5     contact-network analyses of a trajectory
   rigidity ...        rigidity (pebble game) of a contact network
   version             print the program version
@@ -49,11 +56,14 @@ commands:
 Threads: OMP_NUM_THREADS or KOKKOS_NUM_THREADS (or --kokkos-num-threads=N).
 )";
 
-const char* kSceneHelp = R"(usage: lfdem scene [SCENE.toml] [--print | --keys | --default]
+const char* kSceneHelp = R"(usage: lfdem scene [SCENE.toml] [--set SECTION.KEY=VALUE ...] [--print | -o OUT.toml]
+       lfdem scene --keys | --default
 
-Validates SCENE (default: the embedded default scene) and reports the first problem with its
-file:line. Options:
+Validates SCENE (default: the embedded default scene) with its --set overrides and reports the
+first problem with its file:line (or the --set that caused it). Options:
+  --set S.K=V override one key (repeatable), validated exactly like the file
   --print     print the resolved scene (every key with its value), as TOML
+  -o OUT      write the resolved scene to OUT (a scene that `lfdem run OUT` runs as is)
   --keys      list every section and key with its type, default and meaning
   --default   print the embedded default scene (identical to scenes/monolayer-2d.toml)
   -h, --help  this text
@@ -66,12 +76,20 @@ bool wants_help(int argc, char** argv) {
 }
 
 int scene_main(int argc, char** argv) {
-  std::string path;
+  std::string path, out;
+  std::vector<std::string> overrides;
   bool print = false, keys = false, def = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
+    auto need = [&]() -> std::string {
+      if (i + 1 >= argc) throw lfdem::InputError("lfdem scene: " + a + " needs a value");
+      return argv[++i];
+    };
     if (a == "-h" || a == "--help") { std::cout << kSceneHelp; return 0; }
     else if (a == "--print") print = true;
+    else if (a == "--set") overrides.push_back(need());
+    else if (a.rfind("--set=", 0) == 0) overrides.push_back(a.substr(6));
+    else if (a == "-o" || a == "--output") out = need();
     else if (a == "--keys") keys = true;
     else if (a == "--default") def = true;
     else if (!a.empty() && a[0] == '-') throw lfdem::InputError("lfdem scene: unknown option " + a);
@@ -81,10 +99,22 @@ int scene_main(int argc, char** argv) {
   if (keys) { std::cout << lfdem::scene_key_reference(); return 0; }
   if (def) { std::cout << lfdem::default_scene_toml(); return 0; }
   lfdem::SimParams p = path.empty()
-                           ? lfdem::parse_scene(lfdem::default_scene_toml(), "<embedded default scene>")
-                           : lfdem::load_scene_file(path);
+                           ? lfdem::parse_scene(lfdem::default_scene_toml(), "<embedded default scene>",
+                                                "", true, overrides)
+                           : lfdem::load_scene_file(path, overrides);
+  if (!out.empty()) {
+    std::string tmp = out + ".tmp";
+    {
+      std::ofstream f(tmp, std::ios::trunc);
+      f << lfdem::scene_to_toml(p);
+      if (!f) throw lfdem::InputError(out + ": cannot write the scene");
+    }
+    if (std::rename(tmp.c_str(), out.c_str()) != 0)
+      throw lfdem::InputError(out + ": cannot write the scene");
+  }
   if (print) std::cout << lfdem::scene_to_toml(p);
-  else std::cout << (path.empty() ? "<embedded default scene>" : path) << ": ok\n";
+  else if (out.empty()) std::cout << (path.empty() ? "<embedded default scene>" : path) << ": ok\n";
+  else std::cerr << "wrote " << out << "\n";
   return 0;
 }
 
@@ -117,6 +147,7 @@ int main(int argc, char** argv) {
     if (cmd == "version" || cmd == "--version") { std::cout << lfdem::program_version() << "\n"; return 0; }
     if (cmd == "run") return with_kokkos(sargc, sargv, lfdem::run_main);
     if (cmd == "scene") return scene_main(sargc, sargv);
+    if (cmd == "sweep") return lfdem::sweep_main(sargc, sargv);
     if (cmd == "convert") return lfdem::convert_main(sargc, sargv);
     if (cmd == "analyze" || cmd == "rigidity") {
       auto fn = cmd == "analyze" ? &lfdem::analysis::analyze_main : &lfdem::analysis::rigidity_main;

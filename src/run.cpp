@@ -6,9 +6,11 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <fstream>
 #include <iostream>
 #include <sstream>
 
@@ -71,6 +73,37 @@ struct Cadence {
   }
 };
 
+// The --status-file of a run (see RunOptions): written to PATH.tmp, then renamed.
+struct StatusFile {
+  std::string path;
+  std::chrono::steady_clock::time_point last{};
+  void write(const std::string& state, double strain, double begin, double end, long long step,
+             double wall, const std::string& message = "") {
+    if (path.empty()) return;
+    std::string tmp = path + ".tmp";
+    {
+      std::ofstream f(tmp, std::ios::trunc);
+      if (!f) return;  // progress reporting must never stop a run
+      std::string msg;
+      for (char c : message) {
+        if (c == '"' || c == '\\') msg += '\\';
+        msg += (c == '\n' ? ' ' : c);
+      }
+      f << "state = \"" << state << "\"\nstrain = " << format_real(strain)
+        << "\nstrain_begin = " << format_real(begin) << "\nstrain_end = " << format_real(end)
+        << "\nstep = " << step << "\nwall_s = " << format_real(wall) << "\nmessage = \"" << msg
+        << "\"\n";
+      if (!f) return;
+    }
+    std::rename(tmp.c_str(), path.c_str());
+    last = std::chrono::steady_clock::now();
+  }
+  bool due() const {
+    return !path.empty() &&
+           std::chrono::steady_clock::now() - last > std::chrono::milliseconds(2000);
+  }
+};
+
 const char* sig_name(int s) { return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : "signal"; }
 
 }  // namespace
@@ -93,15 +126,18 @@ int run(const RunOptions& opt) {
   if (restart) {
     if (!opt.scene_path.empty())
       throw InputError("lfdem run: give either a SCENE or --restart CKPT (the checkpoint holds its scene)");
+    if (!opt.overrides.empty())
+      throw InputError("lfdem run: --set cannot change the scene of a restarted run (the "
+                       "checkpoint holds its scene); --strain extends it");
     ck = read_checkpoint(opt.restart_path);
     source = opt.restart_path + " (scene)";
     p = parse_scene(ck.scene_toml, source, "", /*check_files=*/false);
   } else if (!opt.scene_path.empty()) {
     source = opt.scene_path;
-    p = load_scene_file(opt.scene_path);
+    p = load_scene_file(opt.scene_path, opt.overrides);
   } else {
     source = "<embedded default scene>";
-    p = parse_scene(default_scene_toml(), source);
+    p = parse_scene(default_scene_toml(), source, "", true, opt.overrides);
   }
   if (opt.strain_override > 0) {
     p.strain_end = opt.strain_override;
@@ -265,6 +301,8 @@ int run(const RunOptions& opt) {
 
   const double strain_begin = sim.strain();
   Progress prog(strain_begin, p.strain_end, opt.quiet, opt.tty);
+  StatusFile status_file{opt.status_file};
+  status_file.write("running", strain_begin, strain_begin, p.strain_end, sim.steps(), 0.0);
   const double end_tol = 1e-9 * std::max(1.0, p.strain_end);
   int status = kRunOk;
   std::string failure;
@@ -295,6 +333,8 @@ int run(const RunOptions& opt) {
       if (!last) save_checkpoint();
     }
     prog.update(s, sim.steps(), o);
+    if (status_file.due())
+      status_file.write("running", s, strain_begin, p.strain_end, sim.steps(), prog.elapsed_s());
   }
   prog.finish();
   traj.flush();
@@ -304,6 +344,8 @@ int run(const RunOptions& opt) {
   const long traj_frames = traj.frames();
   traj.close();
   if (status == kRunDiverged) {
+    status_file.write(failure.find("shear jammed") != std::string::npos ? "jammed" : "diverged",
+                      sim.strain(), strain_begin, p.strain_end, sim.steps(), wall, failure);
     std::cerr << "lfdem run: the run stopped: " << failure << "\n"
               << "  the last good state (strain " << sim.strain() << ", step " << sim.steps()
               << ") is in " << out << " up to its last frame and in the checkpoint " << ckpt
@@ -312,12 +354,15 @@ int run(const RunOptions& opt) {
   }
   if (g_signal) {
     int s = g_signal;
+    status_file.write("interrupted", sim.strain(), strain_begin, p.strain_end, sim.steps(), wall,
+                      std::string("interrupted by ") + sig_name(s));
     std::cerr << "lfdem run: interrupted by " << sig_name(s) << " at strain " << sim.strain()
               << " (step " << sim.steps() << "); trajectory " << out
               << " flushed, checkpoint written to " << ckpt << "\n"
               << "  continue with: lfdem run --restart " << ckpt << "\n";
     return 128 + s;
   }
+  status_file.write("done", sim.strain(), strain_begin, p.strain_end, sim.steps(), wall);
   if (!opt.quiet) {
     std::ostringstream o;
     double ds = sim.strain() - strain_begin;
@@ -363,6 +408,8 @@ options:
                           after the checkpoint) or writes OUT if it does not exist
   --checkpoint PATH       checkpoint file (default: OUT without .h5 + .ckpt.h5; with
                           --restart: CKPT itself)
+  --set SECTION.KEY=VALUE override one scene key (repeatable; any key of `lfdem scene
+                          --keys`, validated as in the file), e.g. --set system.phi=0.74
   --strain X              run to strain X instead of the scene's [run].strain
   --backend serial|default  execution space (default: the scene's [run].backend)
   --preconditioner auto|block_jacobi|ic0  CG preconditioner (default: the scene's
@@ -370,6 +417,8 @@ options:
   --force                 replace existing output and checkpoint files
   -q, --quiet             no log, progress or summary (errors are still reported)
   --progress-lines        plain progress lines even on a terminal
+  --status-file PATH      keep a small TOML status (state, strain, step, wall time) in PATH,
+                          rewritten every few seconds and at the end (used by lfdem sweep)
   -h, --help              this text
 
 Checkpoints are written every [output].checkpoint_every strain, at the end, and after SIGINT
@@ -395,6 +444,9 @@ int run_main(int argc, char** argv) {
       else if (a == "--checkpoint") opt.checkpoint_path = need(a);
       else if (a == "--backend") opt.backend = need(a);
       else if (a == "--preconditioner") opt.preconditioner = need(a);
+      else if (a == "--set") opt.overrides.push_back(need(a));
+      else if (a.rfind("--set=", 0) == 0) opt.overrides.push_back(a.substr(6));
+      else if (a == "--status-file") opt.status_file = need(a);
       else if (a == "--strain") {
         std::string v = need(a);
         char* e = nullptr;

@@ -9,6 +9,7 @@
 // All schedule state lives in integer counters saved in the checkpoint, so a restarted run
 // makes exactly the same calls as an uninterrupted one.
 #include <string>
+#include <vector>
 
 #include "src/params.hpp"
 
@@ -22,6 +23,11 @@ struct RunOptions {
   std::string backend;          // "" = the scene's [run].backend
   std::string preconditioner;   // "" = the scene's [solver].preconditioner
   double strain_override = -1;  // > 0 replaces [run].strain
+  std::vector<std::string> overrides;  // --set section.key=value (not with --restart)
+  // --status-file: a small TOML file rewritten (atomically) every few seconds and at the end:
+  // state (running | done | interrupted | diverged | jammed), strain, strain_begin,
+  // strain_end, step, wall_s, message. What `lfdem sweep` reads to follow its runs.
+  std::string status_file;
   bool quiet = false;
   bool force = false;
   int tty = -1;                 // progress: -1 detect, 0 plain lines, 1 terminal

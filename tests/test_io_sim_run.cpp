@@ -25,6 +25,9 @@
 #include "src/errors.hpp"
 #include "src/h5md.hpp"
 #include "src/run.hpp"
+#include "tests/test_run_util.hpp"
+
+using namespace lfdem_test;
 
 using Catch::Matchers::ContainsSubstring;
 
@@ -55,89 +58,6 @@ bool exists(const std::string& p) {
   return ::stat(p.c_str(), &st) == 0;
 }
 
-void require_same_trajectory(const std::string& a, const std::string& b) {
-  lfdem::TrajectoryReader ra(a), rb(b);
-  REQUIRE(ra.n_frames() == rb.n_frames());
-  REQUIRE(ra.n_frames() >= 2);
-  for (int t = 0; t < ra.n_frames(); ++t) {
-    INFO("frame " << t);
-    lfdem::HostFrame fa, fb;
-    ra.read_frame(t, fa);
-    rb.read_frame(t, fb);
-    CHECK(fa.step == fb.step);
-    CHECK(fa.strain == fb.strain);
-    CHECK(fa.pos == fb.pos);
-    CHECK(fa.vel == fb.vel);
-    CHECK(fa.omega == fb.omega);
-    CHECK(fa.shear_disp == fb.shear_disp);
-    CHECK(fa.c_p0 == fb.c_p0);
-    CHECK(fa.c_fn == fb.c_fn);
-  }
-  REQUIRE(ra.n_observable_rows() == rb.n_observable_rows());
-  for (const auto& n : lfdem::observable_names()) {
-    INFO(n);
-    CHECK(ra.observable(n).step == rb.observable(n).step);
-    CHECK(ra.observable(n).value == rb.observable(n).value);
-  }
-}
-
-#ifdef LFDEM_BINARY
-struct Child {
-  pid_t pid = -1;
-  int err_fd = -1;
-};
-// Start `lfdem ARGS` with stderr on a pipe.
-Child spawn(const std::vector<std::string>& args) {
-  int fds[2];
-  REQUIRE(::pipe(fds) == 0);
-  Child c;
-  c.pid = ::fork();
-  REQUIRE(c.pid >= 0);
-  if (c.pid == 0) {
-    ::dup2(fds[1], 2);
-    int devnull = ::open("/dev/null", O_WRONLY);
-    ::dup2(devnull, 1);
-    ::close(fds[0]);
-    ::close(fds[1]);
-    std::vector<char*> av;
-    std::string bin = LFDEM_BINARY;
-    av.push_back(&bin[0]);
-    std::vector<std::string> copy = args;
-    for (auto& a : copy) av.push_back(&a[0]);
-    av.push_back(nullptr);
-    ::setenv("OMP_NUM_THREADS", "2", 1);
-    ::setenv("OMP_PROC_BIND", "false", 1);
-    ::execv(bin.c_str(), av.data());
-    ::_exit(127);
-  }
-  ::close(fds[1]);
-  c.err_fd = fds[0];
-  return c;
-}
-// Read stderr until `marker` appears (true) or EOF (false); the text read so far in `out`.
-bool read_until(int fd, const std::string& marker, std::string& out) {
-  char buf[512];
-  while (out.find(marker) == std::string::npos) {
-    ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n <= 0) return false;
-    out.append(buf, (size_t)n);
-  }
-  return true;
-}
-int finish(Child& c, std::string& out) {
-  read_until(c.err_fd, "\x01never\x01", out);
-  ::close(c.err_fd);
-  int st = 0;
-  ::waitpid(c.pid, &st, 0);
-  if (WIFEXITED(st)) return WEXITSTATUS(st);
-  if (WIFSIGNALED(st)) return 1000 + WTERMSIG(st);
-  return -1;
-}
-int run_binary(const std::vector<std::string>& args, std::string& err) {
-  Child c = spawn(args);
-  return finish(c, err);
-}
-#endif
 
 }  // namespace
 

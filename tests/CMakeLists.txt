@@ -13,3 +13,13 @@ endif()
 catch_discover_tests(lfdem_tests
   PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false;KOKKOS_NUM_THREADS=2"
   DISCOVERY_MODE PRE_TEST)
+
+# End to end on a real single-node Slurm cluster on localhost (scripts/slurm-local.sh): a 4-point
+# `lfdem sweep --slurm --submit` must equal the same sweep run locally. Skipped (77) only where
+# slurm-wlm is not installed; scripts/setup.sh installs it.
+if(TARGET lfdem)
+  add_test(NAME sweep_slurm
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/sweep_slurm.sh $<TARGET_FILE:lfdem> ${PROJECT_SOURCE_DIR}
+            ${CMAKE_CURRENT_BINARY_DIR}/sweep_slurm)
+  set_tests_properties(sweep_slurm PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+endif()

@@ -20,6 +20,8 @@
 # Run as root (as in CI); as another user the daemons run as that user and only that user's jobs work.
 set -euo pipefail
 
+# The daemons live in /usr/sbin, which a non-root PATH may lack.
+export PATH=$PATH:/usr/sbin:/sbin
 D=${LFDEM_SLURM_DIR:-/tmp/lfdem-slurm}
 PORT=${LFDEM_SLURM_PORT:-6817}
 CONF=$D/slurm.conf

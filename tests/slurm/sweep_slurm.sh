@@ -18,6 +18,8 @@ LFDEM=$(cd "$(dirname "$1")" && pwd)/$(basename "$1")
 SRC=$(cd "$2" && pwd)
 WORK=${3:-$PWD/sweep_slurm}
 SL=$SRC/scripts/slurm-local.sh
+# The daemons live in /usr/sbin, which a non-root PATH may lack.
+export PATH=$PATH:/usr/sbin:/sbin
 # Debian's python3 has h5py (python3-h5py from scripts/setup.sh); a python3 earlier on PATH may not.
 PY=/usr/bin/python3; [ -x "$PY" ] || PY=python3
 
@@ -68,33 +70,35 @@ cleanup() {
 trap cleanup EXIT
 trap 'exit 130' INT
 trap 'exit 143' TERM
+# A SIGKILL (e.g. a ctest timeout) runs no trap: a watcher outside this process group stops the
+# cluster once this script has gone.
+setsid bash -c 'while kill -0 "$1" 2>/dev/null; do sleep 2; done; "$2" stop' watcher $$ "$SL" \
+  </dev/null >/dev/null 2>&1 &
 
 step "start the local cluster (state $LFDEM_SLURM_DIR, ports $LFDEM_SLURM_PORT-$((LFDEM_SLURM_PORT + 1)))"
 "$SL" start
 
-# A tiny 4-point sweep: the quick scene with 40 particles, strain 0.02, checkpoints every 0.004.
+# A tiny 4-point sweep: the quick scene with 40 particles to strain 0.2 (a second or two per point),
+# checkpoints every 0.01 (the requeued task below continues from one).
 cat > "$WORK/sweep.toml" <<EOF
 base = "$SRC/scenes/quick.toml"
 [set]
 "system.N" = 40
-"output.data_every" = 0.002
-"output.frame_every" = 0.004
-"output.checkpoint_every" = 0.004
+"output.data_every" = 0.005
+"output.frame_every" = 0.01
+"output.checkpoint_every" = 0.01
 [axes]
 "system.phi" = [0.60, 0.65]
 "control.value" = [5.0, 10.0]
 [run]
-strain = 0.02
+strain = 0.2
 [analysis]
-from_strain = 0.01
+from_strain = 0.1
 EOF
 
 step "local sweep: lfdem sweep sweep.toml -d local -j 2 --threads 1"
-t0=$(date +%s.%N)
 "$LFDEM" sweep "$WORK/sweep.toml" -d "$WORK/local" -j 2 --threads 1 -q \
   || fail "local sweep exited with $?"
-t_local=$("$PY" -c "import time; print(round(time.time() - $t0, 3))")
-step "local sweep took $t_local s"
 
 step "Slurm sweep: lfdem sweep sweep.toml -d slurm --slurm --submit --partition debug --time 00:10:00 --max-running 2"
 out=$(cd "$WORK" && "$LFDEM" sweep "$WORK/sweep.toml" -d "$WORK/slurm" --slurm --submit \
@@ -109,24 +113,24 @@ grep -q '^#SBATCH --requeue' "$sb" || fail "$sb: no '#SBATCH --requeue' line"
 grep -q '^#SBATCH --partition=debug' "$sb" || fail "$sb: no '#SBATCH --partition=debug' line"
 grep -q '^#SBATCH --time=00:10:00' "$sb" || fail "$sb: no '#SBATCH --time=00:10:00' line"
 
-# Requeue array task 0 while it runs (about half-way through its point, as measured by the local
-# sweep): Slurm kills it and starts it again; it must continue from its checkpoint.
-step "job $job: requeue task ${job}_0 while it runs"
-half=$("$PY" -c "print(max(0.5, $t_local / 2 / 2))")   # two rounds of two points ran locally
+# Requeue array task 0 while its point runs, once the point has written its first checkpoint:
+# Slurm kills the task and starts it again; the point must continue from its checkpoint.
+# Task 0 runs the first state point (`lfdem sweep --list`: index 0) of this fresh sweep.
+name0=$("$LFDEM" sweep "$WORK/sweep.toml" -d "$WORK/slurm" --list | awk 'NR == 1 { print $2 }')
+[ -n "$name0" ] || fail "lfdem sweep --list printed no state point"
+p0=$WORK/slurm/points/$name0
+step "job $job: requeue task ${job}_0 (point $name0) once it runs and has a checkpoint"
 requeued=0
-for i in $(seq 1 600); do
-  st=$(squeue -h -j "${job}_0" -o %T 2>/dev/null || true)
-  if [ "$st" = RUNNING ]; then
-    sleep "$half"
-    if [ "$(squeue -h -j "${job}_0" -o %T 2>/dev/null || true)" = RUNNING ]; then
-      scontrol requeue "${job}_0" && requeued=1
-    fi
+for i in $(seq 1 6000); do
+  if [ -f "$p0/traj.ckpt.h5" ] && ! grep -qs "^state = .done" "$p0/status.toml"; then
+    [ "$(squeue -h -j "${job}_0" -o %T 2>/dev/null || true)" = RUNNING ] && scontrol requeue "${job}_0" && requeued=1
     break
   fi
-  [ -z "$st" ] && break   # already finished
-  sleep 0.2
+  # every second: stop looking once the task left the queue
+  if [ $((i % 20)) -eq 0 ] && [ -z "$(squeue -h -j "${job}_0" -o %T 2>/dev/null || true)" ]; then break; fi
+  sleep 0.05
 done
-if [ $requeued -eq 1 ]; then step "requeued ${job}_0 after ${half} s of running"
+if [ $requeued -eq 1 ]; then step "requeued ${job}_0 while point $name0 ran"
 else step "NOTE: task ${job}_0 finished before it could be requeued (requeue not exercised this time)"; fi
 
 step "wait for job $job"
@@ -134,7 +138,8 @@ step "wait for job $job"
 if [ $requeued -eq 1 ]; then
   restarts=$(scontrol -o show job "${job}_0" | sed -n 's/.* Restarts=\([0-9]*\).*/\1/p')
   [ "${restarts:-0}" -ge 1 ] || fail "task ${job}_0 was requeued but slurmctld reports Restarts=${restarts:-?}"
-  step "task ${job}_0 ran $((restarts + 1)) times"
+  step "task ${job}_0 ran $((restarts + 1)) times; point $name0's log:"
+  grep -E '^(== |done: )' "$p0/log.txt" || true
 fi
 
 step "collect both sweeps"

@@ -244,10 +244,11 @@ TEST_CASE("lfdem sweep: resume after SIGKILL is bitwise the uninterrupted sweep;
   CHECK_THAT(err, ContainsSubstring("every state point"));
 
   // the same sweep, its whole process group killed with SIGKILL while points run
-  for (int variant = 0; variant < 2; ++variant) {
+  // (and once interrupted with SIGINT, as Ctrl-C does: every running point checkpoints)
+  for (int variant = 0; variant < 3; ++variant) {
     {
-      INFO((variant == 0 ? "SIGKILL of the process group" : "SIGKILL of the sweep process only"));
-      std::string d = root + (variant == 0 ? "/b" : "/c");
+      INFO((variant == 0 ? "SIGKILL of the process group" : variant == 1 ? "SIGKILL of the sweep process only" : "SIGINT"));
+      std::string d = root + (variant == 0 ? "/b" : variant == 1 ? "/c" : "/e");
       std::string sb = write_sweep(d);
       pid_t pid = ::fork();
       REQUIRE(pid >= 0);
@@ -267,10 +268,19 @@ TEST_CASE("lfdem sweep: resume after SIGKILL is bitwise the uninterrupted sweep;
       }
       ::setpgid(pid, pid);
       REQUIRE(wait_progress(d + "/out", 60));
-      ::kill(variant == 0 ? -pid : pid, SIGKILL);
+      ::kill(variant == 0 ? -pid : pid, variant == 2 ? SIGINT : SIGKILL);
       int st = 0;
       ::waitpid(pid, &st, 0);
-      REQUIRE(WIFSIGNALED(st));
+      if (variant == 2) {
+        REQUIRE(WIFEXITED(st));
+        CHECK(WEXITSTATUS(st) == 130);
+        int interrupted = 0;
+        for (const char* p : kPoints)
+          interrupted += slurp(d + "/out/points/" + p + "/status.toml").find("interrupted") != std::string::npos;
+        CHECK(interrupted >= 1);
+      } else {
+        REQUIRE(WIFSIGNALED(st));
+      }
       ::usleep(300000);
       // collect on the partial sweep lists every point, the unfinished ones as such
       REQUIRE(run_binary({"sweep", "collect", d + "/out"}, err) == 0);

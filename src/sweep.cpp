@@ -481,21 +481,21 @@ bool finished_state(const std::string& s) { return s == "done" || s == "jammed" 
 // ----------------------------------------------------------------------------- the folder
 std::string pdir(const Spec& s, const Point& p) { return s.dir + "/points/" + p.name; }
 
-std::string diff_lines(const std::string& was, const std::string& now) {
-  std::istringstream a(was), b(now);
-  std::map<std::string, std::string> ma, mb;
+// "[section]key" -> value of a resolved scene text
+std::map<std::string, std::string> scene_keys(const std::string& text) {
+  std::istringstream in(text);
+  std::map<std::string, std::string> m;
   std::string line, sec;
-  while (std::getline(a, line)) {
+  while (std::getline(in, line)) {
     if (!line.empty() && line[0] == '[') { sec = line; continue; }
     auto eq = line.find(" = ");
-    if (eq != std::string::npos) ma[sec + line.substr(0, eq)] = line.substr(eq + 3);
+    if (eq != std::string::npos) m[sec + line.substr(0, eq)] = line.substr(eq + 3);
   }
-  sec.clear();
-  while (std::getline(b, line)) {
-    if (!line.empty() && line[0] == '[') { sec = line; continue; }
-    auto eq = line.find(" = ");
-    if (eq != std::string::npos) mb[sec + line.substr(0, eq)] = line.substr(eq + 3);
-  }
+  return m;
+}
+
+std::string diff_lines(const std::string& was, const std::string& now) {
+  auto ma = scene_keys(was), mb = scene_keys(now);
   std::string out;
   int n = 0;
   std::set<std::string> keys;

@@ -22,7 +22,13 @@ bool parse_double(const char* s, double& v) {
 void analyze_usage(std::ostream& os) {
   os << "usage: lfdem analyze TRAJ.h5 [-o ANALYSIS.h5] [--from-strain G] [--rmax R] [--dr DR]\n"
         "                     [--inside member|interior|allnbr|isolated] [--no-correlations]\n"
-        "  Contact-network and motion analysis of a trajectory (frames with strain >= G, default 2).\n"
+        "  Contact-network and motion analysis of the frames with strain >= G of a trajectory.\n"
+        "  G: default the run's steady-state window, [run].sample_from of its scene (2 unless the\n"
+        "  scene says otherwise), the same window as the run summary and `lfdem sweep collect`.\n"
+        "  Prints a summary on stdout (Z, Z_net, rigid clusters: m_rig of every reading, chi_rig,\n"
+        "  N_C; k-percolation; r0; omega statistics). With -o, writes ANALYSIS.h5 (no file without\n"
+        "  -o): per-frame results, summary attributes, cluster sizes and rotations, correlations,\n"
+        "  PDFs, per-frame rigid labels (layout: docs/interfaces.md).\n"
         "  R, DR in units of the smallest radius a_s (default: R = half the box, DR = 0.1).\n";
 }
 }  // namespace
@@ -30,6 +36,7 @@ void analyze_usage(std::ostream& os) {
 int analyze_main(int argc, char** argv) {
   std::string in, out;
   AnalysisOptions opt;
+  bool from_given = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     auto need = [&](const char* what) -> const char* {
@@ -43,7 +50,7 @@ int analyze_main(int argc, char** argv) {
       double x;
       if (!v) return 2;
       if (!parse_double(v, x)) { std::cerr << "lfdem analyze: " << a << ": not a number: " << v << "\n"; return 2; }
-      if (a == "--from-strain") opt.from_strain = x;
+      if (a == "--from-strain") { opt.from_strain = x; from_given = true; }
       else if (a == "--rmax") opt.rmax = x;
       else {
         if (!(x > 0)) { std::cerr << "lfdem analyze: --dr must be > 0\n"; return 2; }
@@ -64,6 +71,7 @@ int analyze_main(int argc, char** argv) {
     else { std::cerr << "lfdem analyze: more than one input file\n"; return 2; }
   }
   if (in.empty()) { analyze_usage(std::cerr); return 2; }
+  if (!from_given) opt.from_strain = trajectory_window_start(in, opt.from_strain);
   try {
     TrajectoryReader rd(in);
     TrajectoryAnalysis ta(opt);
@@ -76,7 +84,12 @@ int analyze_main(int argc, char** argv) {
     std::printf("lfdem analyze %s: %d-D, N = %d, %d of %d frames with strain >= %g\n", in.c_str(), rd.dim(),
                 rd.N(), used, rd.n_frames(), opt.from_strain);
     if (used == 0) {
-      std::fprintf(stderr, "lfdem analyze: %s: no frame with strain >= %g\n", in.c_str(), opt.from_strain);
+      double last = rd.n_frames() ? rd.strain(rd.n_frames() - 1) : 0.0;
+      std::fprintf(stderr,
+                   "lfdem analyze: %s: no frame with strain >= %g (%s); its frames span strain %g to %g: "
+                   "analyse an earlier window with --from-strain (e.g. --from-strain %g), or run longer\n",
+                   in.c_str(), opt.from_strain, from_given ? "--from-strain" : "the run's [run].sample_from",
+                   rd.n_frames() ? rd.strain(0) : 0.0, last, 0.5 * last);
       return 1;
     }
     std::printf("  <Z> = %.4f   <Z_net> = %.4f   sliding fraction = %.4f\n", s.Z, s.Z_net, s.sliding_fraction);

@@ -5,7 +5,9 @@
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <cstdlib>
 #include <map>
+#include <sstream>
 #include <stdexcept>
 #include <vector>
 
@@ -275,6 +277,47 @@ void attr_s(hid_t loc, const std::string& name, const std::string& v) {
 }
 Id group(hid_t loc, const std::string& name) { return Id(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose); }
 }  // namespace
+
+double trajectory_window_start(const std::string& traj, double fallback) {
+  Quiet q;
+  hid_t f = H5Fopen(traj.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (f < 0) return fallback;
+  std::string text;
+  hid_t g = H5Oopen(f, "/parameters", H5P_DEFAULT);
+  if (g >= 0) {
+    if (H5Aexists(g, "scene_toml") > 0) {
+      hid_t a = H5Aopen(g, "scene_toml", H5P_DEFAULT);
+      hid_t t = H5Aget_type(a);
+      if (H5Tis_variable_str(t) > 0) {
+        char* s = nullptr;  // read with the file's own type (its character set)
+        if (H5Aread(a, t, &s) >= 0 && s) { text = s; H5free_memory(s); }
+      } else {
+        size_t n = H5Tget_size(t);
+        std::string buf(n, '\0');
+        if (H5Aread(a, t, &buf[0]) >= 0) text = buf.c_str();
+      }
+      H5Tclose(t);
+      H5Aclose(a);
+    }
+    H5Oclose(g);
+  }
+  H5Fclose(f);
+  // the resolved scene: "[run]" section, line "sample_from = X"
+  std::istringstream in(text);
+  std::string line, sec;
+  while (std::getline(in, line)) {
+    if (!line.empty() && line[0] == '[') sec = line;
+    else if (sec.rfind("[run]", 0) == 0 && line.rfind("sample_from", 0) == 0) {
+      auto eq = line.find('=');
+      if (eq != std::string::npos) {
+        char* e = nullptr;
+        double v = std::strtod(line.c_str() + eq + 1, &e);
+        if (e != line.c_str() + eq + 1 && std::isfinite(v) && v >= 0) return v;
+      }
+    }
+  }
+  return fallback;
+}
 
 void write_analysis_h5(const std::string& path, const TrajectoryAnalysis& ta, const std::string& source) {
   Quiet q;

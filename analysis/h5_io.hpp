@@ -28,6 +28,10 @@ class TrajectoryReader {
   std::unique_ptr<Impl> p_;
 };
 
+// The steady-state window start of the run that wrote TRAJ.h5: [run].sample_from of its
+// /parameters@scene_toml; `fallback` when the file has no scene (e.g. converted LF_DEM output).
+double trajectory_window_start(const std::string& traj, double fallback);
+
 // Writes ANALYSIS.h5:
 //  /            attrs source, creator, from_strain
 //  /frames/     one entry per analysed frame: strain, step, shear_rate, Z, Z_net,

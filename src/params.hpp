@@ -78,7 +78,10 @@ struct SimParams {
 
   // run and output (strain units)
   double strain_end = 2.0;
-  double sample_from = 0.0;       // analysis sampling starts here
+  // Start of the steady-state window (strain): the run summary's averages and, by default,
+  // `lfdem analyze` and `lfdem sweep collect` sample strain >= sample_from. 2 as the paper;
+  // a run that ends before it reports "no sampled window" (not an error).
+  double sample_from = 2.0;
   double data_every = 0.01;       // observables cadence
   double frame_every = 0.05;      // particle frames + contacts cadence
   double checkpoint_every = 0.5;  // periodic checkpoints

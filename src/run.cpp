@@ -139,10 +139,7 @@ int run(const RunOptions& opt) {
     source = "<embedded default scene>";
     p = parse_scene(default_scene_toml(), source, "", true, opt.overrides);
   }
-  if (opt.strain_override > 0) {
-    p.strain_end = opt.strain_override;
-    if (p.sample_from > p.strain_end) p.sample_from = p.strain_end;
-  }
+  if (opt.strain_override > 0) p.strain_end = opt.strain_override;
   if (!opt.backend.empty()) {
     if (opt.backend != "serial" && opt.backend != "default")
       throw InputError("lfdem run: --backend must be serial or default, got '" + opt.backend + "'");
@@ -370,9 +367,11 @@ int run(const RunOptions& opt) {
       << format_duration(wall) << " wall, " << steps_here << " steps, "
       << (wall > 0 ? ds / wall : 0.0) << " strain/s; ";
     if (sum_w > 0)
-      o << "mean eta_r over strain >= " << p.sample_from << ": " << sum_eta / sum_w;
+      o << "mean eta_r over strain >= " << p.sample_from << " ([run].sample_from): " << sum_eta / sum_w;
     else
-      o << "no sampled window (strain >= " << p.sample_from << " not reached)";
+      o << "no sampled window: the run ended at strain " << sim.strain()
+        << ", before [run].sample_from = " << p.sample_from
+        << " (the steady-state window; run longer, or set [run].sample_from to average earlier)";
     o << "\n  trajectory " << out << " (" << traj_frames << " frames), checkpoint " << ckpt;
     const PhaseTimes& ph = sim.phase_times();
     const double tt = ph.total();

@@ -73,7 +73,7 @@ ic0_chunk = 16384
 
 [run]
 strain = 2.0
-sample_from = 0.0
+sample_from = 2.0
 
 [output]
 data_every = 0.01
@@ -289,7 +289,9 @@ const std::vector<KeyDef>& key_table() {
     v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
                   "total strain to run, > 0"));
     v.push_back(R("run", "sample_from", &P::sample_from, 0, false, kInf, true,
-                  "strain where sampling (averages, analysis) starts, >= 0"));
+                  "start of the steady-state window (strain), >= 0: the run summary's means and, by "
+                  "default, `lfdem analyze` sample strain >= this (2 as the paper); a run that ends "
+                  "before it has no sampled window"));
     {
       KeyDef d{"run", "backend", "\"default\" (OpenMP/CUDA build) or \"serial\"", Kind::Str};
       d.sp = &P::backend;
@@ -500,9 +502,6 @@ void validate_impl(const SimParams& p, const std::string& source, const KeyLines
   if (p.dt_max > 0 && p.dt_min > p.dt_max)
     throw InputError(at("[integration].dt_min") + "[integration].dt_min = " + format_real(p.dt_min) +
                      " exceeds dt_max = " + format_real(p.dt_max));
-  if (p.sample_from > p.strain_end)
-    throw InputError(at("[run].sample_from") + "[run].sample_from = " + format_real(p.sample_from) +
-                     " is beyond the end of the run, [run].strain = " + format_real(p.strain_end));
   if (p.mu_dynamic >= 0 && p.mu_dynamic > p.mu && p.friction == FrictionModel::Coulomb)
     throw InputError(at("[contacts].mu_dynamic") + "[contacts].mu_dynamic = " + format_real(p.mu_dynamic) +
                      " exceeds mu = " + format_real(p.mu));

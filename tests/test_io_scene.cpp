@@ -107,9 +107,9 @@ TEST_CASE("scene: bad choices and inconsistent keys", "[io][scene]") {
   e = error_of("[conventions]\nlfdem_compat = true\neinstein_term = true\n");
   CHECK_THAT(e, ContainsSubstring("bad.toml:3:"));
   CHECK_THAT(e, ContainsSubstring("einstein_term = true contradicts [conventions].lfdem_compat = true"));
-  e = error_of("[run]\nstrain = 1.0\nsample_from = 2.0\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:3:"));
-  CHECK_THAT(e, ContainsSubstring("[run].sample_from = 2.0 is beyond the end of the run"));
+  // a window that starts after the end is no error: the run reports "no sampled window"
+  CHECK(error_of("[run]\nstrain = 1.0\nsample_from = 2.0\n") == "<no error>");
+  CHECK(lfdem::parse_scene("", "s.toml").sample_from == 2.0);  // the paper's window by default
   e = error_of("[integration]\ndt_min = 1e-3\ndt_max = 1e-4\n");
   CHECK_THAT(e, ContainsSubstring("[integration].dt_min = 0.001 exceeds dt_max = 1e-04"));
   e = error_of("[system]\ninit_file = \"/nonexistent/conf.dat\"\n");

@@ -48,7 +48,7 @@ std::string tiny_scene() {
   std::ofstream(p) << "[system]\ndimension = 2\nN = 40\nphi = 0.7\nseed = 3\n"
                       "[control]\nmode = \"stress\"\nvalue = 10.0\n"
                       "[contacts]\nmu = 1.0\n"
-                      "[run]\nstrain = 0.004\n"
+                      "[run]\nstrain = 0.004\nsample_from = 0.0\n"
                       "[output]\ndata_every = 0.001\nframe_every = 0.002\ncheckpoint_every = 0.002\n";
   return p;
 }
@@ -183,7 +183,11 @@ TEST_CASE("run: the lfdem binary (help, errors, SIGINT + restart, SIGKILL)", "[i
   REQUIRE(run_binary({"run", scene, "-o", full, "--progress-lines"}, err) == 0);
   CHECK_THAT(err, ContainsSubstring("active terms:"));
   CHECK_THAT(err, ContainsSubstring("done: strain"));
-  CHECK_THAT(err, ContainsSubstring("mean eta_r"));
+  CHECK_THAT(err, ContainsSubstring("mean eta_r over strain >= 0 ([run].sample_from)"));
+  // the default window (strain >= 2) is not reached by this short run: said, with the fix
+  err.clear();
+  REQUIRE(run_binary({"run", scene, "--set", "run.sample_from=2", "-o", tmp_dir() + "/nowin.h5", "--force"}, err) == 0);
+  CHECK_THAT(err, ContainsSubstring("no sampled window: the run ended at strain 0.004, before [run].sample_from = 2"));
   // refuses to overwrite
   err.clear();
   CHECK(run_binary({"run", scene, "-o", full}, err) == 2);

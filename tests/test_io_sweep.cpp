@@ -81,7 +81,8 @@ TEST_CASE("scene overrides: --set section.key=value, validated like the file", "
   CHECK_THAT(error_of({"phi=0.7"}), ContainsSubstring("expected section.key=value"));
   CHECK_THAT(error_of({"system.phi="}), ContainsSubstring("no value"));
   // a cross-key problem caused by an override names the override
-  CHECK_THAT(error_of({"run.sample_from=5"}, "[run]\nstrain = 1.0\n"), StartsWith("--set run.sample_from=5: "));
+  CHECK_THAT(error_of({"integration.dt_min=5"}, "[integration]\ndt_max = 1.0\n"),
+             StartsWith("--set integration.dt_min=5: [integration].dt_min = 5.0 exceeds dt_max"));
   // lfdem_compat set by --set conflicts with an explicit switch of the file
   CHECK_THAT(error_of({"conventions.lfdem_compat=true"}, "[conventions]\nym_in_su = false\n"),
              ContainsSubstring("contradicts [conventions].lfdem_compat = true"));
@@ -210,15 +211,14 @@ std::string write_sweep(const std::string& dir, double mu = 1.0) {
 }
 const char* kPoints[4] = {"phi0.6_value5", "phi0.6_value10", "phi0.65_value5", "phi0.65_value10"};
 
-// wait until some point has progressed (its progress file shows strain > 0)
+// wait until some point is running and has written a periodic checkpoint
 bool wait_progress(const std::string& dir, double seconds) {
-  for (int k = 0; k < (int)(seconds * 20); ++k) {
+  for (int k = 0; k < (int)(seconds * 100); ++k) {
     for (const char* p : kPoints) {
-      std::string t = slurp(dir + "/points/" + p + "/progress.toml");
-      auto s = t.find("strain = ");
-      if (s != std::string::npos && std::strtod(t.c_str() + s + 9, nullptr) > 0.005) return true;
+      std::string d = dir + "/points/" + p;
+      if (exists(d + "/traj.ckpt.h5") && slurp(d + "/progress.toml").find("running") != std::string::npos) return true;
     }
-    ::usleep(50000);
+    ::usleep(10000);
   }
   return false;
 }
@@ -317,6 +317,28 @@ TEST_CASE("lfdem sweep: resume after SIGKILL is bitwise the uninterrupted sweep;
     CHECK_THAT(header, ContainsSubstring(c));
   CHECK(exists(root + "/a/out/sweep.h5"));
   CHECK_THAT(slurp(root + "/a/out/sweep_lines.csv"), StartsWith("sigma,phiJ"));
+
+  // lfdem analyze takes the run's window ([run].sample_from = the sweep's from_strain) by default
+  {
+    std::string cmd = std::string("OMP_PROC_BIND=false ") + LFDEM_BINARY + " analyze " + root +
+                      "/a/out/points/phi0.6_value5/traj.h5 2>&1";
+    FILE* f = ::popen(cmd.c_str(), "r");
+    REQUIRE(f);
+    std::string out;
+    char buf[512];
+    while (std::fgets(buf, sizeof buf, f)) out += buf;
+    CHECK(::pclose(f) == 0);
+    CHECK_THAT(out, ContainsSubstring("frames with strain >= 0.008"));
+    cmd = std::string("OMP_PROC_BIND=false ") + LFDEM_BINARY + " analyze " + root +
+          "/a/out/points/phi0.6_value5/traj.h5 --from-strain 5 2>&1";
+    f = ::popen(cmd.c_str(), "r");
+    REQUIRE(f);
+    out.clear();
+    while (std::fgets(buf, sizeof buf, f)) out += buf;
+    CHECK(::pclose(f) != 0);
+    CHECK_THAT(out, ContainsSubstring("no frame with strain >= 5") && ContainsSubstring("frames span strain 0 to 0.024") &&
+                        ContainsSubstring("--from-strain"));
+  }
 
   // a sweep whose window starts after its end is refused with the fix
   std::ofstream(root + "/a/short.toml") << "base = \"base.toml\"\n[axes]\n\"system.phi\" = [0.6]\n[run]\nstrain = 1.0\n";

@@ -3,6 +3,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 
 namespace lfdem {
@@ -34,6 +35,11 @@ std::string Progress::format_line(double strain, long steps, const Observables& 
   frac = std::min(1.0, std::max(0.0, frac));
   double el = elapsed_s();
   double eta = frac > 0 ? el * (1 - frac) / frac : NAN;
+  if (samples_.size() >= 2) {  // the recent rate (see samples_)
+    const auto& a = samples_.front();
+    double dt = el - a.first, ds = strain - a.second;
+    if (dt > 1.0 && ds > 0) eta = (end_ - strain) * dt / ds;
+  }
   char b[256];
   std::snprintf(b, sizeof b,
                 "strain %.4f / %.4g (%5.1f%%)  ETA %s  eta_r %.4g  gdot %.4g  dt %.3g  CG %d  "
@@ -43,8 +49,16 @@ std::string Progress::format_line(double strain, long steps, const Observables& 
   return b;
 }
 
+void Progress::sample(double strain) {
+  double el = elapsed_s();
+  if (samples_.empty() || el - samples_.back().first >= 0.25) samples_.push_back({el, strain});
+  const double window = std::max(5.0, 0.25 * el);
+  while (samples_.size() > 2 && samples_[1].first < el - window) samples_.pop_front();
+}
+
 void Progress::update(double strain, long steps, const Observables& o) {
   if (quiet_) return;
+  sample(strain);
   auto now = std::chrono::steady_clock::now();
   double span = end_ - begin_;
   double frac = span > 0 ? (strain - begin_) / span : 1.0;

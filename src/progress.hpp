@@ -1,9 +1,12 @@
 #pragma once
-// Progress report of a run on stderr: on a terminal one refreshing line (strain, percent, ETA,
+// Progress report of a run on stderr: on a terminal one refreshing line (strain, percent, ETA
+// from the recent strain rate,
 // eta_r, gammadot, dt, CG iterations); otherwise a plain line every 10% of the run or every
 // minute; nothing with quiet. The final summary is printed by the run loop with summary().
 #include <chrono>
 #include <cstdio>
+#include <deque>
+#include <utility>
 #include <string>
 
 #include "src/frame.hpp"
@@ -34,6 +37,10 @@ class Progress {
   std::chrono::steady_clock::time_point t0_, last_;
   double next_plain_ = 0;
   bool line_open_ = false;
+  // recent (elapsed s, strain) samples: the ETA uses the rate over the last quarter of the
+  // elapsed time (at least 5 s), not the start-up transient, whose steps are faster or slower
+  std::deque<std::pair<double, double>> samples_;
+  void sample(double strain);
 };
 
 // "1h02m03s", "4m05s", "6.2s"

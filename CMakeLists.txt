@@ -67,6 +67,15 @@ if(EXISTS ${PROJECT_SOURCE_DIR}/src/main.cpp)
   target_link_libraries(lfdem PRIVATE lfdem_core)
 endif()
 
+# `cmake --install build [--prefix DIR]`: bin/lfdem, the plotting scripts and the preset scenes
+include(GNUInstallDirs)
+if(TARGET lfdem)
+  install(TARGETS lfdem RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/analysis/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lfdem-kokkos/analysis
+        FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/scenes/ DESTINATION ${CMAKE_INSTALL_DATADIR}/lfdem-kokkos/scenes)
+
 if(LFDEM_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)

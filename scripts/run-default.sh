@@ -6,6 +6,6 @@ set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 B=${LFDEM_BUILD:-$ROOT/build}
 bash "$ROOT/scripts/setup.sh"
-bash "$ROOT/scripts/build.sh" "$B"
+bash "$ROOT/scripts/build.sh" "$B" lfdem   # the program only: no tests, no benchmarks
 export OMP_NUM_THREADS=${OMP_NUM_THREADS:-$(nproc)} OMP_PROC_BIND=${OMP_PROC_BIND:-false}
 exec "$B/lfdem" run "$ROOT/scenes/monolayer-2d.toml" "$@"

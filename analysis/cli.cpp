@@ -21,7 +21,7 @@ bool parse_double(const char* s, double& v) {
 }
 void analyze_usage(std::ostream& os) {
   os << "usage: lfdem analyze TRAJ.h5 [-o ANALYSIS.h5] [--from-strain G] [--rmax R] [--dr DR]\n"
-        "                     [--inside member|interior|allnbr|isolated] [--no-correlations]\n"
+        "                     [--inside member|interior|allnbr_rigid|isolated] [--no-correlations]\n"
         "  Contact-network and motion analysis of the frames with strain >= G of a trajectory.\n"
         "  G: default the run's steady-state window, [run].sample_from of its scene (2 unless the\n"
         "  scene says otherwise), the same window as the run summary and `lfdem sweep collect`.\n"
@@ -62,7 +62,7 @@ int analyze_main(int argc, char** argv) {
       std::string s = v;
       if (s == "member") opt.inside = RigidReading::member;
       else if (s == "interior") opt.inside = RigidReading::interior;
-      else if (s == "allnbr") opt.inside = RigidReading::allnbr;
+      else if (s == "allnbr_rigid" || s == "allnbr") opt.inside = RigidReading::allnbr;
       else if (s == "isolated") opt.inside = RigidReading::isolated;
       else { std::cerr << "lfdem analyze: unknown --inside reading '" << s << "'\n"; return 2; }
     } else if (a == "--no-correlations") opt.correlations = false;
@@ -131,7 +131,9 @@ int rigidity_main(int argc, char** argv) {
     else if (a == "-h" || a == "--help") {
       std::cout << "usage: lfdem rigidity NETWORK.txt [--json] [--check]\n"
                    "  (3,3) pebble game and k-neighbour clusters (k = 2,3,4) of a 2D contact network in the\n"
-                   "  case format (shared/cases/rigidity/FORMAT.md); prints the EXP/KNB quantities.\n"
+                   "  plain-text format of docs/rigidity-format.md (N, M, C i j t records; optional BOX, X);\n"
+                   "  prints rank, redundant constraints, rigid clusters with every m_rig reading\n"
+                   "  (member, interior, allnbr_rigid, isolated), k-clusters and their winding.\n"
                    "  --check: also compare with the file's EXP/KNB lines (exit 1 on a mismatch).\n";
       return 0;
     } else if (!a.empty() && a[0] == '-') { std::cerr << "lfdem rigidity: unknown option " << a << "\n"; return 2; }

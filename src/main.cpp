@@ -50,7 +50,8 @@ commands:
                       locally (resumable) or as a Slurm job array; `sweep collect DIR`
                       tabulates them (sweep.csv, sweep.h5) with the state-diagram lines
   analyze TRAJ.h5     contact-network analyses of a trajectory
-  rigidity ...        rigidity (pebble game) of a contact network
+  rigidity NET.txt    (3,3) pebble-game rigid clusters and k-neighbour clusters of one 2D
+                      contact network (format: docs/rigidity-format.md; --json)
   version             print the program version
 
 Threads: OMP_NUM_THREADS or KOKKOS_NUM_THREADS (or --kokkos-num-threads=N).

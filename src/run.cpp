@@ -256,7 +256,10 @@ int run(const RunOptions& opt) {
   if (append) {
     traj.append(out, p.dim, p.N, sim.steps());
     log("output: appending to " + out + " after step " + std::to_string(sim.steps()) + " (" +
-        std::to_string(traj.frames()) + " frames kept)");
+        std::to_string(traj.frames()) + " frames kept)" +
+        (opt.output_path.empty()
+             ? "; this is the trajectory named in the checkpoint (-o NEW.h5 continues into a new file)"
+             : ""));
   } else {
     sim.snapshot(frame);
     frame.step = sim.steps();

@@ -205,6 +205,7 @@ TEST_CASE("run: the lfdem binary (help, errors, SIGINT + restart, SIGKILL)", "[i
       CHECK_THAT(text, ContainsSubstring("interrupted by SIGINT"));
       err.clear();
       REQUIRE(run_binary({"run", "--restart", lfdem::default_checkpoint_for_output(intr)}, err) == 0);
+      CHECK_THAT(err, ContainsSubstring("this is the trajectory named in the checkpoint (-o NEW.h5 continues into a new file)"));
     } else {
       CHECK(rc == 0);  // the run ended before the signal arrived
     }

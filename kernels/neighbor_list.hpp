@@ -192,14 +192,27 @@ class NeighborList {
     const double rs = (rc_max_ + skin_) * (1.0 + 1e-9);
     // cells per direction
     const double L[3] = {box.lx, DIM == 3 ? box.ly : 0.0, box.lz};
+    if (!(rs < 1e300) || !(L[0] > 0 && L[0] < 1e300) || !(L[2] > 0 && L[2] < 1e300) ||
+        (DIM == 3 && !(L[1] > 0 && L[1] < 1e300)))
+      throw std::invalid_argument("NeighborList::build: box lengths (" + std::to_string(L[0]) + ", " +
+                                  std::to_string(L[1]) + ", " + std::to_string(L[2]) +
+                                  ") and the search radius must be finite and > 0");
     for (int d = 0; d < 3; ++d) {
-      int c = (L[d] > 0 && rs > 0) ? (int)std::floor(L[d] / (rs * (1.0 + 1e-6))) : 1;
-      if (c < 3) c = 1;
-      if (c > 1024) c = 1024;
+      const double q = (L[d] > 0 && rs > 0) ? std::floor(L[d] / (rs * (1.0 + 1e-6))) : 1.0;
+      int c = !(q >= 3) ? 1 : q > 1024 ? 1024 : (int)q;  // clamp in double: no int overflow
       nc_[d] = c;
     }
     if (DIM == 2) nc_[1] = 1;
     if (nc_[2] == 1) nc_[0] = 1;  // LE shift makes x-cells ambiguous with one z layer
+    {  // bound the total cell count (memory) for dilute boxes; the list does not depend on it
+      const long long limit = (long long)(n > (1 << 19) ? 8 * (long long)n : (1LL << 22));
+      long long total = (long long)nc_[0] * nc_[1] * nc_[2];
+      while (total > limit) {
+        for (int d = 0; d < 3; ++d)
+          if (nc_[d] > 3) nc_[d] = nc_[d] / 2 < 3 ? 3 : nc_[d] / 2;
+        total = (long long)nc_[0] * nc_[1] * nc_[2];
+      }
+    }
     const int ncx = nc_[0], ncy = nc_[1], ncz = nc_[2];
     const int ncell = ncx * ncy * ncz;
     const double wx = box.lx / ncx, wy = DIM == 3 ? box.ly / ncy : 1.0, wz = box.lz / ncz;

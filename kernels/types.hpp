@@ -29,14 +29,34 @@ struct Box {
     if (dz > 0.5 * lz) { dz -= lz; dx -= shear_disp; nz = -1; }
     else if (dz < -0.5 * lz) { dz += lz; dx += shear_disp; nz = 1; }
     nx = 0;
-    // x wrap into [-lx/2, lx/2]; may need more than one lx after the D_x shift
-    while (dx > 0.5 * lx) { dx -= lx; --nx; }
-    while (dx < -0.5 * lx) { dx += lx; ++nx; }
+    // x wrap into [-lx/2, lx/2]; may need more than one lx after the D_x shift. The loops are
+    // bounded: a far or non-finite separation (corrupt input) must not spin a kernel forever.
+    for (int k = 0; dx > 0.5 * lx && k < 4; ++k) { dx -= lx; --nx; }
+    for (int k = 0; dx < -0.5 * lx && k < 4; ++k) { dx += lx; ++nx; }
+    if (dx > 0.5 * lx || dx < -0.5 * lx) far_image(dx, lx, nx);
     ny = 0;
     if (!twod) {
-      while (dy > 0.5 * ly) { dy -= ly; --ny; }
-      while (dy < -0.5 * ly) { dy += ly; ++ny; }
+      for (int k = 0; dy > 0.5 * ly && k < 4; ++k) { dy -= ly; --ny; }
+      for (int k = 0; dy < -0.5 * ly && k < 4; ++k) { dy += ly; ++ny; }
+      if (dy > 0.5 * ly || dy < -0.5 * ly) far_image(dy, ly, ny);
     }
+  }
+  // Slow path of min_image for |d| > 4.5 L: one rounding step (never taken in a valid run).
+  KOKKOS_INLINE_FUNCTION static void far_image(double& d, double L, int& n) {
+    if (!kx::isfinite(d) || !(L > 0) || !kx::isfinite(d / L) || kx::fabs(d / L) > 1e6) return;
+    const double m = kx::round(d / L);
+    d -= m * L;
+    n -= (int)m;
+  }
+  // Slow path of wrap: q into [0, L) by one floor step; non-finite values are left as they are
+  // (the caller's finiteness checks report them).
+  KOKKOS_INLINE_FUNCTION static double far_wrap(double q, double L, double& k) {
+    k = 0;
+    if (!kx::isfinite(q) || !(L > 0) || !kx::isfinite(q / L) || kx::fabs(q / L) > 1e6) return q;
+    k = kx::floor(q / L);
+    q -= k * L;
+    if (q >= L || q < 0) q = 0;
+    return q;
   }
 
   // Wrap a position into the primary cell. Returns the number of times the particle crossed
@@ -44,14 +64,23 @@ struct Box {
   // the caller can apply the velocity jump v_x -= crossing * shear_rate * lz.
   KOKKOS_INLINE_FUNCTION int wrap(double& x, double& y, double& z) const {
     int cross = 0;
-    while (z >= lz) { z -= lz; x -= shear_disp; ++cross; }
-    while (z < 0) { z += lz; x += shear_disp; --cross; }
-    while (x >= lx) x -= lx;
-    while (x < 0) x += lx;
+    // bounded loops (at most one crossing per step in a valid run), then a slow path
+    for (int k = 0; z >= lz && k < 4; ++k) { z -= lz; x -= shear_disp; ++cross; }
+    for (int k = 0; z < 0 && k < 4; ++k) { z += lz; x += shear_disp; --cross; }
+    if (z > lz || z < 0) {  // (z == lz after rounding is left as before)
+      double m;
+      z = far_wrap(z, lz, m);
+      x -= m * shear_disp;
+      cross += (int)m;
+    }
+    for (int k = 0; x >= lx && k < 4; ++k) x -= lx;
+    for (int k = 0; x < 0 && k < 4; ++k) x += lx;
+    if (x >= lx || x < 0) { double m; x = far_wrap(x, lx, m); }
     if (x >= lx) x = 0;  // guard against -tiny + lx rounding to lx
     if (!twod) {
-      while (y >= ly) y -= ly;
-      while (y < 0) y += ly;
+      for (int k = 0; y >= ly && k < 4; ++k) y -= ly;
+      for (int k = 0; y < 0 && k < 4; ++k) y += ly;
+      if (y >= ly || y < 0) { double m; y = far_wrap(y, ly, m); }
       if (y >= ly) y = 0;
     }
     return cross;

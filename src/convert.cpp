@@ -78,11 +78,15 @@ InitialConfig load_initial_config(const std::string& path) {
     if (r.n_frames() == 0) throw InputError(path + ": the trajectory holds no frame");
     HostFrame f;
     r.read_frame(-1, f);
-    return frame_to_config(f);
+    InitialConfig c = frame_to_config(f);
+    validate_config(c, path + " (last frame)");
+    return c;
   }
   std::ifstream test(path);
   if (!test) throw InputError(path + ": cannot open the initial configuration");
-  return read_lfdem_config(path);
+  InitialConfig c = read_lfdem_config(path);
+  validate_config(c, path);
+  return c;
 }
 
 double packing_fraction(const InitialConfig& c) {

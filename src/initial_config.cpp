@@ -63,9 +63,20 @@ void build_gen_pairs(int dim, const std::vector<double>& pos, const std::vector<
   bool binned = true;
   for (int d = 0; d < 3; ++d) {
     if (dim == 2 && d == 1) continue;
-    nc[d] = (int)std::floor(L[d] / cell_min);
-    if (nc[d] > 2048) nc[d] = 2048;
+    const double q = std::floor(L[d] / cell_min);  // may be huge in a dilute box: clamp first
+    nc[d] = !(q >= 0) ? 0 : q > 2048 ? 2048 : (int)q;
     if (nc[d] < 3) binned = false;
+  }
+  // Bound the total cell count (a dilute 3D box would ask for 2048^3): wider cells are as
+  // correct, only the candidate lists get longer. Scenes below the bound are unaffected.
+  if (binned) {
+    const long long limit = std::max<long long>(1LL << 22, 8LL * n);
+    long long total = (long long)nc[0] * nc[1] * nc[2];
+    while (total > limit) {
+      for (int d = 0; d < 3; ++d)
+        if (nc[d] > 3) nc[d] = std::max(3, nc[d] / 2);
+      total = (long long)nc[0] * nc[1] * nc[2];
+    }
   }
   auto cut2 = [&](int i, int j) {
     const double c = (rad[i] + rad[j]) * (1.0 + eps) + skin;
@@ -162,7 +173,7 @@ InitialConfig generate_bidisperse(int dim, int N, double size_ratio, double larg
     throw InputError(where + "size_ratio (a_large/a_small) must be >= 1, got " + fmt(size_ratio));
   if (!(large_share >= 0.0 && large_share <= 1.0))
     throw InputError(where + "large_share must be in [0, 1], got " + fmt(large_share));
-  const double phi_max = dim == 2 ? 0.84 : 0.64;
+  const double phi_max = generator_phi_max(dim);
   if (!(phi > 0.0) || !std::isfinite(phi))
     throw InputError(where + "phi must be > 0, got " + fmt(phi));
   if (phi > phi_max)
@@ -329,6 +340,49 @@ InitialConfig generate_bidisperse(int dim, int N, double size_ratio, double larg
   return c;
 }
 
+void validate_config(const InitialConfig& c, const std::string& source) {
+  const std::string pre = source + ": invalid configuration: ";
+  if (c.dim != 2 && c.dim != 3) throw InputError(pre + "dimension " + std::to_string(c.dim) + " is not 2 or 3");
+  const size_t n = c.radius.size();
+  if (n == 0) throw InputError(pre + "no particles");
+  if (c.pos.size() != 3 * n)
+    throw InputError(pre + std::to_string(c.pos.size()) + " position values for " + std::to_string(n) +
+                     " particles (3 per particle expected)");
+  if (!c.species.empty() && c.species.size() != n)
+    throw InputError(pre + std::to_string(c.species.size()) + " species for " + std::to_string(n) + " particles");
+  for (size_t i = 0; i < c.species.size(); ++i)
+    if (c.species[i] != 0 && c.species[i] != 1)
+      throw InputError(pre + "particle " + std::to_string(i) + " has species " + std::to_string(c.species[i]) +
+                       " (0 small or 1 large)");
+  const double L[3] = {c.lx, c.ly, c.lz};
+  const char* nm[3] = {"lx", "ly", "lz"};
+  for (int a = 0; a < 3; ++a) {
+    if (a == 1 && c.dim == 2) {
+      if (c.ly != 0) throw InputError(pre + "ly = " + fmt(c.ly) + " in 2D (must be 0)");
+      continue;
+    }
+    if (!(L[a] > 0) || !std::isfinite(L[a]))
+      throw InputError(pre + "box length " + nm[a] + " = " + fmt(L[a]) + " (must be finite and > 0)");
+  }
+  if (!std::isfinite(c.shear_disp))
+    throw InputError(pre + "shear offset " + fmt(c.shear_disp) + " is not finite");
+  if (!std::isfinite(c.strain) || c.strain < 0)
+    throw InputError(pre + "strain " + fmt(c.strain) + " (must be finite and >= 0)");
+  for (size_t i = 0; i < n; ++i) {
+    if (!(c.radius[i] > 0) || !std::isfinite(c.radius[i]))
+      throw InputError(pre + "particle " + std::to_string(i) + " has radius " + fmt(c.radius[i]) +
+                       " (must be finite and > 0)");
+    for (int a = 0; a < 3; ++a) {
+      if (a == 1 && c.dim == 2) continue;
+      const double q = c.pos[3 * i + a];
+      if (!std::isfinite(q) || q < -4 * L[a] || q > 5 * L[a])
+        throw InputError(pre + "particle " + std::to_string(i) + " has " + "xyz"[a] + " = " + fmt(q) +
+                         (std::isfinite(q) ? " outside the box (" + std::string(nm[a]) + " = " + fmt(L[a]) + ")"
+                                           : std::string(" (not finite)")));
+    }
+  }
+}
+
 // ------------------------------------------------------------------------------------------
 // LF_DEM text configuration:
 //   # np1 np2 vf lx ly lz vf1 vf2 disp        (names; the shift may be "disp" or "dispx dispy")
@@ -437,7 +491,10 @@ InitialConfig read_lfdem_config(const std::string& path) {
     double& x = c.pos[3 * i];
     double& y = c.pos[3 * i + 1];
     double& z = c.pos[3 * i + 2];
-    while (z >= lz) { z -= lz; x -= c.shear_disp; }
+    if (std::fabs(z) > 4 * lz || std::fabs(x) > 1e6 * lx || std::fabs(y) > 1e6 * (ly > 0 ? ly : 1))
+      throw InputError("LF_DEM configuration " + path + ": particle " + std::to_string(i) + " at (" + fmt(x) + ", " + fmt(y) + ", " + fmt(z) +
+                               ") is far outside the box (lx " + fmt(lx) + ", lz " + fmt(lz) + ")");
+    while (z >= lz) { z -= lz; x -= c.shear_disp; }  // (at most 4 times: checked above)
     while (z < 0) { z += lz; x += c.shear_disp; }
     x -= std::floor(x / lx) * lx;
     if (x >= lx) x = 0;

@@ -17,6 +17,9 @@ struct InitialConfig {
   int n() const { return (int)radius.size(); }
 };
 
+// The densest phi the generator accepts: 0.84 in 2D, 0.64 in 3D (random close packing).
+inline double generator_phi_max(int dim) { return dim == 2 ? 0.84 : 0.64; }
+
 // Bidisperse packing at fraction phi (area in 2D, volume in 3D), small radius 1, large radius
 // size_ratio, large_share of phi in large particles. Deterministic in the seed, independent of
 // the thread count, no overlaps (or overlaps bounded as documented). Throws InputError for an
@@ -31,6 +34,12 @@ InitialConfig generate_bidisperse(int dim, int N, double size_ratio, double larg
 std::vector<int> spatial_order(const InitialConfig& c, double width);
 // c with its particles in the order perm (new index -> index in c)
 InitialConfig reordered(const InitialConfig& c, const std::vector<int>& perm);
+
+// InputError "<source>: ..." unless c is a configuration a Simulation can start from:
+// dim 2 or 3, N >= 1 with 3N positions, N radii and N species (0 or 1), finite box lengths
+// > 0 (ly = 0 in 2D), a finite shear offset, finite radii > 0, finite positions within a few
+// box lengths of the cell (they wrap into it), a finite strain >= 0.
+void validate_config(const InitialConfig& c, const std::string& source);
 
 // LF_DEM configuration text format (header with np1 np2 vf lx ly lz dispx dispy / disp).
 InitialConfig read_lfdem_config(const std::string& path);

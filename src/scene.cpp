@@ -16,8 +16,10 @@
 #include <limits>
 #include <set>
 #include <sstream>
+#include <sys/stat.h>
 
 #include "src/errors.hpp"
+#include "src/initial_config.hpp"
 
 namespace lfdem {
 
@@ -446,6 +448,9 @@ void set_key(SimParams& p, const KeyDef& d, const toml::node& n, const std::stri
         fail(pre, d, "= \"" + s + "\" is not one of " + join_choices(d.choices));
       if (d.key == "init_file" && !s.empty() && check_files) {
         if (s[0] != '/' && !base_dir.empty()) s = base_dir + "/" + s;
+        struct stat st;
+        if (::stat(s.c_str(), &st) == 0 && S_ISDIR(st.st_mode))
+          fail(pre, d, "= \"" + n.as_string()->get() + "\": " + s + " is a directory, not a configuration file");
         std::ifstream f(s);
         if (!f) fail(pre, d, "= \"" + n.as_string()->get() + "\": cannot open file " + s);
         char buf[PATH_MAX];
@@ -507,6 +512,18 @@ void validate_impl(const SimParams& p, const std::string& source, const KeyLines
                      " exceeds mu = " + format_real(p.mu));
   if (p.backend != "default" && p.backend != "serial")
     throw InputError(pre + "[run].backend = \"" + p.backend + "\" is not one of \"default\", \"serial\"");
+  if (p.init_file.empty() && p.phi > generator_phi_max(p.dim))
+    throw InputError(at("[system].phi") + "[system].phi = " + format_real(p.phi) +
+                     " is above what the generator can pack without overlaps in " +
+                     std::to_string(p.dim) + "D (max " + format_real(generator_phi_max(p.dim)) +
+                     "); give a denser configuration as [system].init_file instead");
+  if (p.contact_relaxation_time_tan > 0 && p.lubrication != LubModel::None &&
+      !(p.friction == FrictionModel::None && p.lubrication != LubModel::Tangential))
+    throw InputError(at("[contacts].relaxation_time_tan") + "[contacts].relaxation_time_tan = " +
+                     format_real(p.contact_relaxation_time_tan) + " > 0 is not allowed with "
+                     "[hydrodynamics].lubrication = \"" + lubrication_name(p.lubrication) +
+                     "\" (the tangential dashpot then takes the lubrication value ln(1/delta)); "
+                     "set it to 0, or lubrication = \"none\"");
   if (p.lfdem_compat && (!p.repulsion_prefactor_lfdem || !p.ym_in_su || !p.approx_dashpot_torque ||
                          p.einstein_term))
     throw InputError(pre + "[conventions].lfdem_compat = true but a convention switch has a "
@@ -583,10 +600,16 @@ SimParams parse_scene(const std::string& text, const std::string& source,
 }
 
 SimParams load_scene_file(const std::string& path) {
+  struct stat st;
+  if (::stat(path.c_str(), &st) != 0) throw InputError(path + ": cannot open scene file (no such file)");
+  if (S_ISDIR(st.st_mode)) throw InputError(path + ": is a directory, not a scene file");
   std::ifstream f(path, std::ios::binary);
   if (!f) throw InputError(path + ": cannot open scene file");
   std::stringstream ss;
   ss << f.rdbuf();
+  if (ss.str().find_first_not_of(" \t\r\n") == std::string::npos)
+    throw InputError(path + ": empty scene file (an empty scene would silently start the full "
+                            "default run; run without a SCENE for that, or see lfdem scene --keys)");
   std::string dir;
   auto slash = path.find_last_of('/');
   if (slash != std::string::npos) dir = path.substr(0, slash);

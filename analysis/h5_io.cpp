@@ -1,4 +1,5 @@
 #include "analysis/h5_io.hpp"
+#include "src/h5_diagnose.hpp"
 
 #include <hdf5.h>
 
@@ -129,7 +130,7 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : p_(new Impl) {
   if (!std::ifstream(path).good()) throw std::runtime_error(path + ": no such file (or not readable)");
   if (H5Fis_hdf5(path.c_str()) <= 0) throw std::runtime_error(path + ": not an HDF5 file");
   P.f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (P.f < 0) throw std::runtime_error(path + ": cannot open");
+  if (P.f < 0) throw std::runtime_error(path + ": cannot open: " + lfdem::h5::open_failure_reason(path));
   const std::string base = "/particles/all/";
   auto dpos = dims_of(P.f, path, base + "position/value");
   if (dpos.size() != 3 || dpos[2] != 3)
@@ -177,9 +178,35 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : p_(new Impl) {
   }
   if (path_exists(P.f, "/contacts/normal_force")) P.fn = read_all<double>(P.f, path, "/contacts/normal_force");
   if (path_exists(P.f, "/contacts/tangential_force")) P.ft = read_all<double>(P.f, path, "/contacts/tangential_force");
+  // A damaged file (a full disk, a crash): use the readable prefix, with a warning. The
+  // writer marks how many frames were written completely (/parameters@frames_complete).
+  std::string damage;
+  long long fc = -1;
+  if (read_int_attr(P.f, "/parameters", "frames_complete", fc) && fc >= 0 && fc < P.T) {
+    damage = std::to_string(P.T - fc) + " frame(s) not completely written";
+    P.T = (int)fc;
+  }
   for (int t = 0; t < P.T; ++t)
-    if (P.cstart[t] < 0 || P.ccount[t] < 0 || P.cstart[t] + P.ccount[t] > K)
-      throw std::runtime_error(path + ": /contacts/start/count of frame " + std::to_string(t) + " out of range");
+    if (P.cstart[t] < 0 || P.ccount[t] < 0 || P.cstart[t] + P.ccount[t] > K) {
+      if (t == 0)
+        throw std::runtime_error(path + ": /contacts/start/count of frame 0 out of range");
+      damage += std::string(damage.empty() ? "" : "; ") + "contact rows of frame " + std::to_string(t) +
+                " and later missing";
+      P.T = t;
+      break;
+    }
+  for (int tries = 0; P.T > 0 && tries < 4; ++tries) {
+    try {
+      (void)read_frame_block(P.f, path, base + "position/value", P.T - 1);
+      break;
+    } catch (const std::exception&) {
+      --P.T;
+      damage += std::string(damage.empty() ? "" : "; ") + "frame " + std::to_string(P.T) + " unreadable";
+    }
+  }
+  if (!damage.empty())
+    std::fprintf(stderr, "warning: %s: damaged trajectory (%s); using its first %d frames\n", path.c_str(),
+                 damage.c_str(), P.T);
   for (long long k = 0; k < 2 * K; ++k)
     if (P.pairs[k] < 0 || P.pairs[k] >= P.N) throw std::runtime_error(path + ": /contacts/pairs index out of range");
   // shear rate of each frame

@@ -5,10 +5,14 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <stdexcept>
 
 #include "src/errors.hpp"
+#include "src/file_guard.hpp"
+#include "src/h5_diagnose.hpp"
 #include "src/h5md.hpp"
 
 namespace lfdem {
@@ -66,7 +70,165 @@ void fsync_path(const std::string& p, bool dir) {
   if (fd >= 0) { ::fsync(fd); ::close(fd); }
 }
 
+// digest helpers: every value with its name and length, so that moved bytes change it
+void dg(std::uint64_t& h, const std::string& s) {
+  const std::uint64_t n = s.size();
+  h = fnv1a(&n, sizeof n, h);
+  h = fnv1a(s, h);
+}
+template <class T>
+void dg(std::uint64_t& h, const std::vector<T>& v) {
+  const std::uint64_t n = v.size();
+  h = fnv1a(&n, sizeof n, h);
+  if (n) h = fnv1a(v.data(), v.size() * sizeof(T), h);
+}
+void dgd(std::uint64_t& h, double x) { h = fnv1a(&x, sizeof x, h); }
+void dgi(std::uint64_t& h, long long x) { h = fnv1a(&x, sizeof x, h); }
+
+std::string num(double x) {
+  char b[40];
+  std::snprintf(b, sizeof b, "%.17g", x);
+  return b;
+}
+
 }  // namespace
+
+// Values a Simulation must never see: checked after the checksum (which catches flipped bits
+// but not a checkpoint written from a bad state, or one without a checksum).
+void validate_checkpoint(const Checkpoint& c, const std::string& path) {
+  const std::string bad = path + ": invalid checkpoint: ";
+  const InitialConfig& k = c.config;
+  try {
+    validate_config(k, path + " /config");
+  } catch (const InputError& e) {
+    throw InputError(std::string(e.what()));
+  }
+  if (!std::isfinite(c.strain) || c.strain < 0)
+    throw InputError(bad + "/checkpoint@strain = " + num(c.strain) + " (must be finite and >= 0)");
+  if (c.step < 0) throw InputError(bad + "/checkpoint@step = " + std::to_string(c.step) + " < 0");
+  const size_t n = k.radius.size();
+  auto reals = [&](const char* name) -> const std::vector<double>* {
+    auto it = c.state.reals.find(name);
+    return it == c.state.reals.end() ? nullptr : &it->second;
+  };
+  auto ints = [&](const char* name) -> const std::vector<long long>* {
+    auto it = c.state.ints.find(name);
+    return it == c.state.ints.end() ? nullptr : &it->second;
+  };
+  for (auto& [name, v] : c.state.reals) {
+    static const char* finite_ones[] = {"pos", "vel", "omega", "box", "clock", "contact_ut",
+                                        "contact_ur", "cg_warm_start", "u_nonaffine"};
+    bool must = false;
+    for (auto f : finite_ones) must = must || name == f;
+    if (!must) continue;  // e.g. observables: a transient jam may hold an infinite viscosity
+    for (size_t i = 0; i < v.size(); ++i)
+      if (!std::isfinite(v[i]))
+        throw InputError(bad + "/state/reals/" + escape(name) + "[" + std::to_string(i) + "] = " +
+                         num(v[i]) + " is not finite");
+  }
+  for (auto& [name, v] : c.run_reals)
+    if (!std::isfinite(v))
+      throw InputError(bad + "/run/reals/" + escape(name) + " = " + num(v) + " is not finite");
+  for (auto& [name, v] : c.run_ints)
+    if (v < 0) throw InputError(bad + "/run/ints/" + escape(name) + " = " + std::to_string(v) + " < 0");
+  if (auto* N = ints("N"))
+    if (N->size() != 1 || (*N)[0] != (long long)n)
+      throw InputError(bad + "/state/ints/N does not match the " + std::to_string(n) +
+                       " particles of /config");
+  if (auto* d = ints("dim"))
+    if (d->size() != 1 || (*d)[0] != k.dim)
+      throw InputError(bad + "/state/ints/dim does not match /config@dim");
+  double L[3] = {k.lx, k.ly, k.lz};
+  if (auto* b = reals("box")) {
+    if (b->size() != 4) throw InputError(bad + "/state/reals/box must hold 4 values");
+    for (int a = 0; a < 3; ++a) {
+      if (a == 1 && k.dim == 2) continue;
+      if (!((*b)[a] > 0))
+        throw InputError(bad + "/state/reals/box[" + std::to_string(a) + "] = " + num((*b)[a]) +
+                         " (box lengths must be > 0)");
+      L[a] = (*b)[a];
+    }
+    if ((*b)[3] < 0 || (*b)[3] > (*b)[0])
+      throw InputError(bad + "/state/reals/box[3] (shear offset) = " + num((*b)[3]) +
+                       " is not in [0, lx]");
+  }
+  for (const char* name : {"pos", "vel", "omega"})
+    if (auto* v = reals(name))
+      if (v->size() != 3 * n)
+        throw InputError(bad + "/state/reals/" + name + " holds " + std::to_string(v->size()) +
+                         " values, not 3 N = " + std::to_string(3 * n));
+  if (auto* v = reals("pos")) {
+    // a valid run keeps z in [0, lz] and x, y within a few box lengths of the cell
+    for (size_t i = 0; i < n; ++i)
+      for (int a = 0; a < 3; ++a) {
+        if (a == 1 && k.dim == 2) continue;
+        const double q = (*v)[3 * i + a];
+        const double lo = a == 2 ? -1e-9 * L[2] : -4 * L[a], hi = a == 2 ? L[2] * (1 + 1e-9) : 5 * L[a];
+        if (!(q >= lo && q <= hi))
+          throw InputError(bad + "/state/reals/pos: particle " + std::to_string(i) + " coordinate " +
+                           std::to_string(a) + " = " + num(q) + " is outside the box (length " +
+                           num(L[a]) + ")");
+      }
+  }
+  if (auto* cl = reals("clock")) {
+    if (cl->size() != 7) throw InputError(bad + "/state/reals/clock must hold 7 values");
+    if ((*cl)[0] < 0 || (*cl)[1] < 0 || (*cl)[2] < 0)
+      throw InputError(bad + "/state/reals/clock: negative strain, time or dt");
+  }
+  if (auto* st = ints("step"))
+    if (st->size() != 1 || (*st)[0] < 0) throw InputError(bad + "/state/ints/step is not a count >= 0");
+  const auto* cp = ints("contact_pairs");
+  const auto* cs = ints("contact_state");
+  if (cp || cs) {
+    if (!cp || !cs || cp->size() != 2 * cs->size())
+      throw InputError(bad + "/state/ints/contact_pairs must hold 2 entries per contact_state entry");
+    for (size_t q = 0; q < cs->size(); ++q) {
+      const long long a = (*cp)[2 * q], b = (*cp)[2 * q + 1];
+      if (a < 0 || b < 0 || a >= (long long)n || b >= (long long)n || a == b)
+        throw InputError(bad + "/state/ints/contact_pairs: contact " + std::to_string(q) + " = (" +
+                         std::to_string(a) + ", " + std::to_string(b) +
+                         ") is not a pair of distinct particles in [0, " + std::to_string(n) + ")");
+      if ((*cs)[q] < 0 || (*cs)[q] > 3)
+        throw InputError(bad + "/state/ints/contact_state[" + std::to_string(q) + "] = " +
+                         std::to_string((*cs)[q]) + " is not a contact state (0..3)");
+    }
+  }
+  if (auto* pm = ints("perm")) {
+    if (pm->size() != n) throw InputError(bad + "/state/ints/perm must hold N entries");
+    std::vector<char> seen(n, 0);
+    for (long long v : *pm) {
+      if (v < 0 || v >= (long long)n || seen[(size_t)v])
+        throw InputError(bad + "/state/ints/perm is not a permutation of 0..N-1");
+      seen[(size_t)v] = 1;
+    }
+  }
+}
+
+std::uint64_t checkpoint_digest(const Checkpoint& c) {
+  std::uint64_t h = kFnvOffset;
+  dg(h, std::string("lfdem-checkpoint-2"));
+  dg(h, c.program_version);
+  dg(h, c.scene_toml);
+  dg(h, c.trajectory);
+  dg(h, c.run_id);
+  dg(h, c.scene_hash);
+  dgd(h, c.strain);
+  dgi(h, c.step);
+  for (auto& [k, v] : c.state.reals) { dg(h, k); dg(h, v); }
+  for (auto& [k, v] : c.state.ints) { dg(h, k); dg(h, v); }
+  for (auto& [k, v] : c.run_reals) { dg(h, k); dgd(h, v); }
+  for (auto& [k, v] : c.run_ints) { dg(h, k); dgi(h, v); }
+  dgi(h, c.config.dim);
+  dgd(h, c.config.lx);
+  dgd(h, c.config.ly);
+  dgd(h, c.config.lz);
+  dgd(h, c.config.shear_disp);
+  dgd(h, c.config.strain);
+  dg(h, c.config.pos);
+  dg(h, c.config.radius);
+  dg(h, std::vector<long long>(c.config.species.begin(), c.config.species.end()));
+  return h;
+}
 
 void write_checkpoint(const std::string& path, const Checkpoint& c) {
   h5::quiet_errors();
@@ -74,15 +236,18 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
   try {
     {
       hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-      if (f < 0) throw InputError(tmp + ": cannot create the checkpoint file");
+      if (f < 0) throw InputError(tmp + ": cannot create the checkpoint file: " + h5::last_error("create"));
       h5::Id file(f);
       h5::Id g = group(file, "checkpoint");
       h5::write_string_attr(g, "format", "lfdem-checkpoint");
-      h5::write_int_attr(g, "format_version", {1});
+      h5::write_int_attr(g, "format_version", {2});
       h5::write_string_attr(g, "program_version", c.program_version);
       h5::write_string_attr(g, "scene_toml", c.scene_toml);
       h5::write_string_attr(g, "trajectory", c.trajectory);
       h5::write_double_attr(g, "strain", c.strain);
+      h5::write_string_attr(g, "run_id", c.run_id);
+      h5::write_string_attr(g, "scene_hash", c.scene_hash);
+      h5::write_string_attr(g, "checksum", hex64(checkpoint_digest(c)));
       {
         hsize_t one = 1;
         h5::Id sp(H5Screate_simple(1, &one, nullptr));
@@ -109,7 +274,7 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
       h5::write_vector(cg, "radius", c.config.radius);
       h5::write_vector(cg, "species",
                        std::vector<long long>(c.config.species.begin(), c.config.species.end()));
-      if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error("flush failed");
+      if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error(h5::last_error("flush"));
     }
     fsync_path(tmp, false);
     if (std::rename(tmp.c_str(), path.c_str()) != 0)
@@ -131,7 +296,7 @@ Checkpoint read_checkpoint(const std::string& path) {
   if (::stat(path.c_str(), &sb) != 0) throw InputError(path + ": no such checkpoint file");
   if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(path + ": not an HDF5 file");
   hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) throw InputError(path + ": HDF5 file cannot be opened (corrupt or truncated)");
+  if (f < 0) throw InputError(path + ": HDF5 file cannot be opened: " + h5::open_failure_reason(path));
   h5::Id file(f);
   const std::string bad = path + ": not an lfdem checkpoint: ";
   Checkpoint c;
@@ -148,6 +313,10 @@ Checkpoint read_checkpoint(const std::string& path) {
     auto st = h5::read_int_attr(g, "step");
     if (st.size() != 1) throw InputError(bad + "/checkpoint@step is not one integer");
     c.step = (long)st[0];
+    std::string stored_sum;
+    if (H5Aexists(g, "run_id") > 0) c.run_id = h5::read_string_attr(g, "run_id");
+    if (H5Aexists(g, "scene_hash") > 0) c.scene_hash = h5::read_string_attr(g, "scene_hash");
+    if (H5Aexists(g, "checksum") > 0) stored_sum = h5::read_string_attr(g, "checksum");
     for (auto grp : {"/state/reals", "/run/reals"}) {
       h5::Id gg(H5Gopen2(file, grp, H5P_DEFAULT));
       for (auto& n : children(gg)) {
@@ -187,6 +356,14 @@ Checkpoint read_checkpoint(const std::string& path) {
     if (c.config.pos.size() != 3 * c.config.radius.size() ||
         c.config.species.size() != c.config.radius.size())
       throw InputError(bad + "/config arrays have inconsistent sizes");
+    if (!stored_sum.empty()) {
+      const std::string sum = hex64(checkpoint_digest(c));
+      if (sum != stored_sum)
+        throw InputError(path + ": checkpoint is corrupt: its checksum does not match its contents "
+                                "(stored " + stored_sum + ", computed " + sum +
+                         "); restart from an earlier checkpoint or start the run again");
+      c.has_checksum = true;
+    }
   } catch (const InputError&) {
     throw;
   } catch (const std::exception& e) {

@@ -8,6 +8,14 @@
 //   /state/ints/<name> (int64 [n]); /run/reals/<name>, /run/ints/<name> (run-loop state).
 //   /config/{pos, radius, species} with attrs dim, lx, ly, lz, shear_disp, strain.
 //   Names are escaped ('/' -> "%2F", '%' -> "%25").
+//   Since format_version 2 also /checkpoint attrs run_id, scene_hash (16 hex digits each: the
+//   run identity shared with the trajectory's /parameters) and checksum: FNV-1a 64 (hex) of
+//   checkpoint_digest(), i.e. of every value above as read back; read_checkpoint() verifies it.
+//
+// read_checkpoint() verifies the checksum (a mismatch is an InputError); a checkpoint without
+// one (written before format_version 2) is accepted with has_checksum = false (the caller
+// warns). validate_checkpoint() then checks the values before a Simulation sees them.
+#include <cstdint>
 #include <map>
 #include <string>
 
@@ -27,7 +35,21 @@ struct Checkpoint {
   // The configuration at the checkpoint (positions, radii, species, box, strain): what the
   // Simulation is constructed from before import_state() restores the rest exactly.
   InitialConfig config;
+  // Run identity (format_version >= 2; "" in older checkpoints).
+  std::string run_id, scene_hash;
+  bool has_checksum = false;  // set by read_checkpoint
 };
+
+// InputError "<path>: invalid checkpoint: <entry> ..." unless c can start a Simulation: the
+// configuration passes validate_config(); finite positions, velocities, box, clock, contact
+// history and solver vectors; box lengths > 0 and the shear offset in [0, lx]; positions
+// within the box (z in [0, lz], x and y within a few box lengths); sizes 3N; N and dim
+// agreeing with /config; contact pairs of distinct particles in [0, N), states 0..3; perm a
+// permutation; run counters >= 0, strain and step >= 0.
+void validate_checkpoint(const Checkpoint& c, const std::string& path);
+
+// The FNV-1a 64 digest of every value of c except has_checksum (deterministic order).
+std::uint64_t checkpoint_digest(const Checkpoint& c);
 
 void write_checkpoint(const std::string& path, const Checkpoint& c);
 // InputError naming the file and what is wrong for anything that is not such a checkpoint.

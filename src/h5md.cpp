@@ -4,11 +4,14 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <stdexcept>
 
 #include "src/errors.hpp"
+#include "src/h5_diagnose.hpp"
 
 namespace lfdem {
 
@@ -72,6 +75,37 @@ void Id::reset() {
 }
 
 void quiet_errors() { H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
+
+namespace {
+herr_t collect_error(unsigned, const H5E_error2_t* e, void* data) {
+  auto* v = static_cast<std::vector<std::string>*>(data);
+  if (e && e->desc) v->push_back(e->desc);
+  return 0;
+}
+}  // namespace
+
+std::string last_error(const std::string& what) {
+  const int e = errno;
+  std::vector<std::string> msgs;
+  H5Ewalk2(H5E_DEFAULT, H5E_WALK_DOWNWARD, collect_error, &msgs);
+  H5Eclear2(H5E_DEFAULT);
+  bool nospace = e == ENOSPC;
+  for (auto& m : msgs)
+    if (m.find("No space left") != std::string::npos || m.find("errno = 28,") != std::string::npos)
+      nospace = true;
+  if (nospace) return what + " failed: no space left on device";
+  for (auto& m : msgs) {  // the system error of a low-level write, if any
+    auto p = m.find("error message = '");
+    if (p != std::string::npos) {
+      auto q = m.find('\'', p + 17);
+      return what + " failed: " + m.substr(p + 17, q == std::string::npos ? std::string::npos : q - p - 17);
+    }
+  }
+  if (!msgs.empty()) return what + " failed: HDF5: " + msgs.back();
+  return what + " failed" + (e ? std::string(": ") + std::strerror(e) : std::string());
+}
+
+
 
 static void check(herr_t e, const std::string& what) {
   if (e < 0) throw std::runtime_error("HDF5 error: " + what);
@@ -352,9 +386,10 @@ void TrajectoryWriter::create(const std::string& path, const HostFrame& layout,
     throw std::invalid_argument("TrajectoryWriter::create: layout frame without N radii/species");
   Id fapl = make_fapl();
   hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
-  if (f < 0) throw InputError(path + ": cannot create the HDF5 output file");
+  if (f < 0) throw InputError(path + ": cannot create the HDF5 output file: " + h5::last_error("create"));
   file_ = Id(f);
   path_ = path;
+  failed_ = false;
   dim_ = layout.dim;
   N_ = layout.N;
   frames_ = obs_rows_ = 0;
@@ -420,9 +455,47 @@ void TrajectoryWriter::create(const std::string& path, const HostFrame& layout,
     h5::write_string_attr(p, "program_version", program_version);
     h5::write_int_attr(p, "dim", {dim_});
     h5::write_int_attr(p, "N", {N_});
+    h5::write_int_attr(p, "frames_complete", {0});
   }
   open_datasets();
   flush();
+}
+
+void TrajectoryWriter::check_ok() const {
+  if (!file_.valid()) throw std::logic_error("TrajectoryWriter: not open");
+  if (failed_) throw std::runtime_error(path_ + ": an earlier write failed; nothing more is written");
+}
+
+void TrajectoryWriter::fail(const std::string& what) {
+  failed_ = true;
+  throw std::runtime_error(path_ + ": " + h5::last_error(what));
+}
+
+void TrajectoryWriter::write_identity(const std::string& run_id, const std::string& scene_hash) {
+  check_ok();
+  try {
+    Id pg(H5Gopen2(file_, "/parameters", H5P_DEFAULT));
+    if (!pg.valid()) throw std::runtime_error("no /parameters");
+    h5::write_string_attr(pg, "run_id", run_id);
+    h5::write_string_attr(pg, "scene_hash", scene_hash);
+  } catch (const std::exception&) {
+    fail("writing the run identity");
+  }
+  flush();
+}
+
+void TrajectoryWriter::write_frames_complete(long long v) {
+  Id pg(H5Gopen2(file_, "/parameters", H5P_DEFAULT));
+  bool ok = pg.valid();
+  if (ok && H5Aexists(pg, "frames_complete") > 0) {
+    Id a(H5Aopen(pg, "frames_complete", H5P_DEFAULT));
+    ok = a.valid() && H5Awrite(a, H5T_NATIVE_LLONG, &v) >= 0;
+  } else if (ok) {
+    Id sp(H5Screate(H5S_SCALAR));
+    Id a(H5Acreate2(pg, "frames_complete", H5T_STD_I64LE, sp, H5P_DEFAULT, H5P_DEFAULT));
+    ok = a.valid() && H5Awrite(a, H5T_NATIVE_LLONG, &v) >= 0;
+  }
+  if (!ok) fail("updating /parameters@frames_complete");
 }
 
 void TrajectoryWriter::open_datasets() {
@@ -467,6 +540,13 @@ void TrajectoryWriter::append(const std::string& path, int dim, int N, long keep
   for (auto g : kFrameGroups)
     for (auto s : {"/step", "/time", "/value"}) T = std::min<hsize_t>(T, h5::dims_of(file_, std::string(g) + s)[0]);
   for (auto s : kContactFrameSets) T = std::min<hsize_t>(T, h5::dims_of(file_, s)[0]);
+  {
+    Id pg(H5Gopen2(file_, "/parameters", H5P_DEFAULT));
+    if (pg.valid() && H5Aexists(pg, "frames_complete") > 0) {
+      auto fc = h5::read_int_attr(pg, "frames_complete");
+      if (fc.size() == 1 && fc[0] >= 0) T = std::min<hsize_t>(T, (hsize_t)fc[0]);
+    }
+  }
   for (auto g : kFrameGroups)
     for (auto s : {"/step", "/time", "/value"}) shrink_to(ds_.at(std::string(g) + s), T);
   for (auto s : kContactFrameSets) shrink_to(ds_.at(s), T);
@@ -489,11 +569,13 @@ void TrajectoryWriter::append(const std::string& path, int dim, int N, long keep
     rows = rows < 0 ? (long)R : std::min(rows, (long)R);
   }
   obs_rows_ = std::max(rows, 0L);
+  failed_ = false;
+  write_frames_complete(frames_);
   flush();
 }
 
 void TrajectoryWriter::write_frame(const HostFrame& f) {
-  if (!file_.valid()) throw std::logic_error("TrajectoryWriter: not open");
+  check_ok();
   if (f.N != N_ || f.pos.size() != 3 * (size_t)N_ || f.vel.size() != 3 * (size_t)N_ ||
       f.omega.size() != 3 * (size_t)N_)
     throw std::invalid_argument("TrajectoryWriter::write_frame: frame size does not match N");
@@ -501,6 +583,28 @@ void TrajectoryWriter::write_frame(const HostFrame& f) {
   if (f.c_p1.size() != M || f.c_state.size() != M || f.c_fn.size() != M ||
       f.c_ft.size() != 3 * M || f.c_image.size() != 3 * M)
     throw std::invalid_argument("TrajectoryWriter::write_frame: inconsistent contact arrays");
+  try {
+    write_frame_rows(f);
+  } catch (const std::runtime_error&) {
+    fail("writing frame " + std::to_string(frames_) + " (step " + std::to_string(f.step) + ")");
+  }
+  flush();  // the frame's rows first ...
+  write_frames_complete(frames_ + 1);  // ... then the count that makes them visible
+  flush();
+  ++frames_;
+}
+
+void TrajectoryWriter::move_to(const std::string& path) {
+  check_ok();
+  flush();
+  if (std::rename(path_.c_str(), path.c_str()) != 0)
+    throw std::runtime_error(path_ + ": cannot move the new trajectory to " + path + ": " +
+                             std::strerror(errno));
+  path_ = path;
+}
+
+void TrajectoryWriter::write_frame_rows(const HostFrame& f) {
+  const size_t M = f.c_p0.size();
   long long step = f.step;
   double time = f.time;
   const std::string P = "/particles/all/";
@@ -530,35 +634,38 @@ void TrajectoryWriter::write_frame(const HostFrame& f) {
   append_rows(ds_.at("/contacts/start"), H5T_NATIVE_LLONG, 1, &start);
   append_rows(ds_.at("/contacts/count"), H5T_NATIVE_LLONG, 1, &count);
   contact_rows_ += (long long)M;
-  ++frames_;
-  flush();
 }
 
 void TrajectoryWriter::write_observables(const Observables& o) {
-  if (!file_.valid()) throw std::logic_error("TrajectoryWriter: not open");
+  check_ok();
   long long step = o.step;
   double time = o.time;
-  for (auto& n : observable_names()) {
-    double v = observable_value(o, n);
-    const std::string g = "/observables/" + n;
-    append_rows(ds_.at(g + "/step"), H5T_NATIVE_LLONG, 1, &step);
-    append_rows(ds_.at(g + "/time"), H5T_NATIVE_DOUBLE, 1, &time);
-    append_rows(ds_.at(g + "/value"), H5T_NATIVE_DOUBLE, 1, &v);
+  try {
+    for (auto& n : observable_names()) {
+      double v = observable_value(o, n);
+      const std::string g = "/observables/" + n;
+      append_rows(ds_.at(g + "/step"), H5T_NATIVE_LLONG, 1, &step);
+      append_rows(ds_.at(g + "/time"), H5T_NATIVE_DOUBLE, 1, &time);
+      append_rows(ds_.at(g + "/value"), H5T_NATIVE_DOUBLE, 1, &v);
+    }
+  } catch (const std::runtime_error&) {
+    fail("writing observables at step " + std::to_string(o.step));
   }
   ++obs_rows_;
   flush();
 }
 
 void TrajectoryWriter::flush() {
-  if (file_.valid() && H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0)
-    throw std::runtime_error(path_ + ": HDF5 flush failed");
+  if (!file_.valid() || failed_) return;
+  if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) fail("flush");
 }
 
 void TrajectoryWriter::close() {
   if (!file_.valid()) return;
   ds_.clear();
-  H5Fflush(file_, H5F_SCOPE_GLOBAL);
+  if (!failed_) H5Fflush(file_, H5F_SCOPE_GLOBAL);
   file_.reset();
+  H5Eclear2(H5E_DEFAULT);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -568,9 +675,10 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : path_(path) {
   if (H5Fis_hdf5(path.c_str()) <= 0)
     throw InputError(path + ": not an HDF5 file (no HDF5 signature; truncated or another format?)");
   hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) throw InputError(path + ": HDF5 file cannot be opened (corrupt or truncated)");
+  if (f < 0) throw InputError(path + ": HDF5 file cannot be opened: " + h5::open_failure_reason(path));
   file_ = Id(f);
   const std::string bad = path + ": not an lfdem trajectory: ";
+  long long frames_complete = -1;
   try {
     if (!h5::exists(file_, "/h5md")) throw InputError(bad + "missing group /h5md");
     if (!h5::exists(file_, "/parameters")) throw InputError(bad + "missing group /parameters");
@@ -590,13 +698,20 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : path_(path) {
       N_ = (int)n[0];
       scene_toml_ = h5::read_string_attr(pg, "scene_toml");
       version_ = h5::read_string_attr(pg, "program_version");
+      if (H5Aexists(pg, "run_id") > 0) run_id_ = h5::read_string_attr(pg, "run_id");
+      if (H5Aexists(pg, "scene_hash") > 0) scene_hash_ = h5::read_string_attr(pg, "scene_hash");
+      if (H5Aexists(pg, "frames_complete") > 0) {
+        auto fc = h5::read_int_attr(pg, "frames_complete");
+        if (fc.size() == 1 && fc[0] >= 0) frames_complete = fc[0];
+      }
     }
     radius_ = h5::read_doubles(file_, "/particles/all/radius");
     species_ = h5::read_int32s(file_, "/particles/all/species");
     if ((int)radius_.size() != N_ || (int)species_.size() != N_)
       throw InputError(bad + "/particles/all/radius or species does not hold N = " +
                        std::to_string(N_) + " entries");
-    // frame count = the frames present in every per-frame dataset
+    // frame count = the frames present in every per-frame dataset (and no more than the
+    // writer marked complete)
     hsize_t T = ~(hsize_t)0;
     for (auto g : kFrameGroups) {
       std::string G(g);
@@ -615,9 +730,24 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : path_(path) {
     auto cc = h5::read_int64s(file_, "/contacts/count");
     hsize_t K = ~(hsize_t)0;
     for (auto s : kContactRowSets) K = std::min(K, h5::dims_of(file_, s)[0]);
+    if (frames_complete >= 0 && (hsize_t)frames_complete < T) T = (hsize_t)frames_complete;
     hsize_t t_ok = 0;
     while (t_ok < T && cs[t_ok] >= 0 && cc[t_ok] >= 0 && (hsize_t)(cs[t_ok] + cc[t_ok]) <= K) ++t_ok;
+    if (t_ok < T)
+      damage_ = std::to_string(T - t_ok) + " last frame(s) with missing contact rows dropped";
     T = t_ok;
+    // the last frames must be readable (a write cut short by a full disk): drop those that are not
+    for (int tries = 0; T > 0 && tries < 4; ++tries) {
+      std::vector<double> row(3 * (size_t)N_);
+      try {
+        Id d(H5Dopen2(file_, "/particles/all/position/value", H5P_DEFAULT));
+        read_rows(d, H5T_NATIVE_DOUBLE, T - 1, 1, row.data());
+        break;
+      } catch (const std::exception&) {
+        --T;
+        damage_ += std::string(damage_.empty() ? "" : "; ") + "unreadable frame " + std::to_string(T) + " dropped";
+      }
+    }
     steps_.assign(steps.begin(), steps.begin() + T);
     times_.assign(times.begin(), times.begin() + T);
     strains_.assign(strains.begin(), strains.begin() + T);

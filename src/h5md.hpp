@@ -42,6 +42,10 @@ class Id {
 };
 // Silence HDF5's automatic error stack printing (we report our own messages).
 void quiet_errors();
+// "<what> failed: <reason>" from errno and HDF5's error stack (which it then clears);
+// the reason is "no space left on device" for ENOSPC.
+std::string last_error(const std::string& what);
+// open_failure_reason(path): see src/h5_diagnose.hpp
 bool exists(hid_t loc, const std::string& path);  // every component of a/b/c exists
 void write_string_attr(hid_t obj, const std::string& name, const std::string& value);
 void write_string_array_attr(hid_t obj, const std::string& name,
@@ -78,17 +82,32 @@ class TrajectoryWriter {
   // keep_up_to_step (they are re-written by the continued run), then appends.
   void append(const std::string& path, int dim, int N, long keep_up_to_step);
 
+  // Run identity in /parameters (attrs run_id, scene_hash): who wrote the file.
+  void write_identity(const std::string& run_id, const std::string& scene_hash);
+  // Frame writes are ordered for a crash or a full disk: the frame's rows, a flush, then
+  // /parameters@frames_complete = frames(), a flush. A reader uses no more frames than
+  // frames_complete, so a frame cut short is never read (and a later frame never half-read).
+  // A failed write throws std::runtime_error "<path>: ... failed: <reason>" and leaves the
+  // writer failed(): every later write throws, close() only releases the file.
   void write_frame(const HostFrame& f);        // particles, box edges, contacts
+  // Rename the open file to `path` (same file system); later messages name `path`.
+  void move_to(const std::string& path);
   void write_observables(const Observables& o);  // one row of every /observables/<name>
   void flush();
   void close();
   bool is_open() const { return file_.valid(); }
+  bool failed() const { return failed_; }
   const std::string& path() const { return path_; }
   long frames() const { return frames_; }
   long observable_rows() const { return obs_rows_; }
 
  private:
   void open_datasets();
+  void check_ok() const;
+  [[noreturn]] void fail(const std::string& what);
+  void write_frames_complete(long long frames);
+  void write_frame_rows(const HostFrame& f);
+  bool failed_ = false;
   h5::Id file_;
   std::string path_;
   int dim_ = 0, N_ = 0;
@@ -110,6 +129,12 @@ class TrajectoryReader {
   const std::string& path() const { return path_; }
   const std::string& scene_toml() const { return scene_toml_; }
   const std::string& program_version() const { return version_; }
+  // Run identity ("" when the file has none: written before it existed, or by another tool).
+  const std::string& run_id() const { return run_id_; }
+  const std::string& scene_hash() const { return scene_hash_; }
+  // Frames cut off because they were not completely written (frames_complete, damaged
+  // contact rows or an unreadable last frame); a note for a warning, "" when none.
+  const std::string& damage() const { return damage_; }
   const std::vector<long long>& frame_steps() const { return steps_; }
   const std::vector<double>& frame_strains() const { return strains_; }
   // Frame t (negative: from the end, -1 = last). Observables of the same step (if written) go
@@ -125,7 +150,7 @@ class TrajectoryReader {
   int n_observable_rows() const;
 
  private:
-  std::string path_, scene_toml_, version_;
+  std::string path_, scene_toml_, version_, run_id_, scene_hash_, damage_;
   int dim_ = 0, N_ = 0;
   h5::Id file_;
   std::vector<long long> steps_;

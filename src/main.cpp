@@ -2,6 +2,7 @@
 // Kokkos is initialised only for the commands that compute (run, analyze, rigidity) and never
 // for --help, so help works anywhere.
 #include <Kokkos_Core.hpp>
+#include <hdf5.h>
 
 #include <cstring>
 #include <iostream>
@@ -9,6 +10,8 @@
 
 #include "src/convert.hpp"
 #include "src/errors.hpp"
+#include "src/memory_estimate.hpp"
+#include "src/omp_env.hpp"
 #include "src/run.hpp"
 #include "src/scene.hpp"
 
@@ -84,7 +87,13 @@ int scene_main(int argc, char** argv) {
                            ? lfdem::parse_scene(lfdem::default_scene_toml(), "<embedded default scene>")
                            : lfdem::load_scene_file(path);
   if (print) std::cout << lfdem::scene_to_toml(p);
-  else std::cout << (path.empty() ? "<embedded default scene>" : path) << ": ok\n";
+  else {
+    const long long avail = lfdem::available_memory_bytes();
+    std::cout << (path.empty() ? "<embedded default scene>" : path) << ": ok; a run needs about "
+              << lfdem::format_bytes(lfdem::estimated_run_bytes(p)) << " of memory";
+    if (avail > 0) std::cout << " (" << lfdem::format_bytes((double)avail) << " available)";
+    std::cout << "\n";
+  }
   return 0;
 }
 
@@ -107,8 +116,14 @@ int with_kokkos(int argc, char** argv, F f) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // No HDF5 clean-up at exit: every file is closed explicitly, and after a failed write (a
+  // full disk) HDF5's exit handler would retry closing that file and crash.
+  H5dont_atexit();
   if (argc < 2) { std::cerr << kHelp; return 2; }
   std::string cmd = argv[1];
+  // OpenMP defaults before the OpenMP runtime is used (may re-execute the program once)
+  if ((cmd == "run" || cmd == "analyze" || cmd == "rigidity") && !wants_help(argc - 1, argv + 1))
+    lfdem::apply_omp_env_defaults(argc, argv);
   // the command sees argv[0] = its name
   int sargc = argc - 1;
   char** sargv = argv + 1;

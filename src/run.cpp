@@ -10,12 +10,15 @@
 #include <cstdio>
 #include <cstdlib>
 #include <iostream>
+#include <functional>
 #include <sstream>
 
 #include "src/checkpoint.hpp"
 #include "src/convert.hpp"
 #include "src/errors.hpp"
+#include "src/file_guard.hpp"
 #include "src/h5md.hpp"
+#include "src/memory_estimate.hpp"
 #include "src/progress.hpp"
 #include "src/scene.hpp"
 #include "src/simulation.hpp"
@@ -27,7 +30,17 @@ std::string kokkos_configuration_summary();
 namespace {
 
 volatile sig_atomic_t g_signal = 0;
-extern "C" void on_signal(int s) { g_signal = s; }
+// The first SIGINT/SIGTERM asks the run to stop after the current step (with a checkpoint);
+// a second one, while the first is pending, ends the process at once (a run stuck somewhere
+// must stay interruptible).
+extern "C" void on_signal(int s) {
+  if (g_signal) {
+    ::signal(s, SIG_DFL);
+    ::raise(s);
+    return;
+  }
+  g_signal = s;
+}
 
 struct SignalGuard {
   struct sigaction old_int {}, old_term {};
@@ -73,6 +86,62 @@ struct Cadence {
 
 const char* sig_name(int s) { return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : "signal"; }
 
+// The scene hash of a run's identity: the resolved scene without the keys a restart may change
+// on the command line (end strain, sampling start, backend, preconditioner).
+std::string scene_identity_hash(const SimParams& p0) {
+  SimParams p = p0;
+  p.strain_end = 1;
+  p.sample_from = 0;
+  p.backend = "default";
+  p.preconditioner = Preconditioner::Auto;
+  return hex64(fnv1a(scene_to_toml(p)));
+}
+
+// A restart appends to `out` only when it is the prefix of the checkpoint's own run: the same
+// run id and scene hash, and exactly the frames the checkpoint had seen written, the last of
+// them at the step it recorded (frames written after the checkpoint are dropped and re-written).
+// Returns the step and strain of the last frame kept (step -1 when none).
+std::pair<long long, double> check_same_run(const std::string& out, const std::string& ckpt_path,
+                                            const Checkpoint& ck,
+                                            const std::function<void(const std::string&)>& warn) {
+  TrajectoryReader r(out);
+  std::pair<long long, double> last_kept{-1, 0.0};
+  for (int t = 0; t < r.n_frames(); ++t)
+    if (r.frame_steps()[t] <= ck.step) last_kept = {r.frame_steps()[t], r.frame_strains()[t]};
+  const std::string both = out + " is not the trajectory of the run in the checkpoint " + ckpt_path;
+  const std::string hint = " (write the continued run to a new file with -o NEW.h5, or give the "
+                           "original trajectory)";
+  if (ck.run_id.empty()) {
+    warn("warning: " + ckpt_path + " has no run identity (written by an older lfdem): only the "
+         "dimension and N of " + out + " are checked before appending");
+    return last_kept;
+  }
+  if (r.run_id().empty())
+    throw InputError(both + ": " + out + " carries no run identity (another program or an older "
+                     "lfdem wrote it)" + hint);
+  if (r.run_id() != ck.run_id)
+    throw InputError(both + ": " + out + " belongs to run " + r.run_id() + ", the checkpoint to run " +
+                     ck.run_id + hint);
+  if (r.scene_hash() != ck.scene_hash)
+    throw InputError(both + ": their scenes differ (scene hash " + r.scene_hash() + " vs " +
+                     ck.scene_hash + ")" + hint);
+  auto fi = ck.run_ints.find("traj_frames");
+  auto ls = ck.run_ints.find("last_frame_step");
+  if (fi == ck.run_ints.end() || ls == ck.run_ints.end()) return last_kept;
+  const auto& steps = r.frame_steps();
+  long long kept = 0, last = -1;
+  for (long long s : steps)
+    if (s <= ck.step) { ++kept; last = s; }
+  if (kept != fi->second || (kept > 0 && last != ls->second))
+    throw InputError(both + ": " + out + " holds " + std::to_string(kept) + " frames up to the "
+                     "checkpoint's step " + std::to_string(ck.step) +
+                     (kept > 0 ? " (the last at step " + std::to_string(last) + ")" : std::string()) +
+                     ", the checkpoint expects " + std::to_string(fi->second) +
+                     (fi->second > 0 ? " (the last at step " + std::to_string(ls->second) + ")" : std::string()) +
+                     hint);
+  return last_kept;
+}
+
 }  // namespace
 
 std::string default_output_for_scene(const std::string& scene_path) {
@@ -94,6 +163,7 @@ int run(const RunOptions& opt) {
     if (!opt.scene_path.empty())
       throw InputError("lfdem run: give either a SCENE or --restart CKPT (the checkpoint holds its scene)");
     ck = read_checkpoint(opt.restart_path);
+    validate_checkpoint(ck, opt.restart_path);
     source = opt.restart_path + " (scene)";
     p = parse_scene(ck.scene_toml, source, "", /*check_files=*/false);
   } else if (!opt.scene_path.empty()) {
@@ -121,6 +191,8 @@ int run(const RunOptions& opt) {
                        opt.preconditioner + "'");
   }
 
+  if (restart || p.init_file.empty()) check_memory(p, source);  // before anything is allocated
+
   // initial configuration
   InitialConfig cfg;
   if (restart) {
@@ -130,6 +202,7 @@ int run(const RunOptions& opt) {
   } else if (!p.init_file.empty()) {
     cfg = load_initial_config(p.init_file);
     params_from_config(p, cfg, p.init_file);
+    check_memory(p, source);
     cfg.strain = 0;  // a new run starts at strain 0 (the Lees-Edwards offset is geometry: kept)
   } else {
     cfg = generate_bidisperse(p.dim, p.N, p.size_ratio, p.large_share, p.phi, p.seed);
@@ -146,12 +219,28 @@ int run(const RunOptions& opt) {
     append = file_exists(out) && !opt.force;
   } else {
     if (out.empty()) out = default_output_for_scene(opt.scene_path);
-    if (file_exists(out) && !opt.force)
-      throw InputError(out + ": output file exists; not overwriting it (use --force to replace "
-                             "it, or --restart CKPT to continue its run)");
   }
   std::string ckpt = opt.checkpoint_path;
   if (ckpt.empty()) ckpt = restart ? opt.restart_path : default_checkpoint_for_output(out);
+  // one file per role, all of them in writable directories, checked before anything is written
+  require_writable_dir(out, "-o");
+  require_writable_dir(ckpt, "--checkpoint");
+  if (same_file(out, ckpt))
+    throw InputError("-o " + out + " and --checkpoint " + ckpt + " name the same file; the "
+                     "checkpoint would replace the trajectory");
+  if (restart && same_file(out, opt.restart_path))
+    throw InputError("-o " + out + " is the checkpoint given to --restart");
+  for (const auto& in : {opt.scene_path, p.init_file}) {
+    if (same_file(in, out)) throw InputError("-o " + out + " is the run's input " + in);
+    if (same_file(in, ckpt)) throw InputError("--checkpoint " + ckpt + " is the run's input " + in);
+  }
+  // held until run() returns: a second run cannot touch these files meanwhile
+  FileLock out_lock, ckpt_lock;
+  out_lock.acquire(out, "-o");
+  ckpt_lock.acquire(ckpt, "--checkpoint");
+  if (!restart && file_exists(out) && !opt.force)
+    throw InputError(out + ": output file exists; not overwriting it (use --force to replace "
+                           "it, or --restart CKPT to continue its run)");
   if (!restart && file_exists(ckpt) && !opt.force)
     throw InputError(ckpt + ": checkpoint file exists; not overwriting it (use --force, or "
                             "--checkpoint PATH for another name)");
@@ -203,6 +292,14 @@ int run(const RunOptions& opt) {
   }
   log("active terms: " + sim.active_terms());
 
+  // run identity: a new run draws its id, a restart keeps the checkpoint's
+  const std::string run_id =
+      restart && !ck.run_id.empty() ? ck.run_id : hex64(random_u64());
+  const std::string scene_hash = scene_identity_hash(p);
+  if (restart && !ck.has_checksum)
+    log("warning: " + opt.restart_path + " has no checksum (written by an older lfdem); its "
+        "contents are validated but bit errors cannot be detected");
+
   TrajectoryWriter traj;
   auto current_obs = [&]() {
     Observables o = sim.observables();
@@ -212,26 +309,60 @@ int run(const RunOptions& opt) {
     return o;
   };
   HostFrame frame;
+  long long last_frame_step = -1;
+  double last_frame_strain = 0;
+  // Free space first: a frame that does not fit stops the run cleanly before HDF5 runs into
+  // the full disk half-way through it.
+  // (LFDEM_NO_SPACE_CHECK=1 turns it off: the fault tests exercise HDF5's own ENOSPC path)
+  static const bool space_check = !std::getenv("LFDEM_NO_SPACE_CHECK");
+  auto check_space = [&](size_t contacts) {
+    if (!space_check) return;
+    const long long need = 2 * (long long)(72 * (size_t)p.N + 80 * contacts + 1024) + (256 << 10);
+    const long long fb = free_bytes(out);
+    if (fb >= 0 && fb < need)
+      throw std::runtime_error(out + ": no space left on device (" + std::to_string(fb) +
+                               " bytes free; the next frame needs about " + std::to_string(need / 2) +
+                               " bytes and some slack)");
+  };
   auto write_frame = [&]() {
     sim.snapshot(frame);
     frame.step = sim.steps();
     frame.strain = sim.strain();
     frame.time = sim.time();
     frame.obs = current_obs();
+    check_space(frame.c_p0.size());
     traj.write_frame(frame);
+    last_frame_step = frame.step;
+    last_frame_strain = frame.strain;
   };
   if (append) {
+    const auto kept = check_same_run(out, opt.restart_path, ck, log);
+    last_frame_step = kept.first;
+    last_frame_strain = kept.second;
     traj.append(out, p.dim, p.N, sim.steps());
     log("output: appending to " + out + " after step " + std::to_string(sim.steps()) + " (" +
         std::to_string(traj.frames()) + " frames kept)");
   } else {
+    // The new trajectory is written under a temporary name and moved over OUT only once it
+    // holds its first frame: a run that fails before that leaves an existing OUT untouched.
     sim.snapshot(frame);
     frame.step = sim.steps();
     frame.strain = sim.strain();
     frame.time = sim.time();
-    traj.create(out, frame, scene_toml, program_version(), opt.force);
-    traj.write_observables(current_obs());
-    write_frame();
+    const std::string tmp = out + ".tmp." + std::to_string((long)::getpid());
+    try {
+      check_space(frame.c_p0.size());
+      traj.create(tmp, frame, scene_toml, program_version(), true);
+      traj.write_identity(run_id, scene_hash);
+      traj.write_observables(current_obs());
+      write_frame();
+      traj.move_to(out);
+    } catch (const std::runtime_error& e) {
+      traj.close();
+      std::remove(tmp.c_str());
+      if (dynamic_cast<const InputError*>(&e)) throw;
+      throw InputError(e.what());
+    }
     log("output: " + out);
   }
   {
@@ -251,11 +382,16 @@ int run(const RunOptions& opt) {
     c.trajectory = out;
     c.strain = sim.strain();
     c.step = sim.steps();
+    c.run_id = run_id;
+    c.scene_hash = scene_hash;
     c.run_ints["data_k"] = data.k;
     c.run_ints["frame_k"] = frames.k;
     c.run_ints["checkpoint_k"] = ckpts.k;
+    c.run_ints["traj_frames"] = traj.frames();
+    c.run_ints["last_frame_step"] = std::max(last_frame_step, 0LL);
     c.run_reals["eta_sum"] = sum_eta;
     c.run_reals["eta_weight"] = sum_w;
+    c.run_reals["last_frame_strain"] = last_frame_strain;
     HostFrame f;
     sim.snapshot(f);
     c.config = frame_to_config(f);
@@ -288,26 +424,58 @@ int run(const RunOptions& opt) {
       sum_w += w;
     }
     bool last = s >= p.strain_end - end_tol;
-    if (data.due(s)) { traj.write_observables(current_obs()); data.advance(s); }
-    if (frames.due(s)) { write_frame(); frames.advance(s); }
-    if (ckpts.due(s)) {
-      ckpts.advance(s);
-      if (!last) save_checkpoint();
+    try {
+      if (data.due(s)) { traj.write_observables(current_obs()); data.advance(s); }
+      if (frames.due(s)) { write_frame(); frames.advance(s); }
+      if (ckpts.due(s)) {
+        ckpts.advance(s);
+        if (!last) save_checkpoint();
+      }
+    } catch (const std::runtime_error& e) {  // full disk, I/O error (InputError: checkpoint)
+      failure = e.what();
+      status = kRunOutputError;
+      break;
     }
     prog.update(s, sim.steps(), o);
   }
   prog.finish();
-  traj.flush();
-  save_checkpoint();
+  std::string ckpt_failure;
+  try {
+    traj.flush();
+  } catch (const std::runtime_error& e) {
+    if (status == kRunOk) { failure = e.what(); status = kRunOutputError; }
+  }
+  try {
+    save_checkpoint();
+  } catch (const std::runtime_error& e) {
+    ckpt_failure = e.what();
+    if (status == kRunOk) status = kRunOutputError;
+  }
   const double wall = prog.elapsed_s();
   const long steps_here = (long)(sim.steps() - total_steps_before);
   const long traj_frames = traj.frames();
   traj.close();
+  const bool have_ckpt = file_exists(ckpt);
+  std::string ckpt_state = "in the checkpoint " + ckpt;
+  if (!ckpt_failure.empty()) {
+    ckpt_state = "NOT in a checkpoint";
+    if (ckpt_failure != failure) ckpt_state += " (" + ckpt_failure + ")";
+    ckpt_state += have_ckpt ? "; " + ckpt + " keeps the previous checkpoint" : "; no checkpoint exists";
+  }
+  if (status == kRunOutputError) {
+    if (failure.empty()) failure = ckpt_failure;
+    std::cerr << "lfdem run: output failed: " << failure << "\n"
+              << "  " << out << " keeps its " << traj_frames << " completely written frames; the state at "
+              << "strain " << sim.strain() << " (step " << sim.steps() << ") is " << ckpt_state << "\n"
+              << (have_ckpt ? "  free space, then continue with: lfdem run --restart " + ckpt
+                            : "  free space, then start the run again")
+              << "\n";
+    return kRunOutputError;
+  }
   if (status == kRunDiverged) {
     std::cerr << "lfdem run: the run stopped: " << failure << "\n"
               << "  the last good state (strain " << sim.strain() << ", step " << sim.steps()
-              << ") is in " << out << " up to its last frame and in the checkpoint " << ckpt
-              << "\n";
+              << ") is in " << out << " up to its last frame and " << ckpt_state << "\n";
     return kRunDiverged;
   }
   if (g_signal) {
@@ -374,8 +542,11 @@ options:
 
 Checkpoints are written every [output].checkpoint_every strain, at the end, and after SIGINT
 or SIGTERM: the current step is finished, the checkpoint written, the trajectory flushed and
-the program exits with status 128 + signal (130 for SIGINT). Exit status 2: bad input; 3: the
-run diverged (the last good state is kept in the checkpoint).
+the program exits with status 128 + signal (130 for SIGINT); a second signal ends it at once.
+Exit status 2: bad input; 3: the run diverged (the last good state is kept in the checkpoint);
+4: an output could not be written (full disk: every complete frame stays readable).
+While a run writes OUT and its checkpoint it holds the locks OUT.lock and CKPT.lock; a second
+run on the same files is refused, naming the process that holds them.
 Threads: OMP_NUM_THREADS (or KOKKOS_NUM_THREADS / --kokkos-num-threads).
 )";
 }

@@ -28,10 +28,14 @@ struct RunOptions {
 };
 
 // Exit statuses of run().
-enum RunStatus { kRunOk = 0, kRunInputError = 2, kRunDiverged = 3, kRunInterrupted = 130 };
+// kRunOutputError: an output could not be written (full disk, I/O error); every frame written
+// completely before stays readable, the state is in the checkpoint when that could be written.
+enum RunStatus { kRunOk = 0, kRunInputError = 2, kRunDiverged = 3, kRunOutputError = 4,
+                 kRunInterrupted = 130 };
 
 // Runs (Kokkos must be initialised). Returns 0, or 128 + signal number after SIGINT/SIGTERM
-// (final checkpoint written), or kRunDiverged. Throws InputError for bad input.
+// (final checkpoint written), or kRunDiverged, or kRunOutputError. Throws InputError for bad
+// input (paths, scene, checkpoint, a locked output, a trajectory of another run).
 int run(const RunOptions& opt);
 
 // `lfdem run ...` (argv[0] = "run"): parses the options, calls run(), reports errors.

@@ -458,9 +458,28 @@ class SimImpl final : public SimulationBase {
     coulomb_update<Exec, DIM>(pt_, parts_, hist_, cp_);
   }
 
+  // Why dt is not a positive finite number (an endless run otherwise: the strain never moves).
+  std::string dt_diagnosis(double dt) const {
+    std::ostringstream m;
+    const double vm = std::max(max_vna_, max_slide_);
+    m << "dt = " << fmtg(dt) << " at strain " << fmtg(strain_) << " (step " << step_ << "): ";
+    if (!std::isfinite(vm) || vm > 1e150)
+      m << "the largest non-affine velocity is " << fmtg(max_vna_) << " and sliding velocity "
+        << fmtg(max_slide_) << " (|u|^2 overflowed), so disp_max / |u| = 0";
+    else
+      m << "largest non-affine velocity " << fmtg(max_vna_) << ", sliding velocity " << fmtg(max_slide_)
+        << ", gamma_dot " << fmtg(shear_rate_) << ", dt_min " << fmtg(q_.dt_min) << ", dt_max " << fmtg(q_.dt_max);
+    if (!u_.rate) m << " (stress sigma/sigma0 = " << fmtg(p_.control_value) << " too large?";
+    else m << " (rate gammadot/gammadot0 = " << fmtg(p_.control_value) << " too large?";
+    if (p_.lubrication == LubModel::None) m << " sd_coeff = " << fmtg(p_.sd_coeff) << " too small?";
+    m << ")";
+    return m.str();
+  }
+
   void do_step() {
     const double g0 = shear_rate_;
     double dt = adapt_dt();
+    if (!(dt > 0) || !std::isfinite(dt)) throw DivergenceError(dt_diagnosis(dt));
     double target = -1;  // strain increment to land on exactly
     if (stop_strain_ > strain_ && g0 * dt >= stop_strain_ - strain_) {
       target = stop_strain_ - strain_;
@@ -528,6 +547,17 @@ class SimImpl final : public SimulationBase {
     }
     ++step_;
     ++pht_.steps;
+    // the strain must move while gamma_dot > 0 (dt * gamma_dot below the strain's resolution
+    // would run forever); stall_run_ is not restart state: it only decides when to stop
+    if (g0 > 0 && !(strain_ > strain0)) {
+      if (++stall_run_ >= 1000)
+        throw DivergenceError("the strain does not advance: " + std::to_string(stall_run_) +
+                              " steps at strain " + fmtg(strain_) + " with gamma_dot = " + fmtg(g0) +
+                              " and dt = " + fmtg(dt) + " (dt * gamma_dot = " + fmtg(g0 * dt) +
+                              " is below the resolution of the strain)");
+    } else {
+      stall_run_ = 0;
+    }
     if (!u_.rate) {
       if (shear_rate_ > 0) {
         jam_run_ = 0;
@@ -576,6 +606,7 @@ class SimImpl final : public SimulationBase {
   double shear_rate_ = 1;
   double max_vna_ = 0, max_slide_ = 0;
   int jam_run_ = 0;  // consecutive steps ending with gamma_dot <= 0 (stress control)
+  int stall_run_ = 0;  // consecutive steps with gamma_dot > 0 that left the strain unchanged
   bool force_rebuild_ = false;
   Observables obs_;
 

@@ -1,6 +1,7 @@
 // The `lfdem` command: dispatches to run, scene, convert, analyze, rigidity, version.
-// Kokkos is initialised only for the commands that compute (run, analyze, rigidity) and never
-// for --help, so help works anywhere.
+// Kokkos is initialised only for `run` (the only command that launches kernels) and never for
+// --help. scene, convert, analyze and rigidity are host-only code (no Kokkos calls on their
+// paths), so they never start Kokkos and nothing but their own output reaches stdout.
 #include <Kokkos_Core.hpp>
 
 #include <cstring>
@@ -74,9 +75,9 @@ int scene_main(int argc, char** argv) {
     else if (a == "--print") print = true;
     else if (a == "--keys") keys = true;
     else if (a == "--default") def = true;
-    else if (!a.empty() && a[0] == '-') throw lfdem::InputError("lfdem scene: unknown option " + a);
+    else if (!a.empty() && a[0] == '-') throw lfdem::InputError("unknown option " + a);
     else if (path.empty()) path = a;
-    else throw lfdem::InputError("lfdem scene: more than one scene given");
+    else throw lfdem::InputError("more than one scene given");
   }
   if (keys) { std::cout << lfdem::scene_key_reference(); return 0; }
   if (def) { std::cout << lfdem::default_scene_toml(); return 0; }
@@ -125,7 +126,7 @@ int main(int argc, char** argv) {
                   << "does not provide it yet)\n";
         return 2;
       }
-      return with_kokkos(sargc, sargv, fn);
+      return fn(sargc, sargv);  // host-only analyses: no Kokkos
     }
     std::cerr << "lfdem: unknown command '" << cmd << "'\n\n" << kHelp;
     return 2;

@@ -13,3 +13,13 @@ endif()
 catch_discover_tests(lfdem_tests
   PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false;KOKKOS_NUM_THREADS=2"
   DISCOVERY_MODE PRE_TEST)
+# The binary as users run it (env -i: no OMP_* / KOKKOS_* variables): stdout holds only the
+# machine-readable output (JSON of `rigidity --json`, TOML of `scene --print`, nothing from
+# `convert`), on a shared rigidity case and on a case of our own (tests/data).
+if(TARGET lfdem)
+  add_test(NAME cli_clean_stdout
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/clean_stdout.sh $<TARGET_FILE:lfdem>
+            ${CMAKE_CURRENT_BINARY_DIR}/clean_stdout_scratch
+            ${LFDEM_SHARED_DIR}/cases/rigidity/packLE200_a.txt
+            ${CMAKE_CURRENT_SOURCE_DIR}/data/rigidity/square_braced_box.txt)
+endif()

@@ -92,7 +92,7 @@ int run(const RunOptions& opt) {
   Checkpoint ck;
   if (restart) {
     if (!opt.scene_path.empty())
-      throw InputError("lfdem run: give either a SCENE or --restart CKPT (the checkpoint holds its scene)");
+      throw InputError("give either a SCENE or --restart CKPT (the checkpoint holds its scene)");
     ck = read_checkpoint(opt.restart_path);
     source = opt.restart_path + " (scene)";
     p = parse_scene(ck.scene_toml, source, "", /*check_files=*/false);
@@ -107,9 +107,15 @@ int run(const RunOptions& opt) {
     p.strain_end = opt.strain_override;
     if (p.sample_from > p.strain_end) p.sample_from = p.strain_end;
   }
+  // --strain 0: evaluate the starting state only (its observable row, frame and checkpoint);
+  // the scene (and so the checkpoint's scene) keeps its [run].strain, which --restart goes on to
+  const bool evaluate_only = opt.strain_override == 0;
+  if (evaluate_only && restart)
+    throw InputError("--strain 0 evaluates a new run's starting configuration; with "
+                     "--restart give a strain beyond the checkpoint's");
   if (!opt.backend.empty()) {
     if (opt.backend != "serial" && opt.backend != "default")
-      throw InputError("lfdem run: --backend must be serial or default, got '" + opt.backend + "'");
+      throw InputError("--backend must be serial or default, got '" + opt.backend + "'");
     p.backend = opt.backend;
   }
   if (!opt.preconditioner.empty()) {
@@ -117,7 +123,7 @@ int run(const RunOptions& opt) {
     else if (opt.preconditioner == "block_jacobi") p.preconditioner = Preconditioner::BlockJacobi;
     else if (opt.preconditioner == "ic0") p.preconditioner = Preconditioner::IC0;
     else
-      throw InputError("lfdem run: --preconditioner must be auto, block_jacobi or ic0, got '" +
+      throw InputError("--preconditioner must be auto, block_jacobi or ic0, got '" +
                        opt.preconditioner + "'");
   }
 
@@ -238,8 +244,9 @@ int run(const RunOptions& opt) {
     std::ostringstream o;
     o << "cadences (strain): data " << p.data_every << ", frames " << p.frame_every
       << ", checkpoints " << (p.checkpoint_every > 0 ? format_real(p.checkpoint_every) : "end only")
-      << " -> " << ckpt << "; run to strain " << p.strain_end << ", sampling from "
-      << p.sample_from;
+      << " -> " << ckpt << "; ";
+    if (evaluate_only) o << "--strain 0: evaluating the starting configuration only";
+    else o << "run to strain " << p.strain_end << ", sampling from " << p.sample_from;
     log(o.str());
   }
 
@@ -264,13 +271,14 @@ int run(const RunOptions& opt) {
   };
 
   const double strain_begin = sim.strain();
-  Progress prog(strain_begin, p.strain_end, opt.quiet, opt.tty);
-  const double end_tol = 1e-9 * std::max(1.0, p.strain_end);
+  const double strain_end = evaluate_only ? strain_begin : p.strain_end;
+  Progress prog(strain_begin, strain_end, opt.quiet, opt.tty);
+  const double end_tol = 1e-9 * std::max(1.0, strain_end);
   int status = kRunOk;
   std::string failure;
-  while (sim.strain() < p.strain_end - end_tol) {
+  while (sim.strain() < strain_end - end_tol) {
     if (g_signal) break;
-    double stop = std::min({data.target(), frames.target(), ckpts.target(), p.strain_end});
+    double stop = std::min({data.target(), frames.target(), ckpts.target(), strain_end});
     sim.set_next_stop_strain(stop);
     double s0 = sim.strain();
     try {
@@ -287,7 +295,7 @@ int run(const RunOptions& opt) {
       sum_eta += o.viscosity * w;
       sum_w += w;
     }
-    bool last = s >= p.strain_end - end_tol;
+    bool last = s >= strain_end - end_tol;
     if (data.due(s)) { traj.write_observables(current_obs()); data.advance(s); }
     if (frames.due(s)) { write_frame(); frames.advance(s); }
     if (ckpts.due(s)) {
@@ -324,7 +332,9 @@ int run(const RunOptions& opt) {
     o << "done: strain " << strain_begin << " -> " << sim.strain() << " in "
       << format_duration(wall) << " wall, " << steps_here << " steps, "
       << (wall > 0 ? ds / wall : 0.0) << " strain/s; ";
-    if (sum_w > 0)
+    if (evaluate_only)
+      o << "eta_r of the starting configuration: " << sim.observables().viscosity;
+    else if (sum_w > 0)
       o << "mean eta_r over strain >= " << p.sample_from << ": " << sum_eta / sum_w;
     else
       o << "no sampled window (strain >= " << p.sample_from << " not reached)";
@@ -363,7 +373,10 @@ options:
                           after the checkpoint) or writes OUT if it does not exist
   --checkpoint PATH       checkpoint file (default: OUT without .h5 + .ckpt.h5; with
                           --restart: CKPT itself)
-  --strain X              run to strain X instead of the scene's [run].strain
+  --strain X              run to strain X instead of the scene's [run].strain; X = 0:
+                          evaluate the starting configuration only (its observable row and
+                          frame at strain 0 and a checkpoint, from which --restart runs on to
+                          the scene's [run].strain), then exit 0
   --backend serial|default  execution space (default: the scene's [run].backend)
   --preconditioner auto|block_jacobi|ic0  CG preconditioner (default: the scene's
                           [solver].preconditioner; also allowed with --restart)
@@ -386,7 +399,7 @@ int run_main(int argc, char** argv) {
     for (int i = 1; i < argc; ++i) {
       std::string a = argv[i];
       auto need = [&](const std::string& o) -> std::string {
-        if (i + 1 >= argc) throw InputError("lfdem run: " + o + " needs a value");
+        if (i + 1 >= argc) throw InputError("" + o + " needs a value");
         return argv[++i];
       };
       if (a == "-h" || a == "--help") { std::cout << run_help(); return 0; }
@@ -399,16 +412,16 @@ int run_main(int argc, char** argv) {
         std::string v = need(a);
         char* e = nullptr;
         opt.strain_override = std::strtod(v.c_str(), &e);
-        if (e == v.c_str() || *e || !(opt.strain_override > 0))
-          throw InputError("lfdem run: --strain needs a positive number, got '" + v + "'");
+        if (e == v.c_str() || *e || !(opt.strain_override >= 0) || !std::isfinite(opt.strain_override))
+          throw InputError("--strain needs a number >= 0, got '" + v + "'");
       } else if (a == "--force") opt.force = true;
       else if (a == "-q" || a == "--quiet") opt.quiet = true;
       else if (a == "--progress-lines") opt.tty = 0;
       else if (a.rfind("--kokkos", 0) == 0) continue;  // consumed by Kokkos::initialize
       else if (!a.empty() && a[0] == '-')
-        throw InputError("lfdem run: unknown option " + a + " (see lfdem run --help)");
+        throw InputError("unknown option " + a + " (see lfdem run --help)");
       else if (opt.scene_path.empty()) opt.scene_path = a;
-      else throw InputError("lfdem run: more than one SCENE given ('" + opt.scene_path + "', '" + a + "')");
+      else throw InputError("more than one SCENE given ('" + opt.scene_path + "', '" + a + "')");
     }
     return run(opt);
   } catch (const InputError& e) {

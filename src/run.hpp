@@ -21,7 +21,7 @@ struct RunOptions {
   std::string checkpoint_path;  // "" = <output without .h5>.ckpt.h5
   std::string backend;          // "" = the scene's [run].backend
   std::string preconditioner;   // "" = the scene's [solver].preconditioner
-  double strain_override = -1;  // > 0 replaces [run].strain
+  double strain_override = -1;  // > 0 replaces [run].strain; 0: evaluate the start only
   bool quiet = false;
   bool force = false;
   int tty = -1;                 // progress: -1 detect, 0 plain lines, 1 terminal

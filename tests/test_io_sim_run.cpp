@@ -192,6 +192,57 @@ TEST_CASE("run: restart from a checkpoint is bitwise identical (in process)", "[
   CHECK_THROWS_WITH(lfdem::run(od), ContainsSubstring("exists"));
 }
 
+TEST_CASE("run: --strain 0 evaluates the starting configuration only", "[io][sim]") {
+  const std::string scene = tiny_scene();
+  const std::string z = tmp_dir() + "/zero.h5", s = tmp_dir() + "/short.h5";
+  lfdem::RunOptions o;
+  o.scene_path = scene;
+  o.output_path = z;
+  o.quiet = true;
+  o.force = true;
+  o.strain_override = 0;
+  REQUIRE(lfdem::run(o) == 0);
+  const std::string ck = lfdem::default_checkpoint_for_output(z);
+  REQUIRE(exists(ck));
+  {
+    auto c = lfdem::read_checkpoint(ck);
+    CHECK(c.strain == 0.0);
+    CHECK(c.step == 0);
+  }
+  {
+    lfdem::TrajectoryReader r(z);
+    REQUIRE(r.n_frames() == 1);
+    CHECK(r.frame_strains().front() == 0.0);
+    CHECK(r.observable("strain").value.size() == 1);
+    // the same row as the first one of a run that goes on
+    lfdem::RunOptions o2 = o;
+    o2.output_path = s;
+    o2.strain_override = 1e-3;
+    REQUIRE(lfdem::run(o2) == 0);
+    lfdem::TrajectoryReader r2(s);
+    for (const char* n : {"viscosity", "shear_rate", "N1", "min_gap"}) {
+      INFO(n);
+      CHECK(r.observable(n).value.front() == r2.observable(n).value.front());
+    }
+    CHECK(r.observable("viscosity").value.front() > 0);
+  }
+  // --restart from the strain-0 checkpoint runs on (the scene keeps its [run].strain)
+  lfdem::RunOptions o3;
+  o3.restart_path = ck;
+  o3.quiet = true;
+  o3.strain_override = 1e-3;
+  REQUIRE(lfdem::run(o3) == 0);
+  lfdem::TrajectoryReader r3(z);
+  CHECK(r3.observable("strain").value.back() == Catch::Approx(1e-3));
+  CHECK(r3.observable("strain").value.size() == 2);
+  // with --restart, --strain 0 is refused with the reason
+  lfdem::RunOptions o4;
+  o4.restart_path = ck;
+  o4.quiet = true;
+  o4.strain_override = 0;
+  CHECK_THROWS_WITH(lfdem::run(o4), ContainsSubstring("--strain 0 evaluates a new run's starting configuration"));
+}
+
 TEST_CASE("run: an LF_DEM parameter file converted to a scene reproduces LF_DEM at t = 0",
           "[io][sim]") {
   // spec §10.1: LF_DEM master on D3N200VF0.45Bidi1.4_0.5Cubic_1.dat with repulsive_stress.txt

@@ -135,13 +135,16 @@ void text_header(std::ostream& o, const HostFrame& f, const std::string& version
   o << "# np " << f.N << "\n";
   o << "# VF " << phi << "\n";
   o << "# Lx " << f.lx << "\n# Ly " << f.ly << "\n# Lz " << f.lz << "\n";
-  o << "# data in repulsive units.\n";
+  o << "# flow_type shear\n";
+  o << "# data in repulsion units.\n";
 }
 
-void frame_line(std::ostream& o, const HostFrame& f) {
-  double stress = f.obs.viscosity * f.shear_rate;
-  o << "# " << f.strain << ' ' << f.shear_disp << ' ' << f.shear_rate << ' ' << stress << ' '
-    << f.time << " \n";
+// LF_DEM's keyworded frame header, plus the simulated time (a key LF_DEM does not write)
+void frame_line(std::ostream& o, const HostFrame& f, double target_stress) {
+  o << "# cumulated strain : " << f.strain << "\n# shear disp : " << f.shear_disp
+    << "\n# shear rate : " << f.shear_rate << "\n";
+  if (target_stress > 0) o << "# target stress : " << target_stress << "\n";
+  o << "# time : " << f.time << "\n";
 }
 
 bool parse_numbers(const std::string& s, std::vector<double>& out) {
@@ -165,9 +168,9 @@ void write_par_header(std::ostream& o, const HostFrame& f, const std::string& ve
        "#9-11: angular velocity (x, y, z)\n\n";
 }
 
-void write_par_frame(std::ostream& o, const HostFrame& f) {
+void write_par_frame(std::ostream& o, const HostFrame& f, double target_stress) {
   auto old = o.precision(10);
-  frame_line(o, f);
+  frame_line(o, f, target_stress);
   const double lx = f.lx, ly = f.ly, lz = f.lz;
   for (int i = 0; i < f.N; ++i) {
     double x = f.pos[3 * i] - lx / 2, y = f.dim == 2 ? 0.0 : f.pos[3 * i + 1] - ly / 2,
@@ -205,9 +208,9 @@ void write_int_header(std::ostream& o, const HostFrame& f, const std::string& ve
        "our trajectories and are written as 0.\n\n";
 }
 
-void write_int_frame(std::ostream& o, const HostFrame& f) {
+void write_int_frame(std::ostream& o, const HostFrame& f, double target_stress) {
   auto old = o.precision(10);
-  frame_line(o, f);
+  frame_line(o, f, target_stress);
   Box b = box_of(f);
   for (size_t k = 0; k < f.c_p0.size(); ++k) {
     int i = f.c_p0[k], j = f.c_p1[k];
@@ -225,136 +228,319 @@ void write_int_frame(std::ostream& o, const HostFrame& f) {
   o.precision(old);
 }
 
-std::vector<HostFrame> read_lfdem_par(const std::string& par_path, const std::string& int_path) {
-  std::ifstream in(par_path);
-  if (!in) throw InputError(par_path + ": cannot open the par_ file");
+namespace {
+
+// One LF_DEM par_/int_ text file, parsed without interpretation: the file header (np, box,
+// units, the "#N: name" / "#N-M: name" column descriptions) and the frames with their rows.
+// Frame headers in either of LF_DEM's two formats:
+//   keyworded (LF_DEM since 2017): "# cumulated strain : 0", "# shear disp : 0",
+//     "# shear rate : 2.8", "# target stress : 100" (stress control only); other "# key : value"
+//     lines (extensional flow) are ignored;
+//   one line of numbers (older LF_DEM, and lfdem-kokkos before this reader):
+//     "# strain shear_disp shear_rate [stress [time]]".
+struct TextColumn {
+  std::string name;
+  int first = 0, width = 1;  // 0-based first column
+};
+struct TextFrame {
+  double strain = 0, disp = 0, rate = 0, stress = 0, time = 0;
+  bool has_stress = false, has_time = false;
+  int line = 0;  // line of the frame header
+  std::vector<std::vector<double>> rows;
+  std::vector<int> row_lines;
+};
+struct TextFile {
+  std::string path;
   int np = -1;
   double lx = -1, ly = -1, lz = -1;
-  std::vector<HostFrame> frames;
+  std::string units;  // "repulsion" in "# data in repulsion units."
+  std::vector<TextColumn> cols;
+  std::vector<TextFrame> frames;
+  // column of `name` (exact, or a prefix when `prefix`); -1 when the header does not list it
+  int column(const std::string& name, int width, bool prefix = false) const {
+    for (const auto& c : cols)
+      if ((prefix ? c.name.rfind(name, 0) == 0 : c.name == name) && c.width == width) return c.first;
+    return -1;
+  }
+};
+
+std::string trim_ws(const std::string& s) {
+  size_t a = s.find_first_not_of(" \t\r\n"), b = s.find_last_not_of(" \t\r\n");
+  return a == std::string::npos ? "" : s.substr(a, b - a + 1);
+}
+
+bool parse_real(const std::string& s, double& x) {
+  const std::string t = trim_ws(s);
+  char* end = nullptr;
+  x = std::strtod(t.c_str(), &end);
+  return !t.empty() && end && *end == '\0';
+}
+
+TextFile read_lfdem_text(const std::string& path, const char* what) {
+  std::ifstream in(path);
+  if (!in) throw InputError(path + ": cannot open the " + what + " file");
+  TextFile tf;
+  tf.path = path;
   std::string line;
   int lineno = 0;
   std::vector<double> v;
+  auto at = [&](int l) { return path + ":" + std::to_string(l) + ": "; };
+  auto current = [&](const std::string& key) -> TextFrame& {
+    if (tf.frames.empty())
+      throw InputError(at(lineno) + "'# " + key + " : ...' before the frame's '# cumulated strain : ...' line");
+    return tf.frames.back();
+  };
   while (std::getline(in, line)) {
     ++lineno;
-    if (line.empty()) continue;
-    if (line[0] == '#') {
-      std::string body = line.substr(1);
-      std::istringstream h(body);
-      std::string key;
-      h >> key;
-      if (key == "np") h >> np;
-      else if (key == "Lx") h >> lx;
-      else if (key == "Ly") h >> ly;
-      else if (key == "Lz") h >> lz;
-      else if (parse_numbers(body, v) && v.size() >= 4) {
-        if (np <= 0 || lx <= 0 || lz <= 0 || ly < 0)
-          throw InputError(par_path + ":" + std::to_string(lineno) +
-                           ": frame before the np/Lx/Ly/Lz header lines");
-        HostFrame f;
-        f.dim = ly == 0 ? 2 : 3;
-        f.N = np;
-        f.lx = lx; f.ly = ly; f.lz = lz;
-        f.strain = v[0];
-        f.shear_disp = v[1];
-        f.shear_rate = v[2];
-        f.time = v.size() >= 5 ? v[4] : 0;
-        f.obs.strain = f.strain;
-        f.obs.time = f.time;
-        f.obs.shear_rate = f.shear_rate;
-        f.obs.viscosity = f.shear_rate != 0 ? v[3] / f.shear_rate : 0;
-        f.step = (long)frames.size();
-        f.obs.step = f.step;
-        f.pos.assign(3 * np, 0); f.vel.assign(3 * np, 0); f.omega.assign(3 * np, 0);
-        f.radius.assign(np, 0); f.species.assign(np, 0);
-        frames.push_back(std::move(f));
-        frames.back().c_state.reserve(0);
-        // fill the particle lines
-        int got = 0;
-        HostFrame& F = frames.back();
-        while (got < np && std::getline(in, line)) {
-          ++lineno;
-          if (line.empty()) continue;
-          if (!parse_numbers(line, v) || v.size() < 11)
-            throw InputError(par_path + ":" + std::to_string(lineno) +
-                             ": expected 11 numbers (index radius x y z vx vy vz wx wy wz)");
-          int i = (int)v[0];
-          if (i < 0 || i >= np)
-            throw InputError(par_path + ":" + std::to_string(lineno) + ": particle index " +
-                             std::to_string(i) + " out of range");
-          double x = v[2], y = v[3], z = v[4], vx = v[5];
-          if (z < 0) {
-            z += lz;
-            x += F.shear_disp;
-            vx += F.shear_rate * lz;
-          }
-          x += lx / 2;
-          x = std::fmod(x, lx);
-          if (x < 0) x += lx;
-          if (x >= lx) x = 0;
-          y = F.dim == 2 ? 0.0 : y + ly / 2;
-          if (z >= lz) z -= lz;
-          F.radius[i] = v[1];
-          F.pos[3 * i] = x; F.pos[3 * i + 1] = y; F.pos[3 * i + 2] = z;
-          F.vel[3 * i] = vx; F.vel[3 * i + 1] = v[6]; F.vel[3 * i + 2] = v[7];
-          F.omega[3 * i] = v[8]; F.omega[3 * i + 1] = v[9]; F.omega[3 * i + 2] = v[10];
-          ++got;
-        }
-        if (got < np)
-          throw InputError(par_path + ": frame " + std::to_string(frames.size() - 1) +
-                           " is truncated (" + std::to_string(got) + " of " + std::to_string(np) +
-                           " particles)");
-        double amin = *std::min_element(F.radius.begin(), F.radius.end());
-        for (int i = 0; i < np; ++i) F.species[i] = F.radius[i] > amin * (1 + 1e-9);
-      }
+    const std::string t = trim_ws(line);
+    if (t.empty()) continue;
+    if (t[0] != '#') {
+      if (tf.frames.empty())
+        throw InputError(at(lineno) + "data line before the first frame header (expected '# cumulated "
+                         "strain : ...' (LF_DEM) or '# strain shear_disp shear_rate ...' before it)");
+      if (!parse_numbers(t, v) || v.empty())
+        throw InputError(at(lineno) + "expected a line of numbers, got '" + t.substr(0, 60) + "'");
+      tf.frames.back().rows.push_back(v);
+      tf.frames.back().row_lines.push_back(lineno);
       continue;
     }
-    throw InputError(par_path + ":" + std::to_string(lineno) +
-                     ": particle line outside of a frame (missing '# strain ...' frame line)");
+    const std::string body = trim_ws(t.substr(1));
+    // column description "#3-5: position (x, y, z)"
+    {
+      size_t k = 0;
+      while (k < body.size() && std::isdigit((unsigned char)body[k])) ++k;
+      size_t colon = body.find(':');
+      if (k > 0 && colon != std::string::npos &&
+          (colon == k || (body[k] == '-' && std::all_of(body.begin() + k + 1, body.begin() + colon,
+                                                         [](char c) { return std::isdigit((unsigned char)c); })))) {
+        const int a = std::atoi(body.substr(0, k).c_str());
+        const int b = colon == k ? a : std::atoi(body.substr(k + 1, colon - k - 1).c_str());
+        if (a < 1 || b < a) throw InputError(at(lineno) + "bad column description '" + t + "'");
+        if (tf.frames.empty()) tf.cols.push_back({trim_ws(body.substr(colon + 1)), a - 1, b - a + 1});
+        continue;
+      }
+    }
+    // keyworded frame header "# key : value"
+    const size_t sep = body.find(" : ");
+    if (sep != std::string::npos) {
+      const std::string key = trim_ws(body.substr(0, sep));
+      double x;
+      if (!parse_real(body.substr(sep + 3), x))
+        throw InputError(at(lineno) + "'" + key + "' is not followed by a number");
+      if (key == "cumulated strain") {
+        TextFrame f;
+        f.strain = x;
+        f.line = lineno;
+        tf.frames.push_back(std::move(f));
+      } else if (key == "shear disp") {
+        current(key).disp = x;
+      } else if (key == "shear rate") {
+        current(key).rate = x;
+      } else if (key == "target stress") {
+        current(key).stress = x;
+        current(key).has_stress = true;
+      } else if (key == "time") {  // lfdem-kokkos' own par_/int_ files
+        current(key).time = x;
+        current(key).has_time = true;
+      }  // other keys (extensional flow) carry nothing we store
+      continue;
+    }
+    // one-line numeric frame header
+    if (parse_numbers(body, v) && v.size() >= 3) {
+      TextFrame f;
+      f.strain = v[0];
+      f.disp = v[1];
+      f.rate = v[2];
+      if (v.size() >= 4 && v[3] != 0) {  // older LF_DEM writes 0 under rate control
+        f.stress = v[3];
+        f.has_stress = true;
+      }
+      if (v.size() >= 5) {
+        f.time = v[4];
+        f.has_time = true;
+      }
+      f.line = lineno;
+      tf.frames.push_back(std::move(f));
+      continue;
+    }
+    // file header "# np 40", "# Lx 14.67", "# data in repulsion units."
+    std::istringstream h(body);
+    std::string key;
+    h >> key;
+    if (key == "np") h >> tf.np;
+    else if (key == "Lx") h >> tf.lx;
+    else if (key == "Ly") h >> tf.ly;
+    else if (key == "Lz") h >> tf.lz;
+    else if (key == "data") {
+      std::string w1, unit;
+      h >> w1 >> unit;  // "in", "repulsion"
+      tf.units = unit;
+    }
   }
-  if (frames.empty()) throw InputError(par_path + ": no frame found (not an LF_DEM par_ file?)");
+  return tf;
+}
+
+// time of each frame: the header's when it has one; otherwise (LF_DEM's keyworded headers hold
+// no time) integrated from the strains with the mean shear rate between frames
+void fill_times(std::vector<HostFrame>& frames, const std::vector<TextFrame>& tfs) {
+  double t = 0;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    if (tfs[k].has_time) {
+      t = tfs[k].time;
+    } else if (k == 0) {
+      t = tfs[0].rate > 0 ? tfs[0].strain / tfs[0].rate : 0.0;
+    } else {
+      const double r = 0.5 * (tfs[k].rate + tfs[k - 1].rate);
+      if (r > 0) t += (tfs[k].strain - tfs[k - 1].strain) / r;
+    }
+    frames[k].time = t;
+    frames[k].obs.time = t;
+  }
+}
+
+}  // namespace
+
+std::vector<HostFrame> read_lfdem_par(const std::string& par_path, const std::string& int_path,
+                                      std::vector<std::string>* notes) {
+  const TextFile P = read_lfdem_text(par_path, "par_");
+  if (P.frames.empty()) throw InputError(par_path + ": no frame found (not an LF_DEM par_ file?)");
+  if (P.np <= 0 || P.lx <= 0 || P.lz <= 0 || P.ly < 0)
+    throw InputError(par_path + ": the header must give '# np N', '# Lx', '# Ly' and '# Lz' "
+                     "before the first frame (got np " + std::to_string(P.np) + ")");
+  if (notes && !P.units.empty() && P.units != "repulsion" && P.units != "repulsive")
+    notes->push_back(par_path + ": data in " + P.units + " units, kept as they are (lfdem-kokkos "
+                     "works in repulsion units: rates in gammadot0, forces in F_R)");
+  // columns: from the header's descriptions, or LF_DEM's fixed layout when it has none
+  int c_idx = 0, c_rad = 1, c_pos = 2, c_vel = 5, c_om = 8;
+  if (!P.cols.empty()) {
+    c_idx = P.column("particle index", 1);
+    c_rad = P.column("radius", 1);
+    c_pos = P.column("position", 3, true);
+    c_vel = P.column("velocity (x, y, z)", 3);
+    if (c_vel < 0) c_vel = P.column("velocity", 3, true);
+    c_om = P.column("angular velocity", 3, true);
+    const char* missing = c_idx < 0 ? "particle index" : c_rad < 0 ? "radius" : c_pos < 0 ? "position (x, y, z)"
+                          : c_vel < 0 ? "velocity (x, y, z)" : c_om < 0 ? "angular velocity (x, y, z)" : nullptr;
+    if (missing)
+      throw InputError(par_path + ": the column descriptions of the header list no '" + missing + "' column");
+  }
+  const int need = std::max({c_idx, c_rad, c_pos + 2, c_vel + 2, c_om + 2}) + 1;
+  const int np = P.np;
+  const double lx = P.lx, ly = P.ly, lz = P.lz;
+  std::vector<HostFrame> frames;
+  for (const TextFrame& T : P.frames) {
+    HostFrame F;
+    F.dim = ly == 0 ? 2 : 3;
+    F.N = np;
+    F.lx = lx; F.ly = ly; F.lz = lz;
+    F.strain = T.strain;
+    F.shear_disp = T.disp;
+    F.shear_rate = T.rate;
+    F.obs.strain = F.strain;
+    F.obs.shear_rate = F.shear_rate;
+    // eta_r = sigma / gammadot (stress in sigma0 = F_R/a^2 units, rate in gammadot0)
+    F.obs.viscosity = T.has_stress && T.rate != 0 ? T.stress / T.rate : 0;
+    F.step = (long)frames.size();
+    F.obs.step = F.step;
+    F.pos.assign(3 * np, 0); F.vel.assign(3 * np, 0); F.omega.assign(3 * np, 0);
+    F.radius.assign(np, 0); F.species.assign(np, 0);
+    if ((int)T.rows.size() != np)
+      throw InputError(par_path + ":" + std::to_string(T.line) + ": the frame at strain " +
+                       format_real(T.strain) + " has " + std::to_string(T.rows.size()) +
+                       " particle lines, the header says np " + std::to_string(np));
+    std::vector<char> seen(np, 0);
+    for (size_t r = 0; r < T.rows.size(); ++r) {
+      const auto& v = T.rows[r];
+      const std::string at = par_path + ":" + std::to_string(T.row_lines[r]) + ": ";
+      if ((int)v.size() < need)
+        throw InputError(at + std::to_string(v.size()) + " columns, the header's layout needs " +
+                         std::to_string(need));
+      const int i = (int)v[c_idx];
+      if (i < 0 || i >= np || (double)i != v[c_idx])
+        throw InputError(at + "particle index " + format_real(v[c_idx]) + " out of range [0, " +
+                         std::to_string(np) + ")");
+      if (seen[i]) throw InputError(at + "particle " + std::to_string(i) + " appears twice in the frame");
+      seen[i] = 1;
+      // back from LF_DEM's centred frame (origin_zero_flow): particles shifted below the mid
+      // plane return above it, with the Lees-Edwards offset and the velocity jump
+      double x = v[c_pos], y = v[c_pos + 1], z = v[c_pos + 2], vx = v[c_vel];
+      if (z < 0) {
+        z += lz;
+        x += F.shear_disp;
+        vx += F.shear_rate * lz;
+      }
+      x += lx / 2;
+      x = std::fmod(x, lx);
+      if (x < 0) x += lx;
+      if (x >= lx) x = 0;
+      y = F.dim == 2 ? 0.0 : y + ly / 2;
+      if (z >= lz) z -= lz;
+      F.radius[i] = v[c_rad];
+      F.pos[3 * i] = x; F.pos[3 * i + 1] = y; F.pos[3 * i + 2] = z;
+      F.vel[3 * i] = vx; F.vel[3 * i + 1] = v[c_vel + 1]; F.vel[3 * i + 2] = v[c_vel + 2];
+      for (int a = 0; a < 3; ++a) F.omega[3 * i + a] = v[c_om + a];
+    }
+    const double amin = *std::min_element(F.radius.begin(), F.radius.end());
+    for (int i = 0; i < np; ++i) F.species[i] = F.radius[i] > amin * (1 + 1e-9);
+    frames.push_back(std::move(F));
+  }
+  fill_times(frames, P.frames);
   if (int_path.empty()) return frames;
 
-  std::ifstream ii(int_path);
-  if (!ii) throw InputError(int_path + ": cannot open the int_ file");
-  int t = -1;
-  lineno = 0;
-  while (std::getline(ii, line)) {
-    ++lineno;
-    if (line.empty()) continue;
-    if (line[0] == '#') {
-      if (parse_numbers(line.substr(1), v) && v.size() >= 4) {
-        ++t;
-        if (t >= (int)frames.size())
-          throw InputError(int_path + ":" + std::to_string(lineno) + ": more frames than in " +
-                           par_path);
-        if (std::fabs(v[0] - frames[t].strain) > 1e-6 * std::max(1.0, std::fabs(v[0])))
-          throw InputError(int_path + ":" + std::to_string(lineno) + ": frame strain " +
-                           format_real(v[0]) + " does not match the par_ frame strain " +
-                           format_real(frames[t].strain));
-      }
-      continue;
-    }
-    if (t < 0) throw InputError(int_path + ":" + std::to_string(lineno) + ": line before a frame line");
-    if (!parse_numbers(line, v) || v.size() < 15)
-      throw InputError(int_path + ":" + std::to_string(lineno) + ": expected 17 columns");
-    int state = (int)v[2];
-    if (state < 1) continue;
+  const TextFile I = read_lfdem_text(int_path, "int_");
+  int c_p0 = 0, c_p1 = 1, c_st = 2, c_fn = 11, c_ft = 12;
+  if (!I.cols.empty()) {
+    c_p0 = I.column("particle 1 label", 1);
+    c_p1 = I.column("particle 2 label", 1);
+    c_st = I.column("contact state", 1, true);
+    c_fn = I.column("norm of the normal part of the contact force", 1);
+    c_ft = I.column("tangential part of the contact force", 3);
+    const char* missing = c_p0 < 0 ? "particle 1 label" : c_p1 < 0 ? "particle 2 label" : c_st < 0 ? "contact state"
+                          : c_fn < 0 ? "norm of the normal part of the contact force"
+                          : c_ft < 0 ? "tangential part of the contact force" : nullptr;
+    if (missing)
+      throw InputError(int_path + ": the column descriptions of the header list no '" + missing + "' column");
+  }
+  const int ineed = std::max({c_p0, c_p1, c_st, c_fn, c_ft + 2}) + 1;
+  if (I.np > 0 && I.np != np)
+    throw InputError(int_path + ": np " + std::to_string(I.np) + " differs from " + par_path +
+                     "'s np " + std::to_string(np));
+  // LF_DEM writes no int_ frame when there is no interaction: frames match by strain
+  size_t t = 0;
+  for (const TextFrame& T : I.frames) {
+    const double tol = 1e-9 * std::max(1.0, std::fabs(T.strain));
+    while (t < frames.size() && std::fabs(frames[t].strain - T.strain) > tol) ++t;
+    if (t >= frames.size())
+      throw InputError(int_path + ":" + std::to_string(T.line) + ": frame at strain " + format_real(T.strain) +
+                       " has no par_ frame at that strain in " + par_path);
     HostFrame& F = frames[t];
-    int i = (int)v[0], j = (int)v[1];
-    if (i < 0 || j < 0 || i >= F.N || j >= F.N)
-      throw InputError(int_path + ":" + std::to_string(lineno) + ": particle label out of range");
-    if (i > j) std::swap(i, j);
-    double dx = F.pos[3 * j] - F.pos[3 * i], dy = F.pos[3 * j + 1] - F.pos[3 * i + 1],
-           dz = F.pos[3 * j + 2] - F.pos[3 * i + 2];
-    int nx, ny, nz;
-    box_of(F).min_image(dx, dy, dz, nx, ny, nz);
-    F.c_p0.push_back(i);
-    F.c_p1.push_back(j);
-    F.c_state.push_back(state);
-    F.c_fn.push_back(v[11]);
-    double sgn = (int)v[0] > (int)v[1] ? -1.0 : 1.0;  // force on p0
-    F.c_ft.insert(F.c_ft.end(), {sgn * v[12], sgn * v[13], sgn * v[14]});
-    F.c_image.insert(F.c_image.end(), {nx, ny, nz});
+    const Box b = box_of(F);
+    for (size_t r = 0; r < T.rows.size(); ++r) {
+      const auto& v = T.rows[r];
+      const std::string at = int_path + ":" + std::to_string(T.row_lines[r]) + ": ";
+      if ((int)v.size() < ineed)
+        throw InputError(at + std::to_string(v.size()) + " columns, the header's layout needs " +
+                         std::to_string(ineed));
+      const int state = (int)v[c_st];
+      if (state < 1) continue;  // a lubrication-only interaction, not a contact
+      int i = (int)v[c_p0], j = (int)v[c_p1];
+      if (i < 0 || j < 0 || i >= F.N || j >= F.N || i == j)
+        throw InputError(at + "particle labels " + std::to_string(i) + ", " + std::to_string(j) +
+                         " out of range [0, " + std::to_string(F.N) + ")");
+      const double sgn = i > j ? -1.0 : 1.0;  // tangential force on our p0 = min(i, j)
+      if (i > j) std::swap(i, j);
+      double dx = F.pos[3 * j] - F.pos[3 * i], dy = F.pos[3 * j + 1] - F.pos[3 * i + 1],
+             dz = F.pos[3 * j + 2] - F.pos[3 * i + 2];
+      int nx, ny, nz;
+      b.min_image(dx, dy, dz, nx, ny, nz);
+      F.c_p0.push_back(i);
+      F.c_p1.push_back(j);
+      F.c_state.push_back(state);
+      F.c_fn.push_back(v[c_fn]);
+      F.c_ft.insert(F.c_ft.end(), {sgn * v[c_ft], sgn * v[c_ft + 1], sgn * v[c_ft + 2]});
+      F.c_image.insert(F.c_image.end(), {nx, ny, nz});
+    }
+    ++t;
   }
   for (auto& F : frames) F.obs.n_contacts = (int)F.c_p0.size();
   return frames;
@@ -657,7 +843,12 @@ parameter file to a scene. The direction follows from the files:
   CONF.dat OUT.h5           an LF_DEM configuration as a one-frame trajectory (zero velocities)
   par_NAME.dat OUT.h5       LF_DEM par_ frames (and contacts with --int int_NAME.dat)
   PARAMS.txt SCENE.toml     an LF_DEM parameter file plus its control (-s / -r) as a scene
-                            with [conventions].lfdem_compat = true
+                            with [conventions].lfdem_compat = true; --config CONF.dat sets
+                            the configuration it starts from (stored relative to SCENE)
+  -s 100r CONF.dat PARAMS.txt [SCENE.toml]
+                            the same in LF_DEM's own order (LF_DEM -s 100r CONF PARAMS); the
+                            default SCENE is LF_DEM's run name,
+                            CONF_PARAMS_stress100r_shear.toml, in the current folder
 
 options:
   --to dat|par|int|h5|toml  output kind when the OUTPUT name does not tell
@@ -701,6 +892,44 @@ void write_text_file(const std::string& out, const std::string& text) {
   f << text;
   if (!f) throw InputError(out + ": write failed");
 }
+// Directory part of a path ("." when there is none).
+std::string dirname_of(const std::string& p) {
+  auto s = p.find_last_of('/');
+  if (s == std::string::npos) return ".";
+  return s == 0 ? "/" : p.substr(0, s);
+}
+// `target` as a path relative to the directory `from_dir` (both resolved with realpath; the
+// target must exist). Falls back to the absolute target when a path cannot be resolved.
+std::string relative_path(const std::string& from_dir, const std::string& target) {
+  char a[PATH_MAX], b[PATH_MAX];
+  if (!::realpath(from_dir.c_str(), a) || !::realpath(target.c_str(), b)) return target;
+  auto split = [](const std::string& x) {
+    std::vector<std::string> parts;
+    std::string cur;
+    for (char ch : x) {
+      if (ch == '/') {
+        if (!cur.empty()) parts.push_back(cur);
+        cur.clear();
+      } else {
+        cur += ch;
+      }
+    }
+    if (!cur.empty()) parts.push_back(cur);
+    return parts;
+  };
+  const auto from = split(a), to = split(b);
+  size_t k = 0;
+  while (k < from.size() && k < to.size() && from[k] == to[k]) ++k;
+  std::string r;
+  for (size_t i = k; i < from.size(); ++i) r += "../";
+  for (size_t i = k; i < to.size(); ++i) r += to[i] + (i + 1 < to.size() ? "/" : "");
+  return r.empty() ? "." : r;
+}
+std::string stem_of(const std::string& p) {
+  std::string b = basename_of(p);
+  auto d = b.find_last_of('.');
+  return d == std::string::npos || d == 0 ? b : b.substr(0, d);
+}
 bool looks_like_lfdem_config(const std::string& path) {
   std::ifstream f(path);
   std::string l;
@@ -733,7 +962,7 @@ int convert_main(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     auto need = [&](const std::string& opt) -> std::string {
-      if (i + 1 >= argc) throw InputError("lfdem convert: " + opt + " needs a value");
+      if (i + 1 >= argc) throw InputError("" + opt + " needs a value");
       return argv[++i];
     };
     if (a == "-h" || a == "--help") { std::cout << convert_help(); return 0; }
@@ -742,17 +971,54 @@ int convert_main(int argc, char** argv) {
       std::string v = need(a);
       char* e = nullptr;
       long x = std::strtol(v.c_str(), &e, 10);
-      if (e == v.c_str() || *e) throw InputError("lfdem convert: --frame needs an integer, got '" + v + "'");
+      if (e == v.c_str() || *e) throw InputError("--frame needs an integer, got '" + v + "'");
       frame = (int)x;
     } else if (a == "--int") int_path = need(a);
     else if (a == "-s" || a == "--stress") control = "-s " + need(a);
     else if (a == "-r" || a == "--rate") control = "-r " + need(a);
     else if (a == "--config") config = need(a);
     else if (a == "--force") force = true;
-    else if (!a.empty() && a[0] == '-') throw InputError("lfdem convert: unknown option " + a + " (see lfdem convert --help)");
+    else if (!a.empty() && a[0] == '-') throw InputError("unknown option " + a + " (see lfdem convert --help)");
     else pos.push_back(a);
   }
-  if (pos.size() != 2) throw InputError("lfdem convert: expected INPUT and OUTPUT (see lfdem convert --help)");
+  // LF_DEM's own order, `LF_DEM -s 100r CONF PARAMS`: lfdem convert -s 100r CONF PARAMS
+  // [SCENE.toml] (default scene name: LF_DEM's run name, CONF_PARAMS_stress100r_shear.toml)
+  auto is_output_name = [](const std::string& f) {
+    const std::string b = basename_of(f);
+    return ends_with(f, ".toml") || ends_with(f, ".h5") || ends_with(f, ".hdf5") ||
+           b.rfind("par_", 0) == 0 || b.rfind("int_", 0) == 0 || b.rfind("data_", 0) == 0;
+  };
+  const bool lfdem_order = !control.empty() && (to.empty() || to == "toml") &&
+                           (pos.size() == 2 || pos.size() == 3) && exists_file(pos[0]) &&
+                           !is_hdf5_file(pos[0]) && looks_like_lfdem_config(pos[0]) &&
+                           !is_output_name(pos[1]) && (pos.size() == 2 || ends_with(pos[2], ".toml"));
+  if (lfdem_order) {
+    if (!config.empty() && config != pos[0])
+      throw InputError("two configurations given: " + pos[0] + " (LF_DEM's order -s VALUE CONF "
+                       "PARAMS) and --config " + config);
+    config = pos[0];
+    std::string out_name;
+    if (pos.size() == 3) {
+      out_name = pos[2];
+    } else {
+      // LF_DEM names a run CONF_PARAMS_stress100r_shear (rate: _rate0.2r_shear)
+      const std::string c = trim(control);
+      const bool rate_ctl = c.rfind("-r", 0) == 0;
+      out_name = stem_of(pos[0]) + "_" + stem_of(pos[1]) + "_" + (rate_ctl ? "rate" : "stress") +
+                 trim(c.substr(2)) + "_shear.toml";
+    }
+    pos = {pos[1], out_name};
+    to = "toml";
+  }
+  if (pos.size() != 2) {
+    std::string got;
+    for (auto& a : pos) got += " '" + a + "'";
+    throw InputError("expected INPUT and OUTPUT, got " + std::to_string(pos.size()) + " file name" +
+                     (pos.size() == 1 ? "" : "s") + (got.empty() ? "" : ":" + got) +
+                     "; for an LF_DEM run write `lfdem convert PARAMS.txt SCENE.toml -s 100r "
+                     "--config CONF.dat` or LF_DEM's order `lfdem convert -s 100r CONF.dat "
+                     "PARAMS.txt [SCENE.toml]` (see lfdem convert --help)");
+  }
   const std::string in = pos[0], out = pos[1];
   const std::string ob = basename_of(out);
   if (to.empty()) {
@@ -761,14 +1027,24 @@ int convert_main(int argc, char** argv) {
     else if (ob.rfind("par_", 0) == 0) to = "par";
     else if (ob.rfind("int_", 0) == 0) to = "int";
     else if (ends_with(out, ".dat")) to = "dat";
-    else throw InputError("lfdem convert: cannot tell the output kind of '" + out + "'; use --to");
+    else throw InputError("cannot tell the output kind of '" + out + "'; use --to");
   }
   if (!exists_file(in)) throw InputError(in + ": no such file");
   refuse_overwrite(out, force);
 
   if (to == "toml") {
-    if (control.empty()) throw InputError("lfdem convert: a parameter file needs its control, -s VALUEr or -r VALUEr");
+    if (control.empty())
+      throw InputError("a parameter file needs its control, as LF_DEM's command line does: "
+                       "`lfdem convert " + in + " " + out + " -s VALUEr` (stress) or `-r VALUEr` "
+                       "(rate), and `--config CONF.dat` for the configuration it starts from");
+    if (looks_like_lfdem_config(in))
+      throw InputError(in + " is an LF_DEM configuration, not a parameter file; write `lfdem "
+                       "convert PARAMS.txt " + out + " " + trim(control) + " --config " + in +
+                       "` or LF_DEM's order `lfdem convert " + trim(control) + " " + in + " PARAMS.txt`");
     auto r = convert_lfdem_parameters(in, control, config);
+    // the configuration relative to the scene file, so that a folder of scenes can be moved
+    if (!r.params.init_file.empty())
+      r.params.init_file = relative_path(dirname_of(out), r.params.init_file);
     std::ostringstream o;
     o << "# Converted by " << program_version() << " from the LF_DEM parameter file " << in
       << "\n# with control " << control << (config.empty() ? "" : " and configuration " + config) << ".\n";
@@ -778,6 +1054,13 @@ int convert_main(int argc, char** argv) {
     o << scene_to_toml(r.params);
     write_text_file(out, o.str());
     for (auto& n : r.unsupported) std::cerr << "lfdem convert: UNSUPPORTED LF_DEM key, not converted: " << n << "\n";
+    if (config.empty())
+      std::cerr << "lfdem convert: note: no configuration given (--config CONF.dat): the scene's "
+                   "[system] falls back to the generated system (" << r.params.dim << "D, N = "
+                << r.params.N << ", phi = " << r.params.phi << "), not an LF_DEM configuration\n";
+    else
+      std::cerr << "lfdem convert: the scene starts from " << config << " ([system].init_file = \""
+                << r.params.init_file << "\", relative to the scene)\n";
     if (!r.ignored.empty()) {
       std::cerr << "lfdem convert: ignored output-only keys:";
       for (auto& n : r.ignored) std::cerr << " " << n;
@@ -796,24 +1079,35 @@ int convert_main(int argc, char** argv) {
     } else if (to == "par" || to == "int") {
       std::ofstream o(out, std::ios::trunc);
       if (!o) throw InputError(out + ": cannot write");
+      // the target stress of a stress-controlled run, for LF_DEM's '# target stress' line
+      double target = 0;
+      try {
+        SimParams sp = parse_scene(r.scene_toml(), in + " (/parameters@scene_toml)", "", false);
+        if (sp.control == Control::Stress) target = sp.control_value;
+      } catch (const InputError& e) {
+        std::cerr << "lfdem convert: note: cannot read the trajectory's scene (" << e.what()
+                  << "); the frames get no '# target stress' line\n";
+      }
       HostFrame f;
       for (int t = 0; t < r.n_frames(); ++t) {
         r.read_frame(t, f);
         if (t == 0) (to == "par" ? write_par_header : write_int_header)(o, f, r.program_version());
-        (to == "par" ? write_par_frame : write_int_frame)(o, f);
+        (to == "par" ? write_par_frame : write_int_frame)(o, f, target);
       }
       if (!o) throw InputError(out + ": write failed");
     } else {
-      throw InputError("lfdem convert: from an HDF5 trajectory the output must be dat, par or int");
+      throw InputError("from an HDF5 trajectory the output must be dat, par or int");
     }
     std::cerr << "lfdem convert: wrote " << out << "\n";
     return 0;
   }
-  if (to != "h5") throw InputError("lfdem convert: from a text file the output must be .h5 or .toml");
+  if (to != "h5") throw InputError("from a text file the output must be .h5 or .toml");
   std::vector<HostFrame> frames;
   const std::string ib = basename_of(in);
   if (ib.rfind("par_", 0) == 0 || !int_path.empty()) {
-    frames = read_lfdem_par(in, int_path);
+    std::vector<std::string> notes;
+    frames = read_lfdem_par(in, int_path, &notes);
+    for (auto& n : notes) std::cerr << "lfdem convert: note: " << n << "\n";
   } else if (looks_like_lfdem_config(in)) {
     frames.push_back(config_to_frame(read_lfdem_config(in)));
   } else {

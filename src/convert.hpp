@@ -25,20 +25,35 @@ double packing_fraction(const InitialConfig& c);
 void params_from_config(SimParams& p, const InitialConfig& c, const std::string& source);
 
 // ---- LF_DEM par_ / int_ text (spec §11; LF_DEM's output with origin_zero_flow = true)
-// par_: header, then per frame "# strain shear_disp shear_rate stress time" and one line per
+// Each frame starts with LF_DEM's keyworded header: "# cumulated strain : S", "# shear disp :
+// D", "# shear rate : R", "# target stress : T" (only when target_stress > 0, i.e. stress
+// control) and "# time : t" (ours; LF_DEM's headers hold no time, LF_DEM readers skip the key).
+// par_: file header (np, VF, Lx, Ly, Lz, "#N: column" lines), then per frame one line per
 // particle: index radius x y z vx vy vz wx wy wz in the centred frame (positions in
 // [-L/2, L/2), velocities of particles moved below the mid plane shifted by -gammadot lz).
 void write_par_header(std::ostream& o, const HostFrame& f, const std::string& version);
-void write_par_frame(std::ostream& o, const HostFrame& f);
-// int_: header, then per frame the same "#" line and one line per contact (state >= 1):
+void write_par_frame(std::ostream& o, const HostFrame& f, double target_stress);
+// int_: file header, then per frame the frame header and one line per contact (state >= 1):
 // p0 p1 state nx ny nz gap fn_lub ft_lub(3) fn_contact ft_contact(3) f_repulsive visc_xF.
 // Our trajectories do not store the lubrication and repulsive pair forces nor the per-pair
 // viscosity: those columns (8-11, 16, 17) are written as 0 (the header says so).
 void write_int_header(std::ostream& o, const HostFrame& f, const std::string& version);
-void write_int_frame(std::ostream& o, const HostFrame& f);
+void write_int_frame(std::ostream& o, const HostFrame& f, double target_stress);
 // Read LF_DEM par_ (and optionally int_) files back into frames in our conventions (box frame,
 // lab velocities, contacts with state >= 1, images from the minimum image convention).
-std::vector<HostFrame> read_lfdem_par(const std::string& par_path, const std::string& int_path);
+// Reads the files LF_DEM writes: frame headers keyworded ("# cumulated strain : ...", LF_DEM
+// since 2017) or one numeric line "# strain shear_disp shear_rate [stress [time]]" (older
+// LF_DEM and our earlier writer); the columns are located by the header's "#N: name"
+// descriptions (LF_DEM adds columns, e.g. non-affine displacement and angle, and leaves the
+// lubrication ones out without lubrication), LF_DEM's fixed 11 / 17 column layouts when the
+// header has none. int_ frames match par_ frames by strain (LF_DEM skips an int_ frame without
+// interactions); int_ lines with state 0 (lubrication only) are not contacts. The contact
+// normal force is int_'s column "norm of the normal part of the contact force" (LF_DEM: the
+// spring only; ours: spring + dashpot). Times: the header's, else integrated from strain and
+// shear rate. eta_r = target stress / shear rate under stress control, else 0. `notes` (may be
+// null) receives remarks for the user (units other than repulsion units).
+std::vector<HostFrame> read_lfdem_par(const std::string& par_path, const std::string& int_path,
+                                      std::vector<std::string>* notes = nullptr);
 
 // ---- LF_DEM parameter file -> scene
 struct LfdemParamConversion {

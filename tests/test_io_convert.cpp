@@ -10,6 +10,8 @@
 #include <cmath>
 #include <cstdio>
 #include <fstream>
+#include <iterator>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -17,6 +19,7 @@
 #include "src/errors.hpp"
 #include "src/h5md.hpp"
 #include "src/scene.hpp"
+#include "analysis/cli.hpp"
 
 using Catch::Approx;
 using Catch::Matchers::ContainsSubstring;
@@ -218,4 +221,202 @@ TEST_CASE("convert: bad parameter files and controls", "[io][convert]") {
   CHECK_THAT(conversion_error("kn = 1r;\n", "-x 5r"), ContainsSubstring("expected -s VALUEr"));
   CHECK_THAT(conversion_error("kn = 1r;\n", "-s 5h"), ContainsSubstring("only repulsion units"));
   CHECK_THAT(conversion_error("lub_max_gap = -1;\n", "-s 5r"), ContainsSubstring("max_gap"));
+}
+
+// ---- files written by LF_DEM itself (tests/data/lfdem/README.md)
+namespace {
+const std::string kData = std::string(LFDEM_SOURCE_DIR) + "/tests/data/lfdem/";
+const std::string kPar2 = kData + "par_D2N40VF0.78Bidi1.4_0.5Square_1_fric_stress100r_shear.dat";
+const std::string kInt2 = kData + "int_D2N40VF0.78Bidi1.4_0.5Square_1_fric_stress100r_shear.dat";
+const std::string kPar3 = kData + "par_D3N40VF0.45Bidi1.4_0.5Cubic_1_fric_rate0.2r_shear.dat";
+const std::string kInt3 = kData + "int_D3N40VF0.45Bidi1.4_0.5Cubic_1_fric_rate0.2r_shear.dat";
+int analyze(std::vector<std::string> args) {
+  args.insert(args.begin(), "analyze");
+  std::vector<char*> av;
+  for (auto& a : args) av.push_back(&a[0]);
+  return lfdem::analysis::analyze_main((int)av.size(), av.data());
+}
+}  // namespace
+
+TEST_CASE("convert: LF_DEM's own par_/int_ files (keyworded frame headers), 2D stress control", "[io][convert]") {
+  std::vector<std::string> notes;
+  auto frames = lfdem::read_lfdem_par(kPar2, kInt2, &notes);
+  CHECK(notes.empty());  // "# data in repulsion units."
+  REQUIRE(frames.size() == 5);
+  const double lx = 14.671, lz = 14.671;
+  const auto& f0 = frames[0];
+  CHECK(f0.dim == 2);
+  CHECK(f0.N == 40);
+  CHECK(f0.lx == lx);
+  CHECK(f0.ly == 0);
+  CHECK(f0.strain == 0);
+  CHECK(f0.shear_rate == 0.989548);                       // "# shear rate : 0.989548"
+  CHECK(f0.obs.viscosity == Approx(100 / 0.989548));     // "# target stress : 100"
+  CHECK(frames[4].strain == Approx(0.02));
+  CHECK(frames[1].shear_disp == Approx(frames[1].strain * lz).epsilon(1e-4));
+  // particle 0 of the first frame: "0 1 0.774383 0 1.46782 3.93293 0 -1.34941 0 -0.560378 0 ..."
+  // (centred frame, z > 0: not shifted)
+  CHECK(f0.radius[0] == 1.0);
+  CHECK(f0.pos[0] == Approx(0.774383 + lx / 2));
+  CHECK(f0.pos[1] == 0.0);
+  CHECK(f0.pos[2] == Approx(1.46782));
+  CHECK(f0.vel[0] == Approx(3.93293));
+  CHECK(f0.vel[2] == Approx(-1.34941));
+  CHECK(f0.omega[1] == Approx(-0.560378));
+  // particle 2 lies below the mid plane in LF_DEM's frame: "2 1 3.6329 0 -6.85626 -6.92023 ..."
+  CHECK(f0.pos[6] == Approx(3.6329 + lx / 2));
+  CHECK(f0.pos[8] == Approx(-6.85626 + lz));
+  CHECK(f0.vel[6] == Approx(-6.92023 + 0.989548 * lz));
+  // every position inside the box, time increasing from 0
+  for (const auto& f : frames) {
+    for (int i = 0; i < f.N; ++i) {
+      CHECK(f.pos[3 * i] >= 0);
+      CHECK(f.pos[3 * i] < lx);
+      CHECK(f.pos[3 * i + 2] >= 0);
+      CHECK(f.pos[3 * i + 2] < lz);
+    }
+  }
+  CHECK(frames[0].time == Approx(0.0));
+  for (size_t k = 1; k < frames.size(); ++k) CHECK(frames[k].time > frames[k - 1].time);
+  // contacts (int_ lines with state >= 1; counted in the file with awk: 0, 5, 9, 13, 20)
+  const std::vector<size_t> expect{0, 5, 9, 13, 20};
+  for (size_t k = 0; k < frames.size(); ++k) {
+    INFO(k);
+    CHECK(frames[k].c_p0.size() == expect[k]);
+    CHECK(frames[k].obs.n_contacts == (int)expect[k]);
+    for (size_t c = 0; c < frames[k].c_p0.size(); ++c) {
+      CHECK(frames[k].c_p0[c] < frames[k].c_p1[c]);
+      CHECK(frames[k].c_state[c] >= 1);
+      CHECK(frames[k].c_fn[c] >= 0);
+    }
+  }
+  // convert with the command, then our analyses read it
+  const std::string h5 = tmp_path("lfdem2d.h5");
+  REQUIRE(convert({kPar2, h5, "--int", kInt2, "--force"}) == 0);
+  lfdem::TrajectoryReader r(h5);
+  CHECK(r.n_frames() == 5);
+  CHECK(r.dim() == 2);
+  lfdem::HostFrame h;
+  r.read_frame(4, h);
+  CHECK(h.c_p0.size() == 20);
+  CHECK(h.strain == Approx(0.02));
+  CHECK(analyze({h5, "--from-strain", "0", "--no-correlations"}) == 0);
+  const std::string out = tmp_path("lfdem2d_analysis.h5");
+  CHECK(analyze({h5, "--from-strain", "0", "-o", out}) == 0);
+  std::remove(out.c_str());
+  std::remove(h5.c_str());
+}
+
+TEST_CASE("convert: LF_DEM's own par_/int_ files, 3D rate control, contact free", "[io][convert]") {
+  auto frames = lfdem::read_lfdem_par(kPar3, kInt3);
+  REQUIRE(frames.size() == 5);
+  for (const auto& f : frames) {
+    CHECK(f.dim == 3);
+    CHECK(f.N == 40);
+    CHECK(f.shear_rate == 0.2);        // "# shear rate : 0.2", no target stress line
+    CHECK(f.obs.viscosity == 0.0);
+    CHECK(f.c_p0.empty());             // every interaction has state 0
+    CHECK(f.time == Approx(f.strain / 0.2));
+  }
+  // "0 1 -1.94593 -2.19254 -1.0244 -0.0403359 -0.0514497 -0.124623 ..." (z < 0: shifted)
+  const auto& f0 = frames[0];
+  CHECK(f0.pos[0] == Approx(std::fmod(-1.94593 + f0.shear_disp + f0.lx / 2 + f0.lx, f0.lx)));
+  CHECK(f0.pos[1] == Approx(-2.19254 + f0.ly / 2));
+  CHECK(f0.pos[2] == Approx(-1.0244 + f0.lz));
+  CHECK(f0.vel[0] == Approx(-0.0403359 + 0.2 * f0.lz));
+  const std::string h5 = tmp_path("lfdem3d.h5");
+  REQUIRE(convert({kPar3, h5, "--int", kInt3, "--force"}) == 0);
+  CHECK(analyze({h5, "--from-strain", "0", "--no-correlations"}) == 0);
+  std::remove(h5.c_str());
+}
+
+TEST_CASE("convert: older LF_DEM par_/int_ files (one numeric frame line)", "[io][convert]") {
+  // LF_DEM v2.0-525 (shared/reference/lfdem): "# 0 0 1.26729 5 0", 17-column int_ with state 0 lines
+  const std::string par = kRef + "par_D3N200VF0.45Bidi1.4_0.5Cubic_1_repulsive_stress_stress5r.dat";
+  const std::string it = kRef + "int_D3N200VF0.45Bidi1.4_0.5Cubic_1_repulsive_stress_stress5r.dat";
+  auto frames = lfdem::read_lfdem_par(par, it);
+  REQUIRE(frames.size() >= 1);
+  CHECK(frames[0].N == 200);
+  CHECK(frames[0].shear_rate == 1.26729);
+  CHECK(frames[0].obs.viscosity == Approx(5 / 1.26729));
+  // and the 2017 variant under rate control: three numbers, no stress
+  const std::string p2 = write_file("par_old.dat",
+                                    "# LF_DEM version v2\n# np 2\n# VF 0.1\n# Lx 10\n# Ly 0\n# Lz 10\n"
+                                    "# data in repulsion units.\n#1: particle index\n#2: radius\n"
+                                    "#3-5: position (x, y, z)\n#6-8: velocity (x, y, z)\n"
+                                    "#9-11: angular velocity (x, y, z)\n\n# 0.5 5 0.2\n"
+                                    "0 1 1 0 2 0.4 0 0 0 -0.1 0\n1 1 -2 0 -3 -1.6 0 0 0 -0.1 0\n");
+  auto g = lfdem::read_lfdem_par(p2, "");
+  REQUIRE(g.size() == 1);
+  CHECK(g[0].strain == 0.5);
+  CHECK(g[0].shear_rate == 0.2);
+  CHECK(g[0].pos[3] == Approx(-2 + 5 + 5));  // shifted particle: x + D + lx/2
+  CHECK(g[0].pos[5] == Approx(7));
+  CHECK(g[0].vel[3] == Approx(-1.6 + 2));
+  std::remove(p2.c_str());
+}
+
+TEST_CASE("convert: par_/int_ errors name the file, line and column", "[io][convert]") {
+  const std::string hdr = "# np 2\n# Lx 10\n# Ly 0\n# Lz 10\n#1: particle index\n#2: radius\n"
+                          "#3-5: position (x, y, z)\n#6-8: velocity (x, y, z)\n";
+  const std::string p1 = write_file("par_bad1.dat", hdr + "# cumulated strain : 0\n0 1 0 0 0 0 0 0\n");
+  CHECK_THROWS_WITH(lfdem::read_lfdem_par(p1, ""), ContainsSubstring("no 'angular velocity (x, y, z)' column"));
+  const std::string p2 = write_file("par_bad2.dat", "# np 2\n# Lx 10\n# Ly 0\n# Lz 10\n0 1 0 0 0 0 0 0 0 0 0\n");
+  CHECK_THROWS_WITH(lfdem::read_lfdem_par(p2, ""), ContainsSubstring("par_bad2.dat:5: data line before the first frame header"));
+  const std::string p3 = write_file("par_bad3.dat", "# np 2\n# Lx 10\n# Ly 0\n# Lz 10\n# shear disp : 0\n");
+  CHECK_THROWS_WITH(lfdem::read_lfdem_par(p3, ""), ContainsSubstring(":5: '# shear disp : ...' before"));
+  const std::string p4 = write_file("par_bad4.dat", "# np 2\n# Lx 10\n# Ly 0\n# Lz 10\n# cumulated strain : 0\n"
+                                                    "0 1 1 0 1 0 0 0 0 0 0\n");
+  CHECK_THROWS_WITH(lfdem::read_lfdem_par(p4, ""), ContainsSubstring("has 1 particle lines, the header says np 2"));
+  for (auto& p : {p1, p2, p3, p4}) std::remove(p.c_str());
+}
+
+TEST_CASE("convert: LF_DEM's argument order, configuration path relative to the scene", "[io][convert]") {
+  // a folder with its configuration and scenes: lfdem convert -s 5r CONF PARAMS SCENE
+  // (LF_DEM -s 5r CONF PARAMS)
+  const std::string dir = tmp_path("study"), moved = tmp_path("study_moved");
+  REQUIRE(std::system(("rm -rf " + dir + " " + moved + " && mkdir -p " + dir + "/confs " + dir +
+                       "/scenes && cp " + kConf + " " + dir + "/confs/").c_str()) == 0);
+  const std::string conf = dir + "/confs/D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
+  const std::string scene = dir + "/scenes/run.toml";
+  REQUIRE(convert({"-s", "5r", conf, kParams, scene}) == 0);
+  std::string text;
+  {
+    std::ifstream in(scene);
+    text.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  }
+  // stored relative to the scene's folder, resolved against it when loaded
+  CHECK_THAT(text, ContainsSubstring("init_file = \"../confs/D3N200VF0.45Bidi1.4_0.5Cubic_1.dat\""));
+  auto q = lfdem::load_scene_file(scene);
+  auto ref = lfdem::convert_lfdem_parameters(kParams, "-s 5r", conf).params;
+  CHECK(lfdem::scene_to_toml(q) == lfdem::scene_to_toml(ref));
+  // the folder moves: the scene still finds its configuration
+  REQUIRE(std::system(("mv " + dir + " " + moved).c_str()) == 0);
+  auto m = lfdem::load_scene_file(moved + "/scenes/run.toml");
+  CHECK(m.N == 200);
+  CHECK_THAT(m.init_file, ContainsSubstring(moved + "/confs/D3N200VF0.45Bidi1.4_0.5Cubic_1.dat"));
+  // the same order without SCENE: LF_DEM's run name in the current folder
+  const std::string cwd = tmp_path("cwd");
+  REQUIRE(std::system(("mkdir -p " + cwd).c_str()) == 0);
+  char old[4096];
+  REQUIRE(::getcwd(old, sizeof old) != nullptr);
+  REQUIRE(::chdir(cwd.c_str()) == 0);
+  const int rc = convert({"-s", "5r", kConf, kParams});
+  const bool made = std::ifstream("D3N200VF0.45Bidi1.4_0.5Cubic_1_repulsive_stress_stress5r_shear.toml").good();
+  REQUIRE(::chdir(old) == 0);
+  CHECK(rc == 0);
+  CHECK(made);
+  // a configuration given as the parameter file: the message says what to write
+  CHECK_THROWS_WITH(convert({kConf, tmp_path("x.toml"), "-s", "5r"}),
+                    ContainsSubstring("is an LF_DEM configuration, not a parameter file; write `lfdem convert PARAMS.txt"));
+  CHECK_THROWS_WITH(convert({kParams}), ContainsSubstring("LF_DEM's order `lfdem convert -s 100r CONF.dat PARAMS.txt"));
+  // no doubled prefix (main adds "lfdem convert: error: ")
+  try {
+    convert({kParams, tmp_path("y.toml")});
+    FAIL("no error");
+  } catch (const lfdem::InputError& e) {
+    CHECK(std::string(e.what()).rfind("lfdem convert", 0) == std::string::npos);
+    CHECK_THAT(e.what(), ContainsSubstring("-s VALUEr"));
+  }
+  REQUIRE(std::system(("rm -rf " + moved + " " + cwd).c_str()) == 0);
 }

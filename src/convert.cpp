@@ -840,6 +840,8 @@ parameter file to a scene. The direction follows from the files:
                             LF_DEM's configuration format (header np1 np2 vf lx ly lz ...)
   TRAJ.h5  par_NAME.dat     every frame as an LF_DEM par_ file (centred frame, origin_zero_flow)
   TRAJ.h5  int_NAME.dat     every frame's contacts as an LF_DEM int_ file
+  TRAJ.h5  data_NAME.dat    every observable row as an LF_DEM data_ file (LF_DEM's columns;
+                            those we do not compute are written as n, LF_DEM's empty mark)
   CONF.dat OUT.h5           an LF_DEM configuration as a one-frame trajectory (zero velocities)
   par_NAME.dat OUT.h5       LF_DEM par_ frames (and contacts with --int int_NAME.dat)
   PARAMS.txt SCENE.toml     an LF_DEM parameter file plus its control (-s / -r) as a scene
@@ -851,7 +853,7 @@ parameter file to a scene. The direction follows from the files:
                             CONF_PARAMS_stress100r_shear.toml, in the current folder
 
 options:
-  --to dat|par|int|h5|toml  output kind when the OUTPUT name does not tell
+  --to dat|par|int|data|h5|toml  output kind when the OUTPUT name does not tell
   --frame K                 frame index for a configuration (negative counts from the end)
   --int FILE                int_ file to read with a par_ file
   -s VALUE, --stress VALUE  LF_DEM stress control, e.g. -s 100r (sigma/sigma0 = 100)
@@ -1026,6 +1028,7 @@ int convert_main(int argc, char** argv) {
     else if (ends_with(out, ".h5") || ends_with(out, ".hdf5")) to = "h5";
     else if (ob.rfind("par_", 0) == 0) to = "par";
     else if (ob.rfind("int_", 0) == 0) to = "int";
+    else if (ob.rfind("data_", 0) == 0) to = "data";
     else if (ends_with(out, ".dat")) to = "dat";
     else throw InputError("cannot tell the output kind of '" + out + "'; use --to");
   }
@@ -1095,8 +1098,13 @@ int convert_main(int argc, char** argv) {
         (to == "par" ? write_par_frame : write_int_frame)(o, f, target);
       }
       if (!o) throw InputError(out + ": write failed");
+    } else if (to == "data") {
+      std::ofstream o(out, std::ios::trunc);
+      if (!o) throw InputError(out + ": cannot write");
+      write_lfdem_data(o, r);
+      if (!o) throw InputError(out + ": write failed");
     } else {
-      throw InputError("from an HDF5 trajectory the output must be dat, par or int");
+      throw InputError("from an HDF5 trajectory the output must be dat, par, int or data (--to " + to + ")");
     }
     std::cerr << "lfdem convert: wrote " << out << "\n";
     return 0;

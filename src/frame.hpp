@@ -12,9 +12,20 @@ struct Observables {
   double shear_rate = 0;
   double viscosity = 0, viscosity_contact = 0, viscosity_hydro = 0, viscosity_repulsive = 0;
   double N1 = 0, N2 = 0;
-  double Z = 0;            // 2 N_frictional / N
+  double Z = 0;            // 2 N_frictional / N (= frictional_contact_number; kept for old readers)
+  double contact_number = 0;             // 2 N_contacts / N, every contact (state >= 1)
+  double frictional_contact_number = 0;  // 2 N_frictional / N, non-sliding + sliding (state >= 2)
+  int n_interactions = 0;  // pairs in contact or within the lubrication range (LF_DEM's interactions)
   double min_gap = 0;      // minimum reduced gap xi over pairs
   double max_overlap = 0;  // max(-xi) over contacts, 0 if none
+  double max_velocity = 0;          // max |U - U^inf| over particles (non-affine), in a gammadot0
+  double max_angular_velocity = 0;  // max |W - W^inf| over particles, in gammadot0
+  double max_tangential_displacement = 0;  // max |u_t| (tangential spring stretch) over contacts
+  // particle pressure -tr(sigma)/3 of the total stress and of the contact group, in sigma0
+  double pressure = 0, pressure_contact = 0;
+  // stress tensors in sigma0, components xx, xy, xz, yz, yy, zz (LF_DEM's order), of the total
+  // and of each group: [0] total, [1] contact (springs + dashpots), [2] hydro, [3] repulsive
+  double stress[4][6] = {};
   int cg_iterations = 0;   // total over the right-hand sides of this evaluation
   double cg_residual = 0;
   int n_contacts = 0;

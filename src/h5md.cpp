@@ -12,10 +12,30 @@
 
 namespace lfdem {
 
+namespace {
+const char* const kStressGroups[4] = {"total", "contact", "hydro", "repulsive"};
+const char* const kStressComps[6] = {"xx", "xy", "xz", "yz", "yy", "zz"};
+// "stress_<group>_<component>" -> &o.stress[g][k]; null for another name
+const double* stress_entry(const Observables& o, const std::string& n) {
+  if (n.rfind("stress_", 0) != 0) return nullptr;
+  for (int g = 0; g < 4; ++g)
+    for (int k = 0; k < 6; ++k)
+      if (n == std::string("stress_") + kStressGroups[g] + "_" + kStressComps[k]) return &o.stress[g][k];
+  return nullptr;
+}
+}  // namespace
+
 const std::vector<std::string>& observable_names() {
-  static const std::vector<std::string> n = {
-      "strain", "shear_rate", "viscosity", "viscosity_contact", "viscosity_hydro",
-      "viscosity_repulsive", "N1", "N2", "Z", "min_gap", "max_overlap", "dt", "cg_iterations"};
+  static const std::vector<std::string> n = [] {
+    std::vector<std::string> v = {
+        "strain", "shear_rate", "viscosity", "viscosity_contact", "viscosity_hydro",
+        "viscosity_repulsive", "N1", "N2", "Z", "min_gap", "max_overlap", "dt", "cg_iterations",
+        "contact_number", "frictional_contact_number", "n_interactions", "pressure",
+        "pressure_contact", "max_velocity", "max_angular_velocity", "max_tangential_displacement"};
+    for (int g = 0; g < 4; ++g)
+      for (int k = 0; k < 6; ++k) v.push_back(std::string("stress_") + kStressGroups[g] + "_" + kStressComps[k]);
+    return v;
+  }();
   return n;
 }
 
@@ -33,6 +53,15 @@ double observable_value(const Observables& o, const std::string& n) {
   if (n == "max_overlap") return o.max_overlap;
   if (n == "dt") return o.dt;
   if (n == "cg_iterations") return (double)o.cg_iterations;
+  if (n == "contact_number") return o.contact_number;
+  if (n == "frictional_contact_number") return o.frictional_contact_number;
+  if (n == "n_interactions") return (double)o.n_interactions;
+  if (n == "pressure") return o.pressure;
+  if (n == "pressure_contact") return o.pressure_contact;
+  if (n == "max_velocity") return o.max_velocity;
+  if (n == "max_angular_velocity") return o.max_angular_velocity;
+  if (n == "max_tangential_displacement") return o.max_tangential_displacement;
+  if (const double* e = stress_entry(o, n)) return *e;
   throw std::invalid_argument("unknown observable " + n);
 }
 
@@ -50,6 +79,15 @@ void set_observable_value(Observables& o, const std::string& n, double v) {
   else if (n == "max_overlap") o.max_overlap = v;
   else if (n == "dt") o.dt = v;
   else if (n == "cg_iterations") o.cg_iterations = (int)v;
+  else if (n == "contact_number") o.contact_number = v;
+  else if (n == "frictional_contact_number") o.frictional_contact_number = v;
+  else if (n == "n_interactions") o.n_interactions = (int)v;
+  else if (n == "pressure") o.pressure = v;
+  else if (n == "pressure_contact") o.pressure_contact = v;
+  else if (n == "max_velocity") o.max_velocity = v;
+  else if (n == "max_angular_velocity") o.max_angular_velocity = v;
+  else if (n == "max_tangential_displacement") o.max_tangential_displacement = v;
+  else if (const double* e = stress_entry(o, n)) *const_cast<double*>(e) = v;
   else throw std::invalid_argument("unknown observable " + n);
 }
 
@@ -329,8 +367,6 @@ std::vector<std::string> all_dataset_paths() {
     for (auto s : {"/step", "/time", "/value"}) v.push_back(std::string(g) + s);
   for (auto s : kContactFrameSets) v.push_back(s);
   for (auto s : kContactRowSets) v.push_back(s);
-  for (auto& n : observable_names())
-    for (auto s : {"/step", "/time", "/value"}) v.push_back("/observables/" + n + s);
   return v;
 }
 
@@ -432,6 +468,17 @@ void TrajectoryWriter::open_datasets() {
     if (d < 0) throw InputError(path_ + ": not an lfdem trajectory: missing dataset " + p);
     ds_.emplace(p, Id(d));
   }
+  // observables: those the file has (a trajectory written by an older version lacks the newer
+  // ones; appending to it keeps its set)
+  for (auto& n : observable_names()) {
+    const std::string g = "/observables/" + n;
+    if (!h5::exists(file_, g + "/value")) continue;
+    for (auto s : {"/step", "/time", "/value"}) {
+      hid_t d = H5Dopen2(file_, (g + s).c_str(), H5P_DEFAULT);
+      if (d < 0) throw InputError(path_ + ": not an lfdem trajectory: missing dataset " + g + s);
+      ds_.emplace(g + s, Id(d));
+    }
+  }
 }
 
 void TrajectoryWriter::append(const std::string& path, int dim, int N, long keep_up_to_step) {
@@ -482,6 +529,7 @@ void TrajectoryWriter::append(const std::string& path, int dim, int N, long keep
   contact_rows_ = K;
   long rows = -1;
   for (auto& n : observable_names()) {
+    if (!ds_.count("/observables/" + n + "/step")) continue;
     auto st = h5::read_int64s(file_, "/observables/" + n + "/step");
     hsize_t R = (hsize_t)(std::upper_bound(st.begin(), st.end(), (long long)keep_up_to_step) -
                           st.begin());
@@ -539,8 +587,9 @@ void TrajectoryWriter::write_observables(const Observables& o) {
   long long step = o.step;
   double time = o.time;
   for (auto& n : observable_names()) {
-    double v = observable_value(o, n);
     const std::string g = "/observables/" + n;
+    if (!ds_.count(g + "/value")) continue;  // appending to an older trajectory
+    double v = observable_value(o, n);
     append_rows(ds_.at(g + "/step"), H5T_NATIVE_LLONG, 1, &step);
     append_rows(ds_.at(g + "/time"), H5T_NATIVE_DOUBLE, 1, &time);
     append_rows(ds_.at(g + "/value"), H5T_NATIVE_DOUBLE, 1, &v);
@@ -626,6 +675,7 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : path_(path) {
     for (auto& n : observable_names()) {
       Series s;
       const std::string g = "/observables/" + n;
+      if (!h5::exists(file_, g + "/value")) continue;  // written by an older version
       s.step = h5::read_int64s(file_, g + "/step");
       s.time = h5::read_doubles(file_, g + "/time");
       s.value = h5::read_doubles(file_, g + "/value");

@@ -122,6 +122,8 @@ class TrajectoryReader {
   };
   // One observable's time series (InputError for an unknown name).
   const Series& observable(const std::string& name) const;
+  // false for an observable the file does not hold (written by an older version)
+  bool has_observable(const std::string& name) const { return obs_.count(name) > 0; }
   int n_observable_rows() const;
 
  private:

@@ -575,6 +575,7 @@ class SimImpl final : public SimulationBase {
   double target_stress_ = 0;
   double shear_rate_ = 1;
   double max_vna_ = 0, max_slide_ = 0;
+  double max_wna_ = 0;  // max |W~| of the last evaluation (an observable only)
   int jam_run_ = 0;  // consecutive steps ending with gamma_dot <= 0 (stress control)
   bool force_rebuild_ = false;
   Observables obs_;
@@ -700,11 +701,11 @@ void SimImpl<Exec, DIM>::evaluate() {
     auto pos = parts_.pos, vel = parts_.vel, om = parts_.omega;
     const bool two = stress;
     const double g = rate;
-    double vmax2 = 0;
+    double vmax2 = 0, wmax2 = 0;
     int bad = 0;
     Kokkos::parallel_reduce(
         "lfdem::velocities", Kokkos::RangePolicy<Exec>(0, n_),
-        KOKKOS_LAMBDA(const int i, double& m2, int& nbad) {
+        KOKKOS_LAMBDA(const int i, double& m2, double& w2, int& nbad) {
           double o[ND];
           for (int a = 0; a < ND; ++a) {
             o[a] = two ? X(i * ND + a, 0) + g * X(i * ND + a, 1) : X(i * ND + a, 0);
@@ -721,15 +722,19 @@ void SimImpl<Exec, DIM>::evaluate() {
           om(i, 2) = w[2];
           const double s2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
           if (s2 > m2) m2 = s2;
+          const double r2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+          if (r2 > w2) w2 = r2;
         },
-        Kokkos::Max<double>(vmax2), Kokkos::Sum<int>(bad));
+        Kokkos::Max<double>(vmax2), Kokkos::Max<double>(wmax2), Kokkos::Sum<int>(bad));
     if (bad > 0)
       throw DivergenceError("non-finite velocities (" + std::to_string(bad) + " components) at strain " +
                             fmtg(strain_));
     max_vna_ = std::sqrt(std::max(vmax2, 0.0));
+    max_wna_ = std::sqrt(std::max(wmax2, 0.0));
   }
-  // --- contact statistics: sliding speed, min gap, max overlap
-  double smax2 = 0, gmin = 1e300, omax = 0;
+  // --- contact statistics: sliding speed, min gap, max overlap, interacting pairs, max |u_t|
+  double smax2 = 0, gmin = 1e300, omax = 0, utmax2 = 0;
+  int ninter = 0;
   if (pt_.npairs > 0) {
     auto p0 = pt_.p0, p1 = pt_.p1;
     auto nvec = pt_.nvec;
@@ -737,18 +742,23 @@ void SimImpl<Exec, DIM>::evaluate() {
     auto xiv = pt_.xi;
     auto image = pt_.image;
     auto st = hist_.state;
+    auto ut = hist_.ut;
     auto vel = parts_.vel, om = parts_.omega;
     auto rad = parts_.radius;
     const double dv = rate * box_.lz, lmg = q_.lub_max_gap;
     const bool fr = cp_.frictional();
     Kokkos::parallel_reduce(
         "lfdem::contact_stats", Kokkos::RangePolicy<Exec>(0, pt_.npairs),
-        KOKKOS_LAMBDA(const int k, double& s2, double& gm, double& om_) {
+        KOKKOS_LAMBDA(const int k, double& s2, double& gm, double& om_, double& u2, int& ni) {
           const int i = p0(k), j = p1(k);
           const double xi = xiv(k);
-          if (pair_in_range(dist(k), rad(i), rad(j), lmg) && xi < gm) gm = xi;
+          const bool in_range = pair_in_range(dist(k), rad(i), rad(j), lmg);
+          if (in_range && xi < gm) gm = xi;
+          if (in_range || st(k) >= 1) ++ni;
           if (st(k) >= 1) {
             if (-xi > om_) om_ = -xi;
+            const double t2 = ut(k, 0) * ut(k, 0) + ut(k, 1) * ut(k, 1) + ut(k, 2) * ut(k, 2);
+            if (t2 > u2) u2 = t2;
             if (fr) {
               const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
               double wt[3];
@@ -759,11 +769,13 @@ void SimImpl<Exec, DIM>::evaluate() {
             }
           }
         },
-        Kokkos::Max<double>(smax2), Kokkos::Min<double>(gmin), Kokkos::Max<double>(omax));
+        Kokkos::Max<double>(smax2), Kokkos::Min<double>(gmin), Kokkos::Max<double>(omax),
+        Kokkos::Max<double>(utmax2), Kokkos::Sum<int>(ninter));
   }
   // Kokkos reducers start from their identity (-DBL_MAX for Max), not from the initial value
   smax2 = std::max(smax2, 0.0);
   omax = std::max(omax, 0.0);
+  utmax2 = std::max(utmax2, 0.0);
   max_slide_ = std::sqrt(smax2);
   shear_rate_ = rate;
   const ContactCounts cc = count_contacts<Exec>(hist_, pt_.npairs);
@@ -791,7 +803,28 @@ void SimImpl<Exec, DIM>::evaluate() {
   o.N1 = f * (sxx - szz);
   o.N2 = f * (szz - syy);
   o.Z = 2.0 * cc.frictional / n_;
+  o.contact_number = 2.0 * cc.contacts / n_;
+  o.frictional_contact_number = o.Z;
+  o.n_interactions = ninter;
   o.n_contacts = cc.contacts;
+  // stresses in sigma0: internal stress x 6 pi (x X under rate control, where F* = F_H)
+  {
+    const double us = 6 * M_PI * u_.X;
+    for (int k = 0; k < 6; ++k) {
+      o.stress[1][k] = us * tot[GroupContact][k];
+      o.stress[2][k] = us * tot[GroupHydro][k];
+      o.stress[3][k] = us * tot[GroupRepulsive][k];
+      o.stress[0][k] = o.stress[1][k] + o.stress[2][k] + o.stress[3][k];
+    }
+    // stored order xx, xy, xz, yz, yy, zz (LF_DEM's) from the sums' xx, xy, xz, yy, yz, zz
+    for (int g = 0; g < 4; ++g) std::swap(o.stress[g][3], o.stress[g][4]);
+    auto trace = [](const double* t) { return t[0] + t[4] + t[5]; };
+    o.pressure = -trace(o.stress[0]) / 3;
+    o.pressure_contact = -trace(o.stress[1]) / 3;
+  }
+  o.max_velocity = max_vna_ * u_.X;   // input units: v_in = v_internal X (rate control)
+  o.max_angular_velocity = max_wna_ * u_.X;
+  o.max_tangential_displacement = std::sqrt(utmax2);
   o.min_gap = gmin < 1e299 ? gmin : 0.0;
   o.max_overlap = omax;
   o.cg_iterations = cg.total_iterations();
@@ -991,6 +1024,14 @@ void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
                             o.viscosity_hydro, o.viscosity_repulsive, o.N1, o.N2, o.Z, o.min_gap,
                             o.max_overlap, o.cg_residual};
   s.ints["observables"] = {o.cg_iterations, o.n_contacts, o.step};
+  {  // the observables added later (optional on import)
+    std::vector<double> e = {o.contact_number, o.frictional_contact_number, (double)o.n_interactions,
+                             o.max_velocity, o.max_angular_velocity, o.max_tangential_displacement,
+                             o.pressure, o.pressure_contact, max_wna_};
+    for (int g = 0; g < 4; ++g)
+      for (int k = 0; k < 6; ++k) e.push_back(o.stress[g][k]);
+    s.reals["observables_ext"] = e;
+  }
 }
 
 template <class Exec, int DIM>
@@ -1162,6 +1203,16 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
   o.N1 = orv[8]; o.N2 = orv[9]; o.Z = orv[10]; o.min_gap = orv[11]; o.max_overlap = orv[12];
   o.cg_residual = orv[13];
   o.cg_iterations = (int)oi[0]; o.n_contacts = (int)oi[1]; o.step = oi[2];
+  auto ext = s.reals.find("observables_ext");  // absent in older checkpoints
+  if (ext != s.reals.end()) {
+    const auto& e = ext->second;
+    if (e.size() != 9 + 24) throw InputError("restart state: wrong observables_ext size");
+    o.contact_number = e[0]; o.frictional_contact_number = e[1]; o.n_interactions = (int)e[2];
+    o.max_velocity = e[3]; o.max_angular_velocity = e[4]; o.max_tangential_displacement = e[5];
+    o.pressure = e[6]; o.pressure_contact = e[7]; max_wna_ = e[8];
+    for (int g = 0; g < 4; ++g)
+      for (int k = 0; k < 6; ++k) o.stress[g][k] = e[9 + 6 * g + k];
+  }
 }
 
 }  // namespace detail

@@ -4,6 +4,7 @@
 #   rigidity CASE --json  -> valid JSON (python3 -m json.tool), for every CASE given
 #   scene --print         -> valid TOML (python3 tomllib)
 #   convert CONF OUT.h5   -> nothing on stdout
+#   convert PARAMS SCENE.toml -s 5r (no --config) -> nothing on stdout, the fallback noted on stderr
 # usage: clean_stdout.sh LFDEM_BINARY SCRATCH_DIR CASE...
 set -u -o pipefail
 bin=$1; scratch=$2; shift 2
@@ -33,5 +34,15 @@ if [ $rc -ne 0 ] || [ -n "$out" ]; then
   echo "FAIL: lfdem convert (rc $rc) wrote to stdout: $out"; fail=1
 else
   echo "ok: lfdem convert writes nothing on stdout"
+fi
+# a scene without --config: stdout empty, stderr says it falls back to the generated system
+printf 'kn = 5000r;\nlubrication_model = tangential;\n' > "$scratch/clean_stdout_params.txt"
+rm -f "$scratch/clean_stdout.toml"
+out=$(run convert "$scratch/clean_stdout_params.txt" "$scratch/clean_stdout.toml" -s 5r 2> "$scratch/clean_stdout.err")
+rc=$?
+if [ $rc -ne 0 ] || [ -n "$out" ] || ! grep -q "falls back to the generated system" "$scratch/clean_stdout.err"; then
+  echo "FAIL: lfdem convert PARAMS SCENE -s 5r (rc $rc): stdout '$out', stderr:"; cat "$scratch/clean_stdout.err"; fail=1
+else
+  echo "ok: lfdem convert without --config notes the generated system on stderr"
 fi
 exit $fail

@@ -262,6 +262,15 @@ struct TextFile {
       if ((prefix ? c.name.rfind(name, 0) == 0 : c.name == name) && c.width == width) return c.first;
     return -1;
   }
+  // first of the three columns of a vector: "#3-5: position (x, y, z)" (since 2016) or
+  // "#3: position x" / "#13: tangential part of the contact force, x" (LF_DEM before 2016)
+  int vector_column(const std::string& base) const {
+    for (const auto& c : cols)
+      if (c.width == 3 && (c.name == base || c.name.rfind(base + " (", 0) == 0)) return c.first;
+    for (const auto& c : cols)
+      if (c.width == 1 && (c.name == base + " x" || c.name == base + ", x")) return c.first;
+    return -1;
+  }
 };
 
 std::string trim_ws(const std::string& s) {
@@ -414,11 +423,11 @@ std::vector<HostFrame> read_lfdem_par(const std::string& par_path, const std::st
   int c_idx = 0, c_rad = 1, c_pos = 2, c_vel = 5, c_om = 8;
   if (!P.cols.empty()) {
     c_idx = P.column("particle index", 1);
+    if (c_idx < 0) c_idx = P.column("number of the particle", 1);  // LF_DEM before 2016
     c_rad = P.column("radius", 1);
-    c_pos = P.column("position", 3, true);
-    c_vel = P.column("velocity (x, y, z)", 3);
-    if (c_vel < 0) c_vel = P.column("velocity", 3, true);
-    c_om = P.column("angular velocity", 3, true);
+    c_pos = P.vector_column("position");
+    c_vel = P.vector_column("velocity");
+    c_om = P.vector_column("angular velocity");
     const char* missing = c_idx < 0 ? "particle index" : c_rad < 0 ? "radius" : c_pos < 0 ? "position (x, y, z)"
                           : c_vel < 0 ? "velocity (x, y, z)" : c_om < 0 ? "angular velocity (x, y, z)" : nullptr;
     if (missing)
@@ -494,7 +503,7 @@ std::vector<HostFrame> read_lfdem_par(const std::string& par_path, const std::st
     c_p1 = I.column("particle 2 label", 1);
     c_st = I.column("contact state", 1, true);
     c_fn = I.column("norm of the normal part of the contact force", 1);
-    c_ft = I.column("tangential part of the contact force", 3);
+    c_ft = I.vector_column("tangential part of the contact force");
     const char* missing = c_p0 < 0 ? "particle 1 label" : c_p1 < 0 ? "particle 2 label" : c_st < 0 ? "contact state"
                           : c_fn < 0 ? "norm of the normal part of the contact force"
                           : c_ft < 0 ? "tangential part of the contact force" : nullptr;

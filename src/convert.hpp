@@ -45,8 +45,9 @@ void write_int_frame(std::ostream& o, const HostFrame& f, double target_stress);
 // since 2017) or one numeric line "# strain shear_disp shear_rate [stress [time]]" (older
 // LF_DEM and our earlier writer); the columns are located by the header's "#N: name"
 // descriptions (LF_DEM adds columns, e.g. non-affine displacement and angle, and leaves the
-// lubrication ones out without lubrication), LF_DEM's fixed 11 / 17 column layouts when the
-// header has none. int_ frames match par_ frames by strain (LF_DEM skips an int_ frame without
+// lubrication ones out without lubrication; before 2016 it described each vector component on
+// its own line, "#3: position x", and named the index "number of the particle"), LF_DEM's
+// fixed 11 / 17 column layouts when the header has none. int_ frames match par_ frames by strain (LF_DEM skips an int_ frame without
 // interactions); int_ lines with state 0 (lubrication only) are not contacts. The contact
 // normal force is int_'s column "norm of the normal part of the contact force" (LF_DEM: the
 // spring only; ours: spring + dashpot). Times: the header's, else integrated from strain and

@@ -346,6 +346,39 @@ TEST_CASE("convert: older LF_DEM par_/int_ files (one numeric frame line)", "[io
                                     "#3-5: position (x, y, z)\n#6-8: velocity (x, y, z)\n"
                                     "#9-11: angular velocity (x, y, z)\n\n# 0.5 5 0.2\n"
                                     "0 1 1 0 2 0.4 0 0 0 -0.1 0\n1 1 -2 0 -3 -1.6 0 0 0 -0.1 0\n");
+  // and LF_DEM before 2016: one column description per component, five numbers per frame line
+  const std::string p3 = write_file("par_2015.dat",
+                                    "# LF_DEM version v1\n# np 2\n# VF 0.1\n# Lx 10\n# Ly 0\n# Lz 10\n"
+                                    "#1: number of the particle\n#2: radius\n#3: position x\n#4: position y\n"
+                                    "#5: position z\n#6: velocity x\n#7: velocity y\n#8: velocity z\n"
+                                    "#9: angular velocity x\n#10: angular velocity y\n#11: angular velocity z\n"
+                                    "#12: stress_rr\n#13: stress_thetatheta\n#14: stress_rtheta\n"
+                                    "#15: angle (for 2D simulation only)\n"
+                                    "# 0.5 5 0.2 3 2.5\n0 1 1 0 2 0.4 0 0 0 -0.1 0 0 0 0 0\n"
+                                    "1 1 -2 0 -3 -1.6 0 0 0 -0.3 0 0 0 0 0\n");
+  const std::string i3 = write_file("int_2015.dat",
+                                    "# np 2\n#1: particle 1 label\n#2: particle 2 label\n#3: contact state (0 = no contact)\n"
+                                    "#4: normal vector, oriented from particle 1 to particle 2 x\n"
+                                    "#5: normal vector, oriented from particle 1 to particle 2 y\n"
+                                    "#6: normal vector, oriented from particle 1 to particle 2 z\n"
+                                    "#7: dimensionless gap = s-2, s = 2r/(a1+a2)\n#8: normal part of the lubrication force\n"
+                                    "#9: tangential part of the lubrication force x\n#10: tangential part of the lubrication force y\n"
+                                    "#11: tangential part of the lubrication force z\n"
+                                    "#12: norm of the normal part of the contact force\n"
+                                    "#13: tangential part of the contact force, x\n#14: tangential part of the contact force, y\n"
+                                    "#15: tangential part of the contact force, z\n#16: norm of the normal repulsive force\n"
+                                    "#17: Viscosity contribution of contact xF\n"
+                                    "# 0.5 5 0.2 3 2.5\n0 1 2 0 0 1 -0.01 0 0 0 0 7.5 0.25 0 0.5 0 0\n");
+  auto old15 = lfdem::read_lfdem_par(p3, i3);
+  REQUIRE(old15.size() == 1);
+  CHECK(old15[0].time == 2.5);
+  CHECK(old15[0].obs.viscosity == Approx(3 / 0.2));
+  CHECK(old15[0].omega[4] == -0.3);
+  REQUIRE(old15[0].c_p0.size() == 1);
+  CHECK(old15[0].c_fn[0] == 7.5);
+  CHECK(old15[0].c_ft[2] == 0.5);
+  std::remove(p3.c_str());
+  std::remove(i3.c_str());
   auto g = lfdem::read_lfdem_par(p2, "");
   REQUIRE(g.size() == 1);
   CHECK(g[0].strain == 0.5);

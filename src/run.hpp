@@ -22,10 +22,10 @@ struct RunOptions {
   std::string checkpoint_path;  // "" = <output without .h5>.ckpt.h5
   std::string backend;          // "" = the scene's [run].backend
   std::string preconditioner;   // "" = the scene's [solver].preconditioner
-  double strain_override = -1;  // > 0 replaces [run].strain
+  double strain_override = -1;  // > 0 replaces [run].strain; 0: evaluate the start only
   std::vector<std::string> overrides;  // --set section.key=value (not with --restart)
   // --status-file: a small TOML file rewritten (atomically) every few seconds and at the end:
-  // state (running | done | interrupted | diverged | jammed), strain, strain_begin,
+  // state (running | done | interrupted | diverged | jammed | output_error), strain, strain_begin,
   // strain_end, step, wall_s, message. What `lfdem sweep` reads to follow its runs.
   std::string status_file;
   bool quiet = false;

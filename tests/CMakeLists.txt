@@ -23,3 +23,14 @@ if(TARGET lfdem)
             ${CMAKE_CURRENT_BINARY_DIR}/sweep_slurm)
   set_tests_properties(sweep_slurm PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
 endif()
+
+# The binary as users run it (env -i: no OMP_* / KOKKOS_* variables): stdout holds only the
+# machine-readable output (JSON of `rigidity --json`, TOML of `scene --print`, nothing from
+# `convert`), on a shared rigidity case and on a case of our own (tests/data).
+if(TARGET lfdem)
+  add_test(NAME cli_clean_stdout
+    COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/clean_stdout.sh $<TARGET_FILE:lfdem>
+            ${CMAKE_CURRENT_BINARY_DIR}/clean_stdout_scratch
+            ${LFDEM_SHARED_DIR}/cases/rigidity/packLE200_a.txt
+            ${CMAKE_CURRENT_SOURCE_DIR}/data/rigidity/square_braced_box.txt)
+endif()

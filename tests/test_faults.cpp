@@ -635,15 +635,30 @@ TEST_CASE("faults: a full disk stops the run cleanly; every complete frame stays
   std::ofstream(scene) << "[system]\ndimension = 2\nN = 100\nphi = 0.7\nseed = 5\n"
                           "[control]\nvalue = 10.0\n[contacts]\nmu = 1.0\n[run]\nstrain = 0.03\n"
                           "[output]\ndata_every = 0.0005\nframe_every = 0.0005\ncheckpoint_every = 0.005\n";
-  struct Case { const char* size; bool space_check; };
+  // tmpfs sizes between the file with its first frame and the whole output, from a reference
+  // run on the normal disk (the layout grows with every observable added)
+  long long s0 = 0, s1 = 0;
+  {
+    std::string err;
+    const std::string r0 = tp("disk_ref0.h5"), r1 = tp("disk_ref1.h5");
+    for (const auto& f : {r0, r1}) { rm(f); rm(lfdem::default_checkpoint_for_output(f)); }
+    REQUIRE(run_binary({"run", scene, "-o", r0, "--strain", "0"}, err) == 0);
+    REQUIRE(run_binary({"run", scene, "-o", r1}, err) == 0);
+    s0 = file_size(r0) + file_size(lfdem::default_checkpoint_for_output(r0));
+    s1 = file_size(r1) + file_size(lfdem::default_checkpoint_for_output(r1));
+    REQUIRE(s1 > s0);
+  }
+  auto size_at = [&](double f) { return std::to_string((long long)((double)s0 + f * (double)(s1 - s0)) / 1024 + 1) + "k"; };
+  struct Case { std::string size; bool space_check; };
   // with the free-space check (the run stops before a frame that does not fit) and without it
   // (HDF5 itself runs into the full disk: in a frame, in a checkpoint, in the file's creation)
-  const Case cases[] = {{"400k", true}, {"800k", true}, {"1200k", true}, {"400k", false},
-                        {"600k", false}, {"700k", false}, {"1000k", false}};
+  const Case cases[] = {{size_at(0.2), true},  {size_at(0.5), true},  {size_at(0.8), true},
+                        {size_at(0.15), false}, {size_at(0.4), false}, {size_at(0.6), false},
+                        {size_at(0.85), false}};
   int stopped = 0, restarted = 0;
   for (const Case& k : cases) {
     ::umount(mnt.c_str());
-    const std::string opts = std::string("size=") + k.size;
+    const std::string opts = "size=" + k.size;
     if (::mount("tmpfs", mnt.c_str(), "tmpfs", 0, opts.c_str()) != 0)
       SKIP("cannot mount a tmpfs here (" << std::strerror(errno)
                                          << "): the full-disk case needs root and mount permission");
@@ -684,7 +699,8 @@ TEST_CASE("faults: a full disk stops the run cleanly; every complete frame stays
     }
     // more space, then the restart completes the run: all 61 frames
     if (exists(ckp)) {
-      REQUIRE(::mount("tmpfs", mnt.c_str(), "tmpfs", MS_REMOUNT, "size=4m") == 0);
+      const std::string big = "size=" + std::to_string(4 * s1 / 1024 + 1024) + "k";
+      REQUIRE(::mount("tmpfs", mnt.c_str(), "tmpfs", MS_REMOUNT, big.c_str()) == 0);
       err.clear();
       CHECK(run_binary({"run", "--restart", ckp}, err) == 0);
       CHECK(lfdem::TrajectoryReader(out).n_frames() == 61);

@@ -60,11 +60,11 @@ std::vector<HostFrame> read_lfdem_par(const std::string& par_path, const std::st
 // data_ columns in its order and names (LF_DEM 00fa7cc0), one row per observable row. Mapping:
 // time, cumulated shear strain, shear rate, viscosity, Viscosity(contact) = viscosity_contact
 // (ours includes the dashpots), Viscosity(hydro), Viscosity(repulsion), N1 / N2 viscosity,
-// particle pressure (contact), min gap, max tangential displacement, contact number,
+// particle pressure (contact), energy, min gap, max tangential displacement, contact number,
 // frictional contact number, number of interaction, max velocity, max angular velocity, dt, kn,
 // kt, kr (LF_DEM's internal force unit: F_R under stress control, F_H = X F_R under rate
 // control, as LF_DEM writes them) and shear strain (strain, 0, 0). Viscosity(dashpot), the
-// inviscid functions, energy and max rolling displacement are not computed: "n" (LF_DEM's mark
+// inviscid functions and max rolling displacement are not computed: "n" (LF_DEM's mark
 // of an empty column), as is any observable an older trajectory lacks. See docs/interfaces.md
 // for how our stress groups differ from LF_DEM's.
 class TrajectoryReader;

@@ -34,7 +34,7 @@ const DataColumn kDataColumns[] = {
     {"N2 viscosity", "N2"},
     {"particle pressure", "pressure"},
     {"particle pressure contact", "pressure_contact"},
-    {"energy", ""},
+    {"energy", "energy"},
     {"min gap", "min_gap"},
     {"max tangential displacement", "max_tangential_displacement"},
     {"max rolling displacement", ""},

@@ -21,6 +21,11 @@ struct Observables {
   double max_velocity = 0;          // max |U - U^inf| over particles (non-affine), in a gammadot0
   double max_angular_velocity = 0;  // max |W - W^inf| over particles, in gammadot0
   double max_tangential_displacement = 0;  // max |u_t| (tangential spring stretch) over contacts
+  // LF_DEM's "energy" (its getPotentialEnergy, in its internal units: F_R a under stress
+  // control, F_H a under rate control): contact springs kn abar^2 xi^2/2 (+ kt abar |u_t|^2/2,
+  // kr abar |u_r|^2/2 for state >= 2) + per interacting pair with repulsion
+  // G lambda exp(-h/lambda) (h > 0) or G lambda (1 - h), G = a0 a1/(a0+a1) (no amplitude)
+  double energy = 0;
   // particle pressure -tr(sigma)/3 of the total stress and of the contact group, in sigma0
   double pressure = 0, pressure_contact = 0;
   // stress tensors in sigma0, components xx, xy, xz, yz, yy, zz (LF_DEM's order), of the total

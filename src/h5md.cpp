@@ -31,7 +31,8 @@ const std::vector<std::string>& observable_names() {
         "strain", "shear_rate", "viscosity", "viscosity_contact", "viscosity_hydro",
         "viscosity_repulsive", "N1", "N2", "Z", "min_gap", "max_overlap", "dt", "cg_iterations",
         "contact_number", "frictional_contact_number", "n_interactions", "pressure",
-        "pressure_contact", "max_velocity", "max_angular_velocity", "max_tangential_displacement"};
+        "pressure_contact", "max_velocity", "max_angular_velocity", "max_tangential_displacement",
+        "energy"};
     for (int g = 0; g < 4; ++g)
       for (int k = 0; k < 6; ++k) v.push_back(std::string("stress_") + kStressGroups[g] + "_" + kStressComps[k]);
     return v;
@@ -61,6 +62,7 @@ double observable_value(const Observables& o, const std::string& n) {
   if (n == "max_velocity") return o.max_velocity;
   if (n == "max_angular_velocity") return o.max_angular_velocity;
   if (n == "max_tangential_displacement") return o.max_tangential_displacement;
+  if (n == "energy") return o.energy;
   if (const double* e = stress_entry(o, n)) return *e;
   throw std::invalid_argument("unknown observable " + n);
 }
@@ -87,6 +89,7 @@ void set_observable_value(Observables& o, const std::string& n, double v) {
   else if (n == "max_velocity") o.max_velocity = v;
   else if (n == "max_angular_velocity") o.max_angular_velocity = v;
   else if (n == "max_tangential_displacement") o.max_tangential_displacement = v;
+  else if (n == "energy") o.energy = v;
   else if (const double* e = stress_entry(o, n)) *const_cast<double*>(e) = v;
   else throw std::invalid_argument("unknown observable " + n);
 }

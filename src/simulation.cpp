@@ -733,7 +733,7 @@ void SimImpl<Exec, DIM>::evaluate() {
     max_wna_ = std::sqrt(std::max(wmax2, 0.0));
   }
   // --- contact statistics: sliding speed, min gap, max overlap, interacting pairs, max |u_t|
-  double smax2 = 0, gmin = 1e300, omax = 0, utmax2 = 0;
+  double smax2 = 0, gmin = 1e300, omax = 0, utmax2 = 0, energy = 0;
   int ninter = 0;
   if (pt_.npairs > 0) {
     auto p0 = pt_.p0, p1 = pt_.p1;
@@ -742,23 +742,41 @@ void SimImpl<Exec, DIM>::evaluate() {
     auto xiv = pt_.xi;
     auto image = pt_.image;
     auto st = hist_.state;
-    auto ut = hist_.ut;
+    auto ut = hist_.ut, ur = hist_.ur;
     auto vel = parts_.vel, om = parts_.omega;
     auto rad = parts_.radius;
     const double dv = rate * box_.lz, lmg = q_.lub_max_gap;
     const bool fr = cp_.frictional();
+    // LF_DEM's potential energy (its getPotentialEnergy, internal units): per contact
+    // kn abar^2 xi^2 / 2 (+ kt abar |u_t|^2 / 2 and kr abar |u_r|^2 / 2 when state >= 2), per
+    // interaction with repulsion G lambda exp(-h/lambda) (h > 0) or G lambda (1 - h) (h <= 0),
+    // G = a0 a1/(a0 + a1), without the amplitude (LF_DEM's RepulsiveForce::calcEnergy)
+    const double ekn = cp_.kn, ekt = cp_.kt, ekr = cp_.kr, elam = rp_.length;
+    const bool erep = rp_.active(), eroll = rolling_ && ur.extent(0) > 0;
     Kokkos::parallel_reduce(
         "lfdem::contact_stats", Kokkos::RangePolicy<Exec>(0, pt_.npairs),
-        KOKKOS_LAMBDA(const int k, double& s2, double& gm, double& om_, double& u2, int& ni) {
+        KOKKOS_LAMBDA(const int k, double& s2, double& gm, double& om_, double& u2, int& ni, double& en) {
           const int i = p0(k), j = p1(k);
           const double xi = xiv(k);
           const bool in_range = pair_in_range(dist(k), rad(i), rad(j), lmg);
           if (in_range && xi < gm) gm = xi;
-          if (in_range || st(k) >= 1) ++ni;
+          if (in_range || st(k) >= 1) {
+            ++ni;
+            if (erep) {
+              const double a0 = rad(i), a1 = rad(j), h = dist(k) - a0 - a1, G = a0 * a1 / (a0 + a1);
+              en += h > 0 ? G * elam * kx::exp(-h / elam) : G * elam * (1 - h);
+            }
+          }
           if (st(k) >= 1) {
             if (-xi > om_) om_ = -xi;
             const double t2 = ut(k, 0) * ut(k, 0) + ut(k, 1) * ut(k, 1) + ut(k, 2) * ut(k, 2);
             if (t2 > u2) u2 = t2;
+            const double ab = 0.5 * (rad(i) + rad(j));
+            en += 0.5 * ekn * ab * ab * xi * xi;
+            if (st(k) >= 2) {
+              en += 0.5 * ekt * ab * t2;
+              if (eroll) en += 0.5 * ekr * ab * (ur(k, 0) * ur(k, 0) + ur(k, 1) * ur(k, 1) + ur(k, 2) * ur(k, 2));
+            }
             if (fr) {
               const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
               double wt[3];
@@ -770,7 +788,7 @@ void SimImpl<Exec, DIM>::evaluate() {
           }
         },
         Kokkos::Max<double>(smax2), Kokkos::Min<double>(gmin), Kokkos::Max<double>(omax),
-        Kokkos::Max<double>(utmax2), Kokkos::Sum<int>(ninter));
+        Kokkos::Max<double>(utmax2), Kokkos::Sum<int>(ninter), Kokkos::Sum<double>(energy));
   }
   // Kokkos reducers start from their identity (-DBL_MAX for Max), not from the initial value
   smax2 = std::max(smax2, 0.0);
@@ -825,6 +843,7 @@ void SimImpl<Exec, DIM>::evaluate() {
   o.max_velocity = max_vna_ * u_.X;   // input units: v_in = v_internal X (rate control)
   o.max_angular_velocity = max_wna_ * u_.X;
   o.max_tangential_displacement = std::sqrt(utmax2);
+  o.energy = energy;
   o.min_gap = gmin < 1e299 ? gmin : 0.0;
   o.max_overlap = omax;
   o.cg_iterations = cg.total_iterations();
@@ -1027,10 +1046,10 @@ void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
   {  // the observables added later (optional on import)
     std::vector<double> e = {o.contact_number, o.frictional_contact_number, (double)o.n_interactions,
                              o.max_velocity, o.max_angular_velocity, o.max_tangential_displacement,
-                             o.pressure, o.pressure_contact, max_wna_};
+                             o.pressure, o.pressure_contact, max_wna_, o.energy};
     for (int g = 0; g < 4; ++g)
       for (int k = 0; k < 6; ++k) e.push_back(o.stress[g][k]);
-    s.reals["observables_ext"] = e;
+    s.reals["observables_ext"] = e;  // 10 + 24 entries
   }
 }
 
@@ -1206,12 +1225,12 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
   auto ext = s.reals.find("observables_ext");  // absent in older checkpoints
   if (ext != s.reals.end()) {
     const auto& e = ext->second;
-    if (e.size() != 9 + 24) throw InputError("restart state: wrong observables_ext size");
+    if (e.size() != 10 + 24) throw InputError("restart state: wrong observables_ext size");
     o.contact_number = e[0]; o.frictional_contact_number = e[1]; o.n_interactions = (int)e[2];
     o.max_velocity = e[3]; o.max_angular_velocity = e[4]; o.max_tangential_displacement = e[5];
-    o.pressure = e[6]; o.pressure_contact = e[7]; max_wna_ = e[8];
+    o.pressure = e[6]; o.pressure_contact = e[7]; max_wna_ = e[8]; o.energy = e[9];
     for (int g = 0; g < 4; ++g)
-      for (int k = 0; k < 6; ++k) o.stress[g][k] = e[9 + 6 * g + k];
+      for (int k = 0; k < 6; ++k) o.stress[g][k] = e[10 + 6 * g + k];
   }
 }
 

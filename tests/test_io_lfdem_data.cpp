@@ -106,6 +106,7 @@ void compare_with_lfdem(const std::string& traj, const std::string& data_path) {
   check_printed(v("n_interactions"), L.at(0, "number of interaction"), "number of interaction");
   check_printed(v("max_angular_velocity"), L.at(0, "max angular velocity"), "max angular velocity");
   check_printed(v("max_tangential_displacement"), L.at(0, "max tangential displacement"), "max tangential displacement");
+  check_printed(v("energy"), L.at(0, "energy"), "energy");
   CHECK(v("contact_number") > 0);  // the configurations start with overlaps
   CHECK(v("Z") == v("frictional_contact_number"));
   // the groups add up to the total (their split differs from LF_DEM's: docs/interfaces.md)

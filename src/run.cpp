@@ -404,6 +404,9 @@ int run(const RunOptions& opt) {
   const double end_tol = 1e-9 * std::max(1.0, p.strain_end);
   int status = kRunOk;
   std::string failure;
+  // A run that cannot finish: the strain moves, but by so little per step that the end is
+  // more than 1e12 steps away, 1000 steps in a row (gamma_dot <= 0 is left to jam_steps).
+  long long crawling = 0;
   while (sim.strain() < p.strain_end - end_tol) {
     if (g_signal) break;
     double stop = std::min({data.target(), frames.target(), ckpts.target(), p.strain_end});
@@ -418,6 +421,20 @@ int run(const RunOptions& opt) {
     }
     const double s = sim.strain();
     const Observables& o = sim.observables();
+    if (s > s0 && p.strain_end - s > 1e12 * (s - s0)) {
+      if (++crawling >= 1000) {
+        std::ostringstream m;
+        m << "the strain advances by only " << (s - s0) << " per step (dt " << o.dt << ", gamma_dot "
+          << o.shear_rate << "): about " << (p.strain_end - s) / (s - s0) << " steps to strain "
+          << p.strain_end << " (" << (p.control == Control::Stress ? "sigma/sigma0" : "gammadot/gammadot0")
+          << " = " << p.control_value << " too small?)";
+        failure = m.str();
+        status = kRunDiverged;
+        break;
+      }
+    } else {
+      crawling = 0;
+    }
     if (s >= p.sample_from) {
       double w = s - std::max(s0, p.sample_from);
       sum_eta += o.viscosity * w;

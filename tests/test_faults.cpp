@@ -30,6 +30,7 @@
 #include "src/h5md.hpp"
 #include "src/initial_config.hpp"
 #include "src/memory_estimate.hpp"
+#include "src/omp_env.hpp"
 #include "src/run.hpp"
 #include "src/scene.hpp"
 #include "src/simulation.hpp"
@@ -521,6 +522,16 @@ TEST_CASE("faults: dt = 0 and a strain that cannot move stop with a diagnosis", 
   rm(lfdem::default_checkpoint_for_output(out));
   CHECK(lfdem::run(quiet_opts(sc, out)) == lfdem::kRunDiverged);
   CHECK(exists(lfdem::default_checkpoint_for_output(out)));
+  // a strain that moves by ~1e-100 per step would never reach the end: stopped as well
+  const std::string sc2 = tp("crawl.toml"), out2 = tp("crawl.h5");
+  std::ofstream(sc2) << "[system]\nN = 40\nphi = 0.7\nseed = 3\n[control]\nmode = \"rate\"\n"
+                        "value = 1e-100\n[contacts]\nmu = 1.0\n[run]\nstrain = 0.01\nbackend = \"serial\"\n";
+  rm(out2);
+  rm(lfdem::default_checkpoint_for_output(out2));
+  auto t0 = std::chrono::steady_clock::now();
+  CHECK(lfdem::run(quiet_opts(sc2, out2)) == lfdem::kRunDiverged);
+  CHECK(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count() < 30);
+  CHECK(exists(lfdem::default_checkpoint_for_output(out2)));
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -593,10 +604,15 @@ TEST_CASE("faults: OpenMP defaults reach libgomp (re-exec) and silence Kokkos' b
   std::string out = run_clean_env("", args, rc);
   CHECK(rc == 0);
   CHECK_THAT(out, !ContainsSubstring("OMP_PROC_BIND environment variable not set"));
-  // libgomp's view after the re-exec: passive waiting, i.e. a spin count of 0
-  out = run_clean_env("OMP_DISPLAY_ENV=verbose", args, rc);
+  // libgomp's view after the re-exec: passive waiting, i.e. a spin count of 0 (forced here:
+  // by default only on an oversubscribed machine)
+  out = run_clean_env("OMP_DISPLAY_ENV=verbose LFDEM_OMP_ENV=passive", args, rc);
   CHECK(rc == 0);
   CHECK_THAT(out, ContainsSubstring("GOMP_SPINCOUNT = '0'"));
+  CHECK(lfdem::omp_oversubscribed(1.0, 2, 2));   // one competing process on 2 cores
+  CHECK(lfdem::omp_oversubscribed(0.2, 4, 2));   // more threads than cores
+  CHECK_FALSE(lfdem::omp_oversubscribed(0.1, 2, 2));  // an idle machine
+  CHECK_FALSE(lfdem::omp_oversubscribed(3.0, 4, 16));
   // the user's own choice is kept, and LFDEM_OMP_ENV=0 turns the defaults off
   out = run_clean_env("OMP_DISPLAY_ENV=verbose OMP_WAIT_POLICY=active", args, rc);
   CHECK_THAT(out, !ContainsSubstring("GOMP_SPINCOUNT = '0'"));

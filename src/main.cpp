@@ -91,7 +91,11 @@ int scene_main(int argc, char** argv) {
     const long long avail = lfdem::available_memory_bytes();
     std::cout << (path.empty() ? "<embedded default scene>" : path) << ": ok; a run needs about "
               << lfdem::format_bytes(lfdem::estimated_run_bytes(p)) << " of memory";
-    if (avail > 0) std::cout << " (" << lfdem::format_bytes((double)avail) << " available)";
+    if (avail > 0) {
+      std::cout << " (" << lfdem::format_bytes((double)avail) << " available";
+      if (lfdem::estimated_run_bytes(p) > (double)avail) std::cout << ": lfdem run will refuse it";
+      std::cout << ")";
+    }
     std::cout << "\n";
   }
   return 0;

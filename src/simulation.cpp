@@ -156,6 +156,7 @@ class SimImpl final : public SimulationBase {
     box_.shear_disp = 0;
     box_.advance_shear(c.shear_disp / c.lz);  // folds into [0, lx)
     strain_ = c.strain;
+    jam_win_strain_ = c.strain;
     volume_ = box_.area_or_volume();
     double s = 0;
     for (int i = 0; i < n_; ++i) {
@@ -281,6 +282,8 @@ class SimImpl final : public SimulationBase {
     double strain, time, dt, rate, vmax, smax;
     long step;
     int jam_run;
+    long long jam_win_steps;
+    double jam_win_strain;
     Observables obs;
     int rebuilds;
   };
@@ -342,6 +345,8 @@ class SimImpl final : public SimulationBase {
     b.smax = max_slide_;
     b.step = step_;
     b.jam_run = jam_run_;
+    b.jam_win_steps = jam_win_steps_;
+    b.jam_win_strain = jam_win_strain_;
     b.obs = obs_;
     b.rebuilds = nl_.rebuild_count();
     return b;
@@ -376,6 +381,8 @@ class SimImpl final : public SimulationBase {
     max_slide_ = b.smax;
     step_ = b.step;
     jam_run_ = b.jam_run;
+    jam_win_steps_ = b.jam_win_steps;
+    jam_win_strain_ = b.jam_win_strain;
     obs_ = b.obs;
     if (nl_.rebuild_count() != b.rebuilds) force_rebuild_ = true;
     update_pair_geometry<Exec, DIM>(parts_, box_, pt_);  // the step moved the geometry in place
@@ -566,6 +573,21 @@ class SimImpl final : public SimulationBase {
                               " consecutive steps (jam_steps) at strain " + fmtg(strain_) + " (gamma_dot = " +
                               fmtg(shear_rate_) + ")");
       }
+      // gamma_dot may also flip sign from step to step around 0: the strain then stays put
+      // although no run of jam_steps steps with gamma_dot <= 0 occurs. Net progress below
+      // kJamNetStrain over a window of jam_steps steps (1000 if 0) is shear jamming too: a
+      // flowing state advances ~1e-4 strain per step, so 1e4 times more per window.
+      const int window = p_.jam_steps > 0 ? p_.jam_steps : 1000;
+      if (++jam_win_steps_ >= window) {
+        const double net = strain_ - jam_win_strain_;
+        if (net < kJamNetStrain)
+          throw DivergenceError("shear jammed: the strain advanced by only " + fmtg(net) + " over the last " +
+                                std::to_string(jam_win_steps_) + " steps (jam_steps), at strain " +
+                                fmtg(strain_) + " (gamma_dot = " + fmtg(shear_rate_) +
+                                ", fluctuating around 0)");
+        jam_win_steps_ = 0;
+        jam_win_strain_ = strain_;
+      }
     }
     obs_.step = step_;
     obs_.dt = dt_ / u_.X;
@@ -607,6 +629,10 @@ class SimImpl final : public SimulationBase {
   double max_vna_ = 0, max_slide_ = 0;
   double max_wna_ = 0;  // max |W~| of the last evaluation (an observable only)
   int jam_run_ = 0;  // consecutive steps ending with gamma_dot <= 0 (stress control)
+  // net-progress window of the jamming test (stress control): steps in it, strain at its start
+  static constexpr double kJamNetStrain = 1e-5;
+  long long jam_win_steps_ = 0;
+  double jam_win_strain_ = 0;
   int stall_run_ = 0;  // consecutive steps with gamma_dot > 0 that left the strain unchanged
   bool force_rebuild_ = false;
   Observables obs_;
@@ -1022,6 +1048,8 @@ void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
   s.ints["N"] = {n_};
   s.ints["step"] = {step_};
   s.ints["jam_run"] = {jam_run_};
+  s.ints["jam_window_steps"] = {jam_win_steps_};
+  s.reals["jam_window_strain"] = {jam_win_strain_};
   s.ints["control_rate"] = {u_.rate ? 1 : 0};
   // the arrays below are in the internal (spatial) order; perm maps it to the input order
   s.ints["perm"] = std::vector<long long>(perm_.begin(), perm_.end());
@@ -1170,6 +1198,11 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
   {  // absent in checkpoints written before jam_steps existed
     auto it = s.ints.find("jam_run");
     jam_run_ = it != s.ints.end() && !it->second.empty() ? (int)it->second[0] : 0;
+    auto iw = s.ints.find("jam_window_steps");
+    auto rw = s.reals.find("jam_window_strain");  // absent before the window test: a new window
+    const bool have = iw != s.ints.end() && !iw->second.empty() && rw != s.reals.end() && !rw->second.empty();
+    jam_win_steps_ = have ? iw->second[0] : 0;
+    jam_win_strain_ = have ? rw->second[0] : strain_;
   }
   {
     const auto& xv = getr("cg_warm_start");

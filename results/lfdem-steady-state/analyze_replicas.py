@@ -86,6 +86,10 @@ def main():
         stat = {}
         for code in ("LF_DEM", "ours"):
             rs = [r for r in rows if r["phi"] == phi and r["code"] == code]
+            if not rs:  # one code only: its replica mean, no comparison
+                stat[code] = {k: (np.nan, np.nan) for k in QUANTS}
+                stat[code]["n"] = 0
+                continue
             stat[code] = {k: (np.mean([r[k] for r in rs]),
                               np.std([r[k] for r in rs], ddof=1) / np.sqrt(len(rs)) if len(rs) > 1 else np.nan)
                           for k in QUANTS}
@@ -93,8 +97,9 @@ def main():
         L, O = stat["LF_DEM"], stat["ours"]
         cells = []
         for k in QUANTS:
-            z = (O[k][0] - L[k][0]) / np.hypot(O[k][1], L[k][1])
-            cells += [f"{L[k][0]:.4g} ± {L[k][1]:.2g}", f"{O[k][0]:.4g} ± {O[k][1]:.2g}", f"{z:+.2f}"]
+            z = (O[k][0] - L[k][0]) / np.hypot(O[k][1], L[k][1]) if L["n"] and O["n"] else np.nan
+            cells += [f"{L[k][0]:.4g} ± {L[k][1]:.2g}" if L["n"] else "–",
+                      f"{O[k][0]:.4g} ± {O[k][1]:.2g}" if O["n"] else "–", "–" if np.isnan(z) else f"{z:+.2f}"]
         print(f"| {phi} | {L['n']} / {O['n']} | " + " | ".join(cells) + " |")
     if a.csv:
         with open(a.csv, "w", newline="") as f:

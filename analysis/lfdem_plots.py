@@ -296,40 +296,66 @@ def maron_pierce(phi, eta, min_points=2):
 def chi_peak(phi, chi):
     """phi_c = vertex of the parabola through the 3 largest chi points (paper: peak of chi_rig).
 
-    Falls back to the phi of the largest chi when there are < 3 points or the parabola is not
-    concave / its vertex lies outside those 3 points. Returns (phi_c, how) or (None, reason).
+    The same rule as `lfdem sweep collect` (analysis/state_diagram.hpp): a peak is reported only
+    when it is interior: the largest chi is not at the smallest or largest phi of the stress, the
+    parabola through the three largest points is concave and its vertex lies within their phi
+    range. Returns (phi_c, "parabola") or (None, "no peak in range: <reason>").
     """
     phi = np.asarray(phi, float)
     chi = np.asarray(chi, float)
     m = np.isfinite(phi) & np.isfinite(chi)
     phi, chi = phi[m], chi[m]
-    if len(phi) == 0 or not np.any(chi > 0):
-        return None, "no chi > 0"
+    if len(phi) < 3 or len(np.unique(phi)) < 3:
+        return None, f"no peak in range: {len(np.unique(phi))} phi values (need 3)"
+    if not np.any(chi > 0):
+        return None, "no peak in range: chi_rig = 0 everywhere"
     k = int(np.argmax(chi))
-    if len(phi) < 3:
-        return float(phi[k]), "max"
-    top = np.argsort(chi)[-3:]
+    if phi[k] <= phi.min():
+        return None, f"no peak in range: chi_rig is largest at the smallest phi ({phi[k]:g})"
+    if phi[k] >= phi.max():
+        return None, f"no peak in range: chi_rig is largest at the largest phi ({phi[k]:g})"
+    top = np.argsort(chi, kind="stable")[-3:]
     x, y = phi[top], chi[top]
     if len(np.unique(x)) < 3:
-        return float(phi[k]), "max"
+        return None, "no peak in range: the three largest chi_rig share a phi"
     a, b, _ = np.polyfit(x, y, 2)
-    if a < 0:
-        xv = -b / (2 * a)
-        if x.min() <= xv <= x.max():
-            return float(xv), "parabola"
-    return float(phi[k]), "max"
+    if not a < 0:
+        return None, "no peak in range: the parabola through the three largest chi_rig is not concave"
+    xv = -b / (2 * a)
+    if not x.min() <= xv <= x.max():
+        return None, "no peak in range: the parabola's vertex lies outside the three points"
+    return float(xv), "parabola"
+
+
+def top3_parabola(phi, chi):
+    """(coefficients, phi of the 3 points) of the parabola through the 3 largest finite chi, or None."""
+    phi = np.asarray(phi, float)
+    chi = np.asarray(chi, float)
+    m = np.isfinite(phi) & np.isfinite(chi)
+    phi, chi = phi[m], chi[m]
+    if len(phi) < 3:
+        return None
+    top = np.argsort(chi, kind="stable")[-3:]
+    if len(np.unique(phi[top])) < 3:
+        return None
+    return np.polyfit(phi[top], chi[top], 2), phi[top]
 
 
 def state_map(ax, phi, sigma, val, label, cmap="viridis", levels=12, iso=None, zero_line=False,
-              logy=True, diverging=False):
+              logy=True, diverging=False, jammed=None):
     """Filled contour map of `val` over the (phi, sigma/sigma0) plane + simulated state points.
 
-    Triangulated in (phi, log10 sigma); with < 3 states or collinear states only coloured points.
+    Triangulated in (phi, log10 sigma) over the simulated points only (no extrapolation); the
+    x range is the simulated phi range. `iso` (a value): one labelled black dashed isoline there
+    (e.g. Z = 3 in 2D). zero_line: white zero isoline. jammed: (phi, sigma) of shear-jammed
+    points, drawn as black crosses. With < 3 states or collinear states only coloured points.
     """
     phi = np.asarray(phi, float)
     sigma = np.asarray(sigma, float)
     val = np.asarray(val, float)
-    m = np.isfinite(val) & np.isfinite(phi) & np.isfinite(sigma) & (sigma > 0)
+    ok = np.isfinite(phi) & np.isfinite(sigma) & (sigma > 0)
+    m = ok & np.isfinite(val)
+    xr = (np.min(phi[ok]), np.max(phi[ok])) if ok.any() else (0, 1)
     phi, sigma, val = phi[m], sigma[m], val[m]
     norm = None
     if diverging and len(val):
@@ -343,20 +369,151 @@ def state_map(ax, phi, sigma, val, label, cmap="viridis", levels=12, iso=None, z
             import matplotlib.tri as mtri
             tri = mtri.Triangulation(phi, y)
             if np.ptp(val) > 0:
-                mappable = ax.tricontourf(tri, val, levels=levels, cmap=cmap, norm=norm)
-                ax.tricontour(tri, val, levels=iso if iso is not None else levels, colors="white",
-                              linewidths=0.7)
+                lev = np.linspace(-norm.vmax, norm.vmax, levels + 1) if norm is not None else levels
+                mappable = ax.tricontourf(tri, val, levels=lev, cmap=cmap, norm=norm)
+                ax.tricontour(tri, val, levels=mappable.levels, colors="white", linewidths=0.4, alpha=0.6)
                 if zero_line and val.min() < 0 < val.max():
-                    ax.tricontour(tri, val, levels=[0.0], colors="white", linewidths=2.0)
+                    cs = ax.tricontour(tri, val, levels=[0.0], colors="white", linewidths=2.2)
+                    ax.clabel(cs, fmt={0.0: "0"}, fontsize=7)
+                if iso is not None and val.min() < iso < val.max():
+                    cs = ax.tricontour(tri, val, levels=[iso], colors="k", linewidths=1.8, linestyles="--")
+                    ax.clabel(cs, fmt={iso: f"{iso:g}"}, fontsize=8)
         except (RuntimeError, ValueError):
             mappable = None
     sc = ax.scatter(phi, y, c=val if mappable is None else "0.5", cmap=cmap if mappable is None else None,
-                    norm=norm if mappable is None else None, s=18 if mappable is not None else 60,
-                    edgecolors="k", linewidths=0.4, zorder=3)
-    plt.colorbar(mappable if mappable is not None else sc, ax=ax, label=label)
-    ax.set_xlabel("φ")
-    ax.set_ylabel("log₁₀ σ/σ₀" if logy else "σ/σ₀")
+                    norm=norm if mappable is None else None, s=14 if mappable is not None else 60,
+                    edgecolors="k", linewidths=0.4, zorder=3, label="simulated states")
+    if jammed is not None and len(jammed[0]):
+        jy = np.log10(np.asarray(jammed[1], float)) if logy else np.asarray(jammed[1], float)
+        ax.scatter(jammed[0], jy, marker="X", s=60, color="k", edgecolors="w", linewidths=0.6, zorder=4,
+                   label="shear-jammed")
+    cb = plt.colorbar(mappable if mappable is not None else sc, ax=ax)
+    cb.set_label(label)
+    if iso is not None:
+        cb.ax.axhline(iso, color="k", ls="--", lw=1.5)
+    pad = 0.02 * (xr[1] - xr[0] or 1.0)
+    ax.set_xlim(xr[0] - pad, xr[1] + pad)
+    ax.set_xlabel(r"$\phi$")
+    ax.set_ylabel(r"$\sigma/\sigma_0$" if logy else r"$\sigma/\sigma_0$")
     return mappable
+
+
+# ----------------------------------------------------------------------------- labels, palette
+# LaTeX-style (mathtext) axis and colour-bar labels with units of the quantities the scripts draw.
+LABELS = {
+    "phi": r"$\phi$",
+    "sigma": r"$\sigma/\sigma_0$",
+    "eta_r": r"$\eta_r$",
+    "gammadot": r"$\langle\dot\gamma\rangle/\dot\gamma_0$",
+    "Z": r"$Z$ (frictional contacts per particle)",
+    "Z_net": r"$\langle Z_\mathrm{net}\rangle$",
+    "f_perc_k3": r"$f_\mathrm{perc}$, $k\geq 3$ (fraction of frames)",
+    "f_perc_k4": r"$f_\mathrm{perc}$, $k\geq 4$ (fraction of frames)",
+    "f_perc_k5": r"$f_\mathrm{perc}$, $k\geq 5$ (fraction of frames)",
+    "C_omega_near": r"$C_\omega^\mathrm{near}=\langle\omega'_i\omega'_j\rangle$, gap $<0.1\,a_s$",
+    "omega_std": r"std $\tilde\omega$ $[\dot\gamma_0]$,  $\tilde\omega=\omega_y-\dot\gamma/2$",
+    "omega_prime_std": r"std $\omega'$,  $\omega'=\tilde\omega/\dot\gamma$",
+    "omega_kurtosis": r"excess kurtosis of $\tilde\omega$",
+    "r0_vx": r"$r_0/a_s$ (first zero of $C_{\tilde v_x}$)",
+    "r0_vz": r"$r_0/a_s$ (first zero of $C_{\tilde v_z}$)",
+    "N_C": r"$\langle N_\mathcal{C}\rangle$",
+    "largest_cluster": r"largest rigid cluster (particles)",
+}
+for _rd in ("member", "interior", "allnbr_rigid", "isolated"):
+    LABELS["m_rig_" + _rd] = r"$\langle m_\mathrm{rig}\rangle$" + f" ({_rd})"
+    LABELS["chi_rig_" + _rd] = r"$\chi_\mathrm{rig}$" + f" ({_rd})"
+LABELS["m_rig"] = LABELS["m_rig_interior"]
+LABELS["chi_rig"] = LABELS["chi_rig_interior"]
+
+
+def label(key):
+    """Axis label of a quantity (LABELS), else the raw name."""
+    return LABELS.get(key, key)
+
+
+# Okabe & Ito's colour-blind-safe palette, ordered dark blue -> orange -> red, without its yellow
+# (invisible on white). Ordered series (stresses, phi) use it in this order.
+OKABE_ITO = ["#0072B2", "#56B4E9", "#009E73", "#E69F00", "#D55E00", "#CC79A7", "#000000"]
+
+
+def colors_for(n, cmap="viridis", lo=0.05, hi=0.95):
+    """n line colours: "viridis"/"plasma"/"series" (the default for ordered series) give the
+    Okabe-Ito palette for n <= 7 and a yellow-free part of plasma beyond; other names pick that
+    colormap between lo and hi."""
+    if cmap in ("viridis", "plasma", "series"):
+        if n <= len(OKABE_ITO):
+            return OKABE_ITO[:n] if n > 2 else [OKABE_ITO[0], OKABE_ITO[4]][:n]
+        cmap, lo, hi = "plasma", 0.0, 0.8
+    cm = plt.get_cmap(cmap)
+    return [cm(x) for x in (np.linspace(lo, hi, n) if n > 1 else [0.5 * (lo + hi)])]
+
+
+def style():
+    """Figure defaults shared by the scripts (sizes, grid-free axes, mathtext)."""
+    plt.rcParams.update({"font.size": 9, "axes.titlesize": 9, "axes.labelsize": 10, "legend.fontsize": 7,
+                         "legend.framealpha": 0.85, "mathtext.fontset": "dejavusans", "savefig.dpi": 130})
+
+
+style()
+
+
+# ----------------------------------------------------------------------------- sweep folder
+READINGS = ("member", "interior", "allnbr_rigid", "isolated")
+READING_ALIASES = {"allnbr": "allnbr_rigid"}
+
+
+def _strs(obj, name, n):
+    v = obj.attrs.get(name)
+    if v is None:
+        return [""] * n
+    v = [x.decode() if isinstance(x, bytes) else str(x) for x in np.atleast_1d(v)]
+    return v + [""] * (n - len(v))
+
+
+def read_sweep_dir(d):
+    """What `lfdem sweep collect` wrote into DIR/sweep.h5 (src/sweep_collect.hpp), nothing refitted.
+
+    Returns dict: dir, from_strain, strain, points (list of dicts, one per state point: every
+    /points column, text columns included, plus ana/traj paths of points/NAME/analysis.h5 and
+    traj.h5 when present), lines (dict of /state_diagram arrays and notes), dst (dict phi,
+    onset_sigma).
+    """
+    path = d if d.endswith(".h5") else os.path.join(d, "sweep.h5")
+    root = os.path.dirname(os.path.abspath(path))
+    f = open_h5(path, "sweep.h5 from `lfdem sweep collect DIR`")
+    with f:
+        if "points" not in f or "state_diagram" not in f:
+            raise InputError(f"{path}: missing group /points or /state_diagram (not written by `lfdem sweep collect`?)")
+        P = f["points"]
+        cols = {k: np.asarray(P[k][()], float) for k in P if isinstance(P[k], h5py.Dataset)}
+        for k in ("phi", "sigma", "eta_r", "gammadot", "dim"):
+            if k not in cols:
+                raise InputError(f"{path}: missing dataset /points/{k}")
+        n = len(cols["phi"])
+        text = {k: _strs(P, k, n) for k in P.attrs}
+        S = f["state_diagram"]
+        lines = {k: np.asarray(S[k][()], float) for k in S if isinstance(S[k], h5py.Dataset)}
+        for k in ("sigma", "phiJ", "phiJ_err", "dst_phi"):
+            if k not in lines:
+                raise InputError(f"{path}: missing dataset /state_diagram/{k}")
+        ns = len(lines["sigma"])
+        notes = {k: _strs(S, k, ns) for k in S.attrs if k != "description"}
+        dst = {}
+        if "dst" in f:
+            dst = {k: np.asarray(f["dst"][k][()], float) for k in f["dst"] if isinstance(f["dst"][k], h5py.Dataset)}
+        out = dict(dir=root, file=path, from_strain=float(f.attrs.get("from_strain", np.nan)),
+                   strain=float(f.attrs.get("strain", np.nan)), lines=lines, notes=notes, dst=dst)
+    pts = []
+    for i in range(n):
+        p = {k: v[i] for k, v in cols.items()}
+        p.update({k: v[i] for k, v in text.items()})
+        name = p.get("name", "")
+        pd = os.path.join(root, "points", name) if name else None
+        p["ana"] = os.path.join(pd, "analysis.h5") if pd and os.path.exists(os.path.join(pd, "analysis.h5")) else None
+        p["traj"] = os.path.join(pd, "traj.h5") if pd and os.path.exists(os.path.join(pd, "traj.h5")) else None
+        pts.append(p)
+    out["points"] = pts
+    return out
 
 
 # ----------------------------------------------------------------------------- trajectory frames
@@ -567,12 +724,37 @@ def cluster_rotation(xz, vxz, w):
 
 def log_sigma_axis(ax):
     """y axis holding log10(sigma/sigma0): label the ticks with sigma/sigma0 itself."""
-    from matplotlib.ticker import FuncFormatter, MaxNLocator
-    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    from matplotlib.ticker import FixedLocator, FuncFormatter
+    lo, hi = ax.get_ylim()
+    ticks = [v for v in np.arange(np.floor(lo), np.ceil(hi) + 1) if lo - 1e-9 <= v <= hi + 1e-9]
+    minor = [np.log10(m * 10.0 ** e) for e in range(int(np.floor(lo)) - 1, int(np.ceil(hi)) + 1)
+             for m in range(2, 10) if lo <= np.log10(m * 10.0 ** e) <= hi]
+    ax.yaxis.set_major_locator(FixedLocator(ticks))
+    ax.yaxis.set_minor_locator(FixedLocator(minor))
     ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{10 ** v:g}"))
-    ax.set_ylabel("σ/σ₀ (log scale)")
+    ax.set_ylabel(r"$\sigma/\sigma_0$ (log scale)")
 
 
-def colors_for(n, cmap="viridis", lo=0.05, hi=0.95):
-    cm = plt.get_cmap(cmap)
-    return [cm(x) for x in (np.linspace(lo, hi, n) if n > 1 else [0.5 * (lo + hi) if lo > 0.05 else 0.5])]
+def nice_log_axis(ax, which="y"):
+    """Plain-number tick labels on a log axis (1, 2, 5, 10, ... ; 10^n only for wide ranges), so
+    that a range under two decades still has labelled ticks and no "3x10^0" labels."""
+    from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
+    axis = ax.yaxis if which == "y" else ax.xaxis
+    lo, hi = (ax.get_ylim() if which == "y" else ax.get_xlim())
+    if not (lo > 0 and hi > 0):
+        return
+    dec = np.log10(hi / lo)
+
+    def fmt(v, _):
+        if v <= 0:
+            return ""
+        if dec > 4:
+            e = int(np.round(np.log10(v)))
+            return rf"$10^{{{e}}}$" if abs(np.log10(v) - e) < 1e-6 else ""
+        return f"{v:g}"
+
+    subs = (1.0,) if dec > 2.5 else ((1.0, 3.0) if dec > 1.2 else (1.0, 2.0, 5.0))
+    axis.set_major_locator(LogLocator(base=10, subs=subs))
+    axis.set_major_formatter(FuncFormatter(fmt))
+    axis.set_minor_locator(LogLocator(base=10, subs=np.arange(2, 10) * 1.0))
+    axis.set_minor_formatter(NullFormatter())

@@ -20,7 +20,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.colors import SymLogNorm  # noqa: E402
 
-QLAB = {"C_vx": "C_ṽx(r)", "C_vz": "C_ṽz(r)", "C_vy": "C_ṽy(r)", "C_omega": "C_ω(r)"}
+QLAB = {"C_vx": r"$C_{\tilde v_x}(r)$", "C_vz": r"$C_{\tilde v_z}(r)$", "C_vy": r"$C_{\tilde v_y}(r)$",
+        "C_omega": r"$C_\omega(r)$"}
 R0 = {"C_vx": "r0_vx", "C_vz": "r0_vz"}
 
 
@@ -34,6 +35,9 @@ def parse():
     p.add_argument("--group-by", choices=["none", "sigma", "phi"], default="none",
                    help="radial: one row per stress (or phi)")
     p.add_argument("--rmax", type=float, help="largest r/a_s shown")
+    p.add_argument("--min-pairs", type=float, default=50,
+                   help="radial: drop r bins with fewer pairs than this (default 50; 0 keeps all)")
+    p.add_argument("--no-band", action="store_true", help="radial: no error band")
     p.add_argument("--pops", default="inside_inside,inside_outside",
                    help="polar: comma list of all, inside_inside, inside_outside (default the last two)")
     p.add_argument("--linthresh", type=float, help="polar: SymLogNorm linear range (default 1%% of max|C|)")
@@ -47,7 +51,7 @@ def load(spec):
     if "correlations" not in f:
         raise L.InputError(f"{path}: missing group /correlations (was `lfdem analyze` run with --no-correlations?)")
     phi, sigma = L.state_of_analysis(path, tp)
-    lab = os.path.basename(path) if phi is None else f"φ={phi:.3f}, σ/σ₀={sigma:g}"
+    lab = os.path.basename(path) if phi is None else rf"$\phi$ = {phi:.3f}, $\sigma/\sigma_0$ = {sigma:g}"
     return path, f, phi, sigma, lab
 
 
@@ -68,7 +72,7 @@ def radial(a, items):
     nr, nc = len(rows), len(qs)
     fig, axes = plt.subplots(nr, nc, figsize=(4.2 * nc, 3.2 * nr), squeeze=False, sharex=True)
     for r, (rk, its) in enumerate(rows.items()):
-        cols = L.colors_for(len(its), "plasma" if a.group_by != "none" else "viridis")
+        cols = L.colors_for(len(its), "series")
         for c, q in enumerate(qs):
             ax = axes[r, c]
             for (path, f, phi, sigma, lab), col in zip(its, cols):
@@ -78,15 +82,22 @@ def radial(a, items):
                 a_s = float(L.need_attr(f, "/correlations", "a_s"))
                 x = rr / a_s
                 m = np.isfinite(C)
+                npair = np.asarray(f[g + "pair_count"][()], float) if L.has(f, g + "pair_count") else None
+                if npair is not None and len(npair) == len(C):
+                    m &= npair >= a.min_pairs
                 if a.rmax:
                     m &= x <= a.rmax
                 if a.group_by == "sigma":
-                    lab2 = f"φ={phi:.3f}"
+                    lab2 = rf"$\phi$ = {phi:.3f}"
                 elif a.group_by == "phi":
-                    lab2 = f"σ/σ₀={sigma:g}"
+                    lab2 = rf"$\sigma/\sigma_0$ = {sigma:g}"
                 else:
                     lab2 = lab
-                ax.plot(x[m], C[m], "-", color=col, lw=1.3, label=lab2)
+                Cm = np.where(m, C, np.nan)  # gaps, not lines, across dropped bins
+                ax.plot(x, Cm, "-", color=col, lw=1.3, label=lab2)
+                if npair is not None and len(npair) == len(C) and not a.no_band:
+                    se = np.sqrt((1 + Cm ** 2) / np.where(npair > 0, npair, np.nan))
+                    ax.fill_between(x, Cm - se, Cm + se, color=col, alpha=0.18, lw=0)
                 if q in R0:
                     r0 = L.get_attr(f, "/correlations", R0[q])
                     if r0 is not None and np.isfinite(r0):
@@ -95,20 +106,21 @@ def radial(a, items):
                 elif q == "C_omega":
                     cn = L.get_attr(f, "/correlations", "C_omega_near")
                     if cn is not None and np.isfinite(cn):
-                        ax.plot([x[m][0] if m.any() else 0], [cn], "s", color=col, ms=4, mfc="none")
+                        ax.plot([x[m][0] if m.any() else 0], [cn], "s", color=col, ms=5, mfc="none")
             ax.axhline(0, color="k", lw=0.6)
             ax.set_ylabel(QLAB[q])
             if r == nr - 1:
-                ax.set_xlabel("r / a_s")
+                ax.set_xlabel(r"$r/a_s$")
             ttl = QLAB[q]
             if rk is not None:
-                ttl += f"   ({'σ/σ₀' if a.group_by == 'sigma' else 'φ'} = {rk:g})"
+                ttl += "   (" + (r"$\sigma/\sigma_0$" if a.group_by == "sigma" else r"$\phi$") + f" = {rk:g})"
             ax.set_title(ttl, fontsize=9)
-            if c == 0 or a.group_by != "none":
-                ax.legend(fontsize=6)
-    fig.text(0.01, 0.005, "dotted lines / dots: zero crossing r0;  open squares: near-contact C_ω (@C_omega_near)",
-             fontsize=7)
-    fig.tight_layout(rect=(0, 0.02, 1, 1))
+            if c == nc - 1:
+                ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+    fig.text(0.01, 0.005, r"dotted lines / dots: zero crossing $r_0$;  open squares: near-contact $C_\omega$ "
+             rf"(gap $<0.1a_s$);  bins with < {a.min_pairs:g} pairs dropped;  band $\pm\sqrt{{(1+C^2)/n_\mathrm{{pairs}}}}$"
+             " (independent-pair error, a lower bound)", fontsize=7)
+    fig.tight_layout(rect=(0, 0.025, 1, 1))
     return fig
 
 
@@ -145,15 +157,15 @@ def polar(a, items):
         Cm = np.ma.masked_invalid(C)
         ax.grid(False)
         pm = ax.pcolormesh(te, re, Cm, cmap="RdBu_r", norm=norm, shading="flat")
-        ax.set_title(f"{lab}\n{p.replace('_', '–')}", fontsize=8, pad=14)
+        ax.set_title(f"{lab}\n{p.replace('_', '–')} pairs", fontsize=8, pad=14)
         if not np.isfinite(C).any():
             ax.text(0.5, 0.5, "no pairs in this population", transform=ax.transAxes, ha="center", fontsize=8)
         ax.set_rlabel_position(135)
         ax.tick_params(labelsize=6)
         ax.grid(alpha=0.3)
     fig.colorbar(pm, ax=axes.ravel().tolist(), shrink=0.8,
-                 label=f"C_ω(r,θ) = ⟨ω'ᵢω'ⱼ⟩  (SymLog, linthresh {lt:.2g})")
-    fig.text(0.01, 0.01, "θ = atan2(Δz, Δx) from the flow direction x; radius r/a_s", fontsize=7)
+                 label=r"$C_\omega(r,\theta)=\langle\omega'_i\omega'_j\rangle$" + f"  (symmetric log, linear below {lt:.2g})")
+    fig.text(0.01, 0.01, r"$\theta$ = atan2($\Delta z$, $\Delta x$) from the flow direction $x$; radius $r/a_s$", fontsize=7)
     return fig
 
 

@@ -24,6 +24,10 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
 
+IN_COL, OUT_COL = "#0072B2", "#D55E00"  # Okabe-Ito blue / vermillion
+OM_LAB = r"$\omega'=\tilde\omega/\dot\gamma$"
+
+
 def parse():
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("analysis", nargs="+", help="ANALYSIS.h5 files (optionally ANA.h5:TRAJ.h5)")
@@ -65,16 +69,18 @@ def envelope(ax, x, y, e, col, label, ls="-"):
     ax._lfdem_ylim = [min(lim[0], ymin), max(lim[1], np.nanmax(yp))]
 
 
-def fix_ylim(ax, log):
+def fix_ylim(ax, log, headroom=False):
+    """y range from the curves (not the bands); headroom: space above the peak for the legend."""
     lim = getattr(ax, "_lfdem_ylim", None)
     if lim and np.isfinite(lim[0]) and lim[1] > 0:
-        ax.set_ylim((0.3 * lim[0], 3 * lim[1]) if log else (0, 1.15 * lim[1]))
+        top = (lim[1] / lim[0]) ** 0.45 if headroom and log else 3
+        ax.set_ylim((0.3 * lim[0], top * lim[1]) if log else (0, (1.6 if headroom else 1.15) * lim[1]))
 
 
 def grid(n, ncols):
     nc = min(n, ncols)
     nr = (n + nc - 1) // nc
-    fig, axes = plt.subplots(nr, nc, figsize=(4.2 * nc, 3.3 * nr), squeeze=False)
+    fig, axes = plt.subplots(nr, nc, figsize=(4.4 * nc, 3.9 * nr), squeeze=False)
     for k in range(n, nr * nc):
         axes.ravel()[k].set_visible(False)
     return fig, axes.ravel()
@@ -88,7 +94,7 @@ def main():
         f = L.open_h5(path, "analysis")
         phi, sigma = L.state_of_analysis(path, tp)
         items.append(dict(path=path, tp=tp, f=f, phi=phi, sigma=sigma,
-                          label=os.path.basename(path) if phi is None else f"φ={phi:.3f}, σ/σ₀={sigma:g}"))
+                          label=os.path.basename(path) if phi is None else rf"$\phi$ = {phi:.3f}, $\sigma/\sigma_0$ = {sigma:g}"))
     kind = a.kind
     if kind == "auto":
         f0 = items[0]["f"]
@@ -106,26 +112,34 @@ def main():
                 raise L.InputError(f"{it['path']}: /pdf has no inside_<pop> datasets (no populations)")
             ni = L.get_attr(f, "/pdf", "n_inside_" + pop)
             no = L.get_attr(f, "/pdf", "n_outside_" + pop)
-            envelope(ax, x, L.need(f, f"/pdf/inside_{pop}", f"populations: {', '.join(pops)}"),
-                     L.need(f, f"/pdf/inside_{pop}{suf}"), "tab:blue",
-                     f"inside {pop}" + (f" (n={ni:.0f})" if ni is not None else ""))
-            envelope(ax, x, L.need(f, f"/pdf/outside_{pop}"), L.need(f, f"/pdf/outside_{pop}{suf}"), "tab:red",
-                     f"outside {pop}" + (f" (n={no:.0f})" if no is not None else ""))
-            envelope(ax, x, L.need(f, "/pdf/all"), L.need(f, "/pdf/all" + suf), "0.2", "all", "--")
+            yin = np.asarray(L.need(f, f"/pdf/inside_{pop}", f"populations: {', '.join(pops)}"), float)
+            yout = np.asarray(L.need(f, f"/pdf/outside_{pop}"), float)
+            yall = np.asarray(L.need(f, "/pdf/all"), float)
+            dx = float(np.mean(np.diff(x))) if len(x) > 1 else 1.0
+            beyond = lambda y: max(0.0, 1.0 - float(np.nansum(y)) * dx) if np.nansum(y) > 0 else np.nan  # noqa: E731
+            envelope(ax, x, yin, L.need(f, f"/pdf/inside_{pop}{suf}"), IN_COL,
+                     f"inside {pop}" + (f" (n = {ni:.0f})" if ni is not None else ""))
+            envelope(ax, x, yout, L.need(f, f"/pdf/outside_{pop}{suf}"), OUT_COL,
+                     f"outside {pop}" + (f" (n = {no:.0f})" if no is not None else ""))
+            envelope(ax, x, yall, L.need(f, "/pdf/all" + suf), "0.2", "all", "--")
             si, so = L.get_attr(f, "/pdf", "std_inside_" + pop), L.get_attr(f, "/pdf", "std_outside_" + pop)
-            if si is not None and so is not None:
-                fmt = lambda v: f"{v:.3g}" if np.isfinite(v) else "–"  # noqa: E731
-                ax.text(0.02, 0.97, f"std in {fmt(si)}\nstd out {fmt(so)}", transform=ax.transAxes, va="top", fontsize=7)
+            fmt = lambda v: f"{v:.3g}" if v is not None and np.isfinite(v) else "–"  # noqa: E731
+            pct = lambda v: f"{100 * v:.1f} %" if np.isfinite(v) else "–"  # noqa: E731
+            half = 0.5 * (x[-1] - x[0] + dx)
+            txt = (f"std in {fmt(si)}, out {fmt(so)}\n"
+                   f"beyond |ω'| = {half:g}: in {pct(beyond(yin))}, out {pct(beyond(yout))}")
+            ax.text(0.02, 0.98, txt, transform=ax.transAxes, va="top", fontsize=6.5,
+                    color="#D55E00" if any(v is not None and np.isfinite(v) and v > 0.5 * half for v in (si, so)) else "0.2")
             ax.set_title(it["label"], fontsize=9)
-            ax.set_xlabel("ω' = ω̃/γ̇")
-            ax.set_ylabel("P(ω')")
+            ax.set_xlabel(OM_LAB)
+            ax.set_ylabel(r"$P(\omega')$")
             if not a.lin:
                 ax.set_yscale("log")
-            fix_ylim(ax, not a.lin)
-            if a.xmax:
-                ax.set_xlim(-a.xmax, a.xmax)
-            ax.legend(fontsize=6, loc="upper right")
-        fig.suptitle(f"P(ω') inside / outside (each normalised separately; envelopes ±1 s.e., {a.err})", fontsize=10)
+            fix_ylim(ax, not a.lin, headroom=True)
+            ax.set_xlim(-a.xmax, a.xmax) if a.xmax else ax.set_xlim(x[0] - 0.5 * dx, x[-1] + 0.5 * dx)
+            ax.legend(fontsize=6.5, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=2, borderaxespad=0)
+        fig.suptitle(r"$P(\omega')$ inside / outside" + f" (each normalised over all its samples; envelopes ±1 s.e., {a.err})\n"
+                     "x range = the histogram range of `lfdem analyze`; the share of samples beyond it is given", fontsize=9)
         fig.tight_layout()
 
     elif kind == "all":
@@ -145,31 +159,31 @@ def main():
             ss = sorted(ss, key=lambda s: s["sigma"])
             below = [s for s in ss if not s["dst"]]
             above = [s for s in ss if s["dst"]]
-            warm = L.colors_for(len(below), "YlOrRd", 0.3, 1.0) if below else []
-            cool = L.colors_for(len(above), "Blues", 0.4, 1.0) if above else []
+            warm = L.colors_for(len(below), "OrRd", 0.45, 0.95) if below else []
+            cool = L.colors_for(len(above), "Blues", 0.5, 1.0) if above else []
             for s, col in list(zip(below, warm)) + list(zip(above, cool)):
                 f = s["item"]["f"]
                 x = np.asarray(L.need(f, "/pdf/omega_prime", "`lfdem analyze` without --no-correlations"), float)
                 y = np.asarray(L.need(f, "/pdf/all"), float)
                 e = np.asarray(L.need(f, "/pdf/all" + suf), float)
-                lab = f"σ/σ₀={s['sigma']:g}" + (" (DST)" if s["dst"] else "") if phi is not None else s["item"]["label"]
+                lab = rf"$\sigma/\sigma_0$ = {s['sigma']:g}" + (" (DST)" if s["dst"] else "") if phi is not None else s["item"]["label"]
                 envelope(ax, x, y, e, col, lab)
-            ax.set_title(f"φ = {phi:.3f}" if phi is not None else "P(ω')", fontsize=9)
-            ax.set_xlabel("ω' = ω̃/γ̇")
-            ax.set_ylabel("P(ω')")
+            ax.set_title(rf"$\phi$ = {phi:.3f}" if phi is not None else r"$P(\omega')$", fontsize=9)
+            ax.set_xlabel(OM_LAB)
+            ax.set_ylabel(r"$P(\omega')$")
             if not a.lin:
                 ax.set_yscale("log")
-            fix_ylim(ax, not a.lin)
+            fix_ylim(ax, not a.lin, headroom=True)
             if a.xmax:
                 ax.set_xlim(-a.xmax, a.xmax)
-            ax.legend(fontsize=6)
-        fig.suptitle("P(ω'): warm = below DST onset at that φ, blue = DST region" if have_state
-                     else "P(ω') (no trajectories found: no DST classification)", fontsize=10)
+            ax.legend(fontsize=6, loc="upper right")
+        fig.suptitle(r"$P(\omega')$: warm = below the DST onset at that $\phi$, blue = DST region" if have_state
+                     else r"$P(\omega')$ (no trajectories found: no DST classification)", fontsize=10)
         fig.tight_layout()
 
     elif kind == "cluster-size":
-        fig, ax = plt.subplots(figsize=(5.5, 4))
-        cols = L.colors_for(len(items), "viridis")
+        fig, ax = plt.subplots(figsize=(8, 4))
+        cols = L.colors_for(len(items), "series")
         for it, col in zip(items, cols):
             f = it["f"]
             sz = np.asarray(L.need(f, "/clusters/size", "2D rigidity analysis only"), float)
@@ -177,20 +191,23 @@ def main():
             if cn.sum() == 0:
                 continue
             p = cn / cn.sum()
-            ax.errorbar(sz, p, yerr=np.sqrt(cn) / cn.sum(), fmt="o-", ms=3, color=col,
+            k = cn > 0  # markers only: no line across sizes that never occur
+            ax.errorbar(sz[k], p[k], yerr=np.sqrt(cn[k]) / cn.sum(), fmt="o", ms=4, color=col, capsize=2,
                         label=f"{it['label']} ({cn.sum():.0f} clusters)")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        ax.set_xlabel("cluster size s (particles)")
-        ax.set_ylabel("P(s)")
-        ax.set_title("rigid-cluster size distribution (all analysed frames)", fontsize=9)
-        ax.legend(fontsize=7)
+        L.nice_log_axis(ax, "x")
+        L.nice_log_axis(ax, "y")
+        ax.set_xlabel(r"cluster size $s$ (particles)")
+        ax.set_ylabel(r"$P(s)$")
+        ax.set_title(r"rigid-cluster size distribution (all analysed frames; error $\sqrt{n_s}$)", fontsize=9)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
         fig.tight_layout()
 
     else:  # cluster-omega
-        fig, ax = plt.subplots(figsize=(5.5, 4))
+        fig, ax = plt.subplots(figsize=(8, 4))
         name = "Omega_lab" if a.lab else "Omega_nonaffine"
-        cols = L.colors_for(len(items), "viridis")
+        cols = L.colors_for(len(items), "series")
         data = []
         for it in items:
             f = it["f"]
@@ -217,9 +234,10 @@ def main():
             if not a.lin:
                 ax.set_yscale("log")
             fix_ylim(ax, not a.lin)
-            ax.legend(fontsize=7)
-        ax.set_xlabel("Ω_C (non-affine)" if not a.lab else "Ω_C (lab frame)")
-        ax.set_ylabel("P(Ω_C)")
+            ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+        ax.set_xlabel(r"$\Omega_\mathcal{C}$ $[\dot\gamma_0]$ (non-affine)" if not a.lab
+                      else r"$\Omega_\mathcal{C}$ $[\dot\gamma_0]$ (lab frame)")
+        ax.set_ylabel(r"$P(\Omega_\mathcal{C})$")
         ax.set_title("cluster rotation rate (envelope: Poisson per bin)", fontsize=9)
         fig.tight_layout()
     L.save(fig, a.output)

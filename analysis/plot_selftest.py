@@ -335,6 +335,157 @@ def write_analysis(path, traj, phi, sigma, dim=2, N=2000, T=20, with_labels=Fals
                 pd.attrs[f"n_{side}_{pop}"] = 1000.0
 
 
+READINGS = ("member", "interior", "allnbr_rigid", "isolated")
+
+
+def write_sweep_dir(d, dim=2, with_dst=True):
+    """A synthetic sweep folder in the layout of `lfdem sweep collect` (src/sweep_collect.hpp):
+    d/points/NAME/{traj.h5, analysis.h5} and d/sweep.h5 with /points, /state_diagram, /dst.
+
+    2D: phi_c found at sigma = 10 and 100 (with errors), "no peak in range" at sigma = 1; the
+    point (0.80, 100) is shear-jammed, (0.80, 1) unfinished. with_dst=False: no DST onset at all.
+    Returns dict(sigmas, phic_found={sigma: phic}, jammed=[(phi, sigma)]).
+    """
+    phis = [0.72, 0.74, 0.76, 0.78, 0.80] if dim == 2 else [0.54, 0.56, 0.58]
+    sigmas = [1.0, 10.0, 100.0]
+    rows = []
+    for phi in phis:
+        for sg in sigmas:
+            name = f"phi{phi:g}_value{sg:g}"
+            pd = os.path.join(d, "points", name)
+            os.makedirs(pd, exist_ok=True)
+            state = "done"
+            if dim == 2 and phi == 0.80 and sg == 100.0:
+                state = "jammed"
+            elif dim == 2 and phi == 0.80 and sg == 1.0:
+                state = "running"
+            if state == "done":
+                write_traj(os.path.join(pd, "traj.h5"), phi, sg, dim=dim, N=100 if dim == 2 else 27, T=3, frac_contact=0.6)
+                write_analysis(os.path.join(pd, "analysis.h5"), "traj.h5", phi, sg, dim=dim, N=100, T=6)
+            rows.append((name, state, phi, sg))
+    n = len(rows)
+    cols = {k: np.full(n, np.nan) for k in ("phi", "sigma", "eta_r", "eta_r_sem", "gammadot", "gammadot_sem", "dim", "N",
+                                            "stationary", "Z_net", "N_C", "f_perc_k3", "f_perc_k4", "f_perc_k5", "r0_vx",
+                                            "omega_std", "omega_kurtosis", "C_omega_near", "index")}
+    for rd in READINGS:
+        for k in ("m_rig_", "m_rig_std_", "chi_rig_", "chi_rig_err_"):
+            cols[k + rd] = np.full(n, np.nan)
+    for i, (name, state, phi, sg) in enumerate(rows):
+        cols["index"][i] = i
+        cols["phi"][i], cols["sigma"][i], cols["dim"][i], cols["N"][i] = phi, sg, dim, 100
+        if state != "done":
+            continue
+        with h5py.File(os.path.join(d, "points", name, "analysis.h5"), "r") as f:
+            sa = dict(f["summary"].attrs)
+        eta = eta_model(min(phi, 0.99 * phiJ_model(sg, dim)), sg, dim)
+        if with_dst and phi >= 0.76 and sg == 100.0:  # <gammadot> falls from sigma 10 to 100 at phi >= 0.76
+            eta *= 30
+        cols["eta_r"][i], cols["eta_r_sem"][i] = eta, 0.05 * eta
+        cols["gammadot"][i], cols["gammadot_sem"][i] = sg / eta, 0.05 * sg / eta
+        cols["stationary"][i] = 0 if i % 5 == 0 else 1
+        for k in cols:
+            if k in sa and k not in ("N", "dim"):
+                cols[k][i] = float(sa[k])
+        for rd in READINGS:
+            if ("chi_rig_" + rd) in sa:
+                cols["chi_rig_err_" + rd][i] = 0.1 * float(sa["chi_rig_" + rd])
+    phic_found = {}
+    with h5py.File(os.path.join(d, "sweep.h5"), "w") as f:
+        f.attrs["creator"] = "lfdem sweep collect"
+        f.attrs["from_strain"] = 1.0
+        f.attrs["strain"] = 3.0
+        P = f.create_group("points")
+        for k, v in cols.items():
+            P[k] = v
+        P.attrs["name"] = np.array([r[0] for r in rows], dtype=h5py.string_dtype())
+        P.attrs["state"] = np.array([r[1] for r in rows], dtype=h5py.string_dtype())
+        P.attrs["note"] = np.array(["" for r in rows], dtype=h5py.string_dtype())
+        S = f.create_group("state_diagram")
+        S["sigma"] = np.array(sigmas)
+        S["phiJ"] = np.array([phiJ_model(sg, dim) for sg in sigmas])
+        S["phiJ_err"] = np.array([0.004, 0.003, 0.002])
+        S["A"] = np.full(3, 1.5)
+        S["mp_points"] = np.full(3, 4.0)
+        S["phiJ_upper_jammed"] = np.array([np.nan, np.nan, 0.80]) if dim == 2 else np.full(3, np.nan)
+        S["dst_phi"] = np.array([np.nan, phis[2], np.nan]) if with_dst else np.full(3, np.nan)
+        S.attrs["mp_note"] = np.array(["weighted fit of 4 points"] * 3, dtype=h5py.string_dtype())
+        sys.path.insert(0, HERE)
+        import lfdem_plots as LP
+        for rd in READINGS:  # phi_c as collect finds it: the interior-peak rule on these points
+            pc = np.full(3, np.nan)
+            if dim == 2:
+                for j, sg in enumerate(sigmas):
+                    m = cols["sigma"] == sg
+                    v, _ = LP.chi_peak(cols["phi"][m], cols["chi_rig_" + rd][m])
+                    pc[j] = np.nan if v is None else v
+            found = np.isfinite(pc).astype(float)
+            S["phic_" + rd] = pc
+            S["phic_err_" + rd] = np.where(found > 0, 0.003, np.nan)
+            S["phic_found_" + rd] = found
+            S.attrs["phic_note_" + rd] = np.array([("parabola through phi = ..." if x else
+                                                    "no peak in range: chi_rig is largest at the smallest phi (0.72)")
+                                                   for x in found], dtype=h5py.string_dtype())
+        D = f.create_group("dst")
+        D["phi"] = np.array(phis)
+        D["onset_sigma"] = np.array([10.0 if (with_dst and p >= 0.76) else np.nan for p in phis])
+        for rd in ("interior",):
+            phic_found = {sg: float(pc) for sg, pc, fd in zip(sigmas, S["phic_" + rd][()], S["phic_found_" + rd][()]) if fd}
+    return dict(sigmas=sigmas, phic_found=phic_found,
+                jammed=[(r[2], r[3]) for r in rows if r[1] == "jammed"])
+
+
+def check_sweep_figures(d, info, fail):
+    """In-process checks that the sweep figures say what sweep.h5 says (stars, notes, jammed)."""
+    sys.path.insert(0, HERE)
+    import plot_sweep as PS
+    sw = PS.Sweep.from_sweep(d)
+    ok = True
+    # phi_c stars only where found, at the stored values
+    fig = PS.figure(sw, "state")
+    stars = [ln for ax in fig.axes for ln in ax.get_lines() if ln.get_marker() == "*" and len(ln.get_xdata())]
+    xs = sorted(float(x) for ln in stars for x in ln.get_xdata())
+    want = sorted(info["phic_found"].values())
+    if not np.allclose(xs, want):
+        print(f"FAIL state diagram: phi_c stars at {xs}, sweep.h5 has found phi_c at {want}")
+        ok = False
+    legend = " ".join(t.get_text() for ax in fig.axes if ax.get_legend() for t in ax.get_legend().get_texts())
+    if "no $\\chi_\\mathrm{rig}$ peak in range" not in legend or "1" not in legend:
+        print(f"FAIL state diagram legend lacks the 'no chi_rig peak in range' entry: {legend!r}")
+        ok = False
+    jam = [c for ax in fig.axes for c in ax.collections if c.get_label() == "shear-jammed"]
+    if not jam or len(jam[0].get_offsets()) != len(info["jammed"]):
+        print("FAIL state diagram: jammed points not drawn as their own marker")
+        ok = False
+    PS.plt.close(fig)
+    # the m_rig band never goes below 0
+    fig = PS.figure(sw, "mrig")
+    for ax in fig.axes[:1]:
+        for c in ax.collections:
+            for path in c.get_paths():
+                if len(path.vertices) and np.nanmin(path.vertices[:, 1]) < -1e-12:
+                    print("FAIL mrig: the +-1 std band goes below 0")
+                    ok = False
+    PS.plt.close(fig)
+    # the chi figure draws the parabola where phi_c was found (one thick line per found stress)
+    fig = PS.figure(sw, "chi")
+    thick = [ln for ln in fig.axes[0].get_lines() if ln.get_linewidth() >= 2.4]
+    if len(thick) != len(info["phic_found"]):
+        print(f"FAIL chi: {len(thick)} parabolas drawn, {len(info['phic_found'])} phi_c found")
+        ok = False
+    PS.plt.close(fig)
+    # maps: x range = the simulated phi, not an extrapolated phi_J
+    fig = PS.figure(sw, "map:Z_net")
+    lo, hi = fig.axes[0].get_xlim()
+    pl, ph = sw.phi_range
+    if not (lo >= pl - 0.05 * (ph - pl) and hi <= ph + 0.05 * (ph - pl)):
+        print(f"FAIL map: x range {lo:.3f}..{hi:.3f} beyond the simulated phi {pl}..{ph}")
+        ok = False
+    PS.plt.close(fig)
+    print(("ok  " if ok else "FAIL") + " sweep figures say what sweep.h5 says (phi_c stars, notes, jammed, band, parabola, map range)")
+    if not ok:
+        fail.append("check_sweep_figures")
+
+
 # ----------------------------------------------------------------------------- runner
 class Runner:
     def __init__(self, out):
@@ -421,7 +572,8 @@ def main():
     all3 = [ana3[k] for k in sorted(ana3)]
     s100 = [ana2[(p, 100)] for p in phis]
     # --help of every script
-    for sc in ("plot_snapshot.py", "plot_correlations.py", "plot_pdfs.py", "plot_timeseries.py", "plot_sweep.py"):
+    for sc in ("plot_snapshot.py", "plot_correlations.py", "plot_pdfs.py", "plot_timeseries.py", "plot_sweep.py",
+               "plot_sweep_dir.py"):
         R.run(sc, ["--help"], expect_text="usage:")
     # snapshot
     R.run("plot_snapshot.py", [snap, "--clusters", "k3", "--arrows", "--omega", "--min-size", "2"], "snapshot_k3.png")
@@ -448,7 +600,8 @@ def main():
     R.run("plot_timeseries.py", [snap, os.path.join(d, "traj_p0.740_s10.h5"), "--analysis", snap_ana,
                                  "--frames", "m_rig_interior,Z_net,k3/percolating"], "timeseries.png")
     # sweep
-    R.run("plot_sweep.py", all2 + ["--table", os.path.join(d, "sweep.csv")], "sweep_overview.png")
+    R.run("plot_sweep.py", all2 + ["--table", os.path.join(d, "sweep.csv")], "sweep_overview.png",
+          expect_text="sweep_lines.csv")
     R.run("plot_sweep.py", all2 + ["--plot", "state"], "sweep_state.png")
     R.run("plot_sweep.py", all2 + ["--plot", "flow"], "sweep_flow.png")
     R.run("plot_sweep.py", s100 + ["--plot", "mrig"], "sweep_mrig_s100.png")
@@ -458,6 +611,45 @@ def main():
     R.run("plot_sweep.py", all3 + ["--plot", "overview"], "sweep_3d_overview.png")
     R.run("plot_sweep.py", [os.path.join(d, f"traj_p{p:.3f}_s{s:g}.h5") for p in phis for s in sigmas]
           + ["--plot", "flow"], "sweep_flow_from_traj.png")
+    # the one command for a sweep folder (synthetic sweep.h5 in collect's layout)
+    sdir = os.path.join(d, "sweep2d")
+    info = write_sweep_dir(sdir)
+    figs = os.path.join(d, "sweep2d_figs")
+    R.run("plot_sweep_dir.py", [sdir, "-o", figs], expect_text="no peak in range")
+    want = ["flow", "state", "eta_phi", "mrig", "chi", "znet", "fperc", "overview", "map_Z_net", "map_f_perc_k3",
+            "map_C_omega_near", "map_omega_std", "map_r0_vx", "map_omega_kurtosis", "corr_by_sigma", "corr_polar",
+            "pdf_inside_outside", "pdf_all", "cluster_size", "cluster_omega", "timeseries", "snapshot"]
+    missing = [w for w in want if not os.path.exists(os.path.join(figs, w + ".png"))]
+    print(("ok  " if not missing else "FAIL") + f" plot_sweep_dir.py wrote {len(want) - len(missing)}/{len(want)} figures"
+          + (f" (missing {missing})" if missing else ""))
+    if missing:
+        R.fail.append("plot_sweep_dir.py")
+    for fn in ("sweep_points.csv", "sweep_points_lines.csv"):
+        with open(os.path.join(figs, fn)) as fh:
+            txt = fh.read()
+        if "\n\n" in txt or "# line" in txt:
+            print(f"FAIL {fn}: more than one table in one CSV")
+            R.fail.append("table")
+    check_sweep_figures(sdir, info, R.fail)
+    sdir0 = os.path.join(d, "sweep2d_nodst")
+    write_sweep_dir(sdir0, with_dst=False)
+    R.run("plot_sweep.py", ["--sweep", sdir0, "--plot", "flow"], "sweep_dir_flow_nodst.png", expect_text="no DST onset found")
+    sdir3 = os.path.join(d, "sweep3d")
+    write_sweep_dir(sdir3, dim=3)
+    R.run("plot_sweep_dir.py", [sdir3, "-o", os.path.join(d, "sweep3d_figs")])
+    R.run("plot_sweep.py", ["--sweep", os.path.join(d, "nonexistent")], "x.png", expect_rc=2, expect_text="no such file")
+    # chi_peak: the interior-peak rule of collect
+    sys.path.insert(0, HERE)
+    import lfdem_plots as LP
+    cases = [([0.70, 0.72, 0.74, 0.76], [1.0, 2.0, 3.0, 4.0], None),   # monotone: no peak
+             ([0.70, 0.72, 0.74, 0.76], [4.0, 3.0, 2.0, 1.0], None),
+             ([0.70, 0.72, 0.74, 0.76], [1.0, 3.0, 2.5, 1.0], "parabola")]
+    for ph, ch, want_how in cases:
+        pc, how = LP.chi_peak(ph, ch)
+        good = (pc is None and want_how is None and how.startswith("no peak in range")) or (want_how == how and pc is not None)
+        print(("ok  " if good else "FAIL") + f" chi_peak({ch}) -> {pc}, {how}")
+        if not good:
+            R.fail.append("chi_peak")
     # errors name the missing dataset
     R.run("plot_pdfs.py", [broken, "--kind", "all"], "x.png", expect_rc=2, expect_text="/pdf/all")
     R.run("plot_correlations.py", [broken], "x.png", expect_rc=2, expect_text="/correlations/C_vx")

@@ -9,8 +9,12 @@ Cluster colouring (--clusters):
   k3, k4..  k-neighbour clusters (>= k frictional contacts, connected), computed here.
   none      no cluster colouring (species colours).
   auto      rigid if labels can be had, else none (default).
-Paper figures: snapshot with rigid clusters, velocity arrows and centres of mass (Fig. "coarse_grained"),
-representative clusters with their rotation (Fig. "coarse-grained_angvel", use --zoom-cluster).
+Default look (the paper's Fig. "coarse_grained"): particles light grey, members of clusters light
+blue outlined in blue, black non-affine velocity arrows (v - gammadot z x) on cluster members with
+an arrow-scale key in units of gammadot a_s, no contact lines (--contacts draws them thin,
+coloured by state), orange stars at cluster centres of mass with --omega (Omega_C labels on the
+--omega-labels largest clusters only). --colour-clusters gives every cluster its own colour.
+Representative clusters with their rotation (Fig. "coarse-grained_angvel"): --zoom-cluster N.
 """
 import argparse
 import os
@@ -22,7 +26,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.collections import EllipseCollection, LineCollection  # noqa: E402
 
-STATE_STYLE = {1: ("frictionless", "0.55", 0.6), 2: ("non-sliding", "crimson", 1.4), 3: ("sliding", "darkorange", 1.4)}
+STATE_STYLE = {1: ("frictionless", "0.6", 0.4), 2: ("non-sliding", "#D55E00", 0.8), 3: ("sliding", "#E69F00", 0.8)}
+BLUE, FILL = "#0072B2", "#BFD9EE"
 
 
 def parse():
@@ -35,11 +40,17 @@ def parse():
     p.add_argument("--analysis", help="ANALYSIS.h5 (for per-frame rigid labels /frames/rigid_label if present)")
     p.add_argument("--clusters", default="auto", help="auto | rigid | none | k<K> (e.g. k3)")
     p.add_argument("--lfdem", default=os.environ.get("LFDEM_BIN"), help="lfdem binary for `lfdem rigidity` (or $LFDEM_BIN)")
-    p.add_argument("--arrows", action="store_true", help="non-affine velocity arrows (v - gammadot z x) of cluster members")
+    p.add_argument("--arrows", action="store_true", help="(default) non-affine velocity arrows of cluster members")
+    p.add_argument("--no-arrows", action="store_true", help="no velocity arrows")
+    p.add_argument("--arrow-length", type=float, default=2.0,
+                   help="length (a_s) of the arrow of the 95th-percentile speed (default 2)")
+    p.add_argument("--colour-clusters", "--color-clusters", action="store_true", help="one colour per cluster")
+    p.add_argument("--omega-labels", type=int, default=8, help="with --omega: label Omega_C of this many largest clusters")
     p.add_argument("--all-arrows", action="store_true", help="non-affine velocity arrows of every particle")
     p.add_argument("--omega", action="store_true", help="cluster centres of mass (star) and Omega_C rotation arrows")
     p.add_argument("--min-size", type=int, default=3, help="smallest cluster drawn with arrows/Omega_C (default 3)")
-    p.add_argument("--no-contacts", action="store_true", help="do not draw contacts")
+    p.add_argument("--contacts", action="store_true", help="draw contact lines coloured by state")
+    p.add_argument("--no-contacts", action="store_true", help="(default) no contact lines")
     p.add_argument("--force-width", action="store_true", help="contact line width proportional to normal force")
     p.add_argument("--zoom-cluster", type=int, help="zoom on the n-th largest cluster (0 = largest)")
     p.add_argument("--slab", type=float, help="3D: half-thickness (sim. units) of the y slab drawn (default a_max)")
@@ -65,7 +76,7 @@ def main():
         fr = L.read_frame(t, a.frame if a.strain is None else None, a.strain)
         try:
             sc = L.scene_of(t)
-            title_state = f"φ={sc['system']['phi']}, σ/σ₀={sc['control']['value']:g}"
+            title_state = rf"$\phi$ = {sc['system']['phi']}, $\sigma/\sigma_0$ = {sc['control']['value']:g}"
         except (L.InputError, KeyError, TypeError):
             title_state = ""
         species = np.asarray(t["/particles/all/species"][()]) if L.has(t, "/particles/all/species") else None
@@ -110,25 +121,31 @@ def main():
     elif mode != "none":
         raise L.InputError(f"--clusters {mode}: expected auto, rigid, none or k<K>")
 
-    fig, ax = plt.subplots(figsize=(7, 7 * lz / lx if lx > 0 else 7))
+    arrows = not a.no_arrows
+    W = 7.0 if N <= 500 else 10.0
+    fig, ax = plt.subplots(figsize=(W, W * lz / lx if lx > 0 else W))
+    lw_disk = 0.5 if N <= 500 else 0.3
     # particle colours
-    base_col = np.array([[0.85, 0.85, 0.85, 1.0]] * N)
+    base_col = np.array([[0.9, 0.9, 0.9, 1.0]] * N)
     if lab is None and species is not None and len(species) == N:
-        base_col[species == 1] = (0.72, 0.72, 0.72, 1.0)
-    edge = np.array([[0.35, 0.35, 0.35, 1.0]] * N)
+        base_col[species == 1] = (0.8, 0.8, 0.8, 1.0)
+    edge = np.array([[0.55, 0.55, 0.55, 1.0]] * N)
+    lwd = np.full(N, lw_disk)
     ncl = 0
     sizes = {}
     if lab is not None:
         ids = sorted(set(lab[lab >= 0].tolist()))
         ncl = len(ids)
         cm = plt.get_cmap("tab20")
+        import matplotlib.colors as mcolors
         for n, c in enumerate(ids):
             m = lab == c
             sizes[c] = int(m.sum())
-            base_col[m] = cm(n % 20)
-            edge[m] = (0.0, 0.2, 0.9, 1.0)
+            base_col[m] = cm(n % 20) if a.colour_clusters else mcolors.to_rgba(FILL)
+            edge[m] = mcolors.to_rgba(BLUE)
+            lwd[m] = 3 * lw_disk
     # draw periodic images that cross the box so the picture is seamless
-    X, Z, Rr, C, E = [], [], [], [], []
+    X, Z, Rr, C, E, LW = [], [], [], [], [], []
     for nz in (-1, 0, 1):  # Lees-Edwards images: a_z = (delta, lz), then every x copy
         x0 = np.mod(pos[:, 0] + nz * delta, lx)
         z = pos[:, 2] + nz * lz
@@ -136,19 +153,20 @@ def main():
             xs = x0 + sx * lx
             v = show  # every copy; the axes clip (zoomed views may leave the box)
             X.append(xs[v]); Z.append(z[v]); Rr.append(rdraw[v]); C.append(base_col[v]); E.append(edge[v])
+            LW.append(lwd[v])
     X, Z, Rr = np.concatenate(X), np.concatenate(Z), np.concatenate(Rr)
-    C, E = np.concatenate(C), np.concatenate(E)
+    C, E, LW = np.concatenate(C), np.concatenate(E), np.concatenate(LW)
     # de-duplicate (the +-lx sweep can hit the same copy twice)
     key = np.round(np.stack([X, Z], 1), 6)
     _, uniq = np.unique(key, axis=0, return_index=True)
-    X, Z, Rr, C, E = X[uniq], Z[uniq], Rr[uniq], C[uniq], E[uniq]
+    X, Z, Rr, C, E, LW = X[uniq], Z[uniq], Rr[uniq], C[uniq], E[uniq], LW[uniq]
     ec = EllipseCollection(2 * Rr, 2 * Rr, np.zeros_like(Rr), units="xy", offsets=np.stack([X, Z], 1),
-                           transOffset=ax.transData, facecolors=C, edgecolors=E, linewidths=0.5)
+                           transOffset=ax.transData, facecolors=C, edgecolors=E, linewidths=LW)
     ax.add_collection(ec)
 
     # contacts
     handles = []
-    if not a.no_contacts and len(fr["pairs"]):
+    if a.contacts and not a.no_contacts and len(fr["pairs"]):
         sh = L.image_vector(fr, fr["image"])
         copies = [np.array([sx * lx + nz * delta, nz * lz]) for nz in (-1, 0, 1) for sx in (-2, -1, 0, 1, 2)]
         fn = fr["fn"]
@@ -185,8 +203,15 @@ def main():
     # arrows / cluster rotation
     info = []
     sel_members = None
-    if lab is not None and (a.arrows or a.omega or a.zoom_cluster is not None):
-        if v_na is None and (a.arrows or a.omega):
+    vscale, qh = None, None
+    if v_na is not None and (arrows or a.all_arrows):
+        sp = np.hypot(v_na[:, 0], v_na[:, 1])
+        sel = sp[show & (lab >= 0)] if (lab is not None and not a.all_arrows and (lab >= 0).any()) else sp[show]
+        v95 = float(np.nanpercentile(sel, 95)) if len(sel) else 0.0
+        vscale = a.arrow_length * rad.min() / v95 if v95 > 0 else None  # length per unit speed
+    n_lab = 0
+    if lab is not None and (arrows or a.omega or a.zoom_cluster is not None):
+        if v_na is None and (arrows or a.omega):
             raise L.InputError(f"{a.traj}: missing dataset /particles/all/velocity/value (needed for arrows)")
         uw = L.unwrap_clusters(fr, lab)
         order = sorted(uw, key=lambda c: -len(uw[c][0]))
@@ -204,20 +229,20 @@ def main():
                 xz = xz + (wrap(R0) - R0)
                 uw[c] = (mem, xz, ok)
             xz_draw = xz if ok else pos[mem][:, [0, 2]]  # a wrapping cluster: arrows at the stored positions
-            if a.arrows and not a.all_arrows:
+            if arrows and not a.all_arrows and vscale is not None:
                 vv = v_na[mem]
-                if scale is None:
-                    vm = np.nanmax(np.hypot(v_na[:, 0], v_na[:, 1])) or 1.0
-                    scale = 2.0 * rad.min() / vm * 3
-                ax.quiver(xz_draw[:, 0], xz_draw[:, 1], vv[:, 0], vv[:, 1], angles="xy", scale_units="xy", scale=1 / scale,
-                          width=0.002, color="k", zorder=4)
+                qh = ax.quiver(xz_draw[:, 0], xz_draw[:, 1], vv[:, 0], vv[:, 1], angles="xy", scale_units="xy",
+                               scale=1 / vscale, width=0.0022 if N <= 500 else 0.0014, color="k", zorder=4)
             if a.omega and v_na is not None:
                 R, W = L.cluster_rotation(xz, v_na[mem], rad[mem] ** 2)
                 info.append((c, len(mem), W, ok))
                 if not ok or not np.isfinite(W):
                     continue
                 Rw = wrap(R)
-                ax.plot(Rw[0], Rw[1], marker="*", ms=13, color="orange", mec="k", mew=0.6, zorder=5)
+                ax.plot(Rw[0], Rw[1], marker="*", ms=11 if N <= 500 else 8, color="#E69F00", mec="k", mew=0.5, zorder=5)
+                n_lab += 1
+                if n_lab > a.omega_labels:
+                    continue
                 rg = max(np.sqrt(((xz - R) ** 2).sum(1).mean()), rad.min())
                 # Omega_C < 0 is counter-clockwise in this x (right) - z (up) picture
                 sgn = 1.0 if W < 0 else -1.0
@@ -232,8 +257,8 @@ def main():
     if a.all_arrows and v_na is not None:
         vm = np.nanmax(np.hypot(v_na[:, 0], v_na[:, 1])) or 1.0
         m = show
-        ax.quiver(pos[m, 0], pos[m, 2], v_na[m, 0], v_na[m, 1], angles="xy", scale_units="xy",
-                  scale=vm / (6 * rad.min()), width=0.002, color="k", zorder=4)
+        qh = ax.quiver(pos[m, 0], pos[m, 2], v_na[m, 0], v_na[m, 1], angles="xy", scale_units="xy",
+                       scale=1 / vscale if vscale else vm / (6 * rad.min()), width=0.0014, color="k", zorder=4)
     if info:
         print("cluster  size  Omega_C (non-affine)  unwrapped")
         for c, n, W, ok in info:
@@ -249,9 +274,15 @@ def main():
         ax.set_xlim(0, lx)
         ax.set_ylim(0, lz)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (flow)")
-    ax.set_ylabel("z (gradient)")
-    ttl = f"{os.path.basename(a.traj)} frame {fr['t']}/{fr['n_frames'] - 1}, γ={fr['strain']:.3g}"
+    if qh is not None and vscale is not None and np.isfinite(gd) and gd > 0:
+        # the key: an arrow of the 95th-percentile speed, labelled in units of gammadot a_s
+        ref = a.arrow_length * rad.min() / vscale
+        ax.quiverkey(qh, 0.72, -0.07, ref,
+                     rf"$|\tilde v|$ = {ref / (gd * rad.min()):.2g} $\dot\gamma a_s$", labelpos="E", coordinates="axes",
+                     fontproperties={"size": 8})
+    ax.set_xlabel(r"$x$ (flow)")
+    ax.set_ylabel(r"$z$ (gradient)")
+    ttl = f"{os.path.basename(a.traj)} frame {fr['t']}/{fr['n_frames'] - 1}, " + rf"$\gamma$ = {fr['strain']:.3g}"
     if title_state:
         ttl += f", {title_state}"
     if lab is not None:

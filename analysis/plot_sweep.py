@@ -293,10 +293,6 @@ class Sweep:
                         mec="k", mew=0.5, zorder=6, clip_on=False,
                         label=r"$\phi_J$ beyond the simulated $\phi$: " +
                         ", ".join(f"{v:.3f} ({S_LAB} = {s:g})" for s, v in beyond))
-        su = sorted(s for s, v in self.phiJ.items() if fin(v["upper"]))
-        if su:
-            ax.plot([self.phiJ[s]["upper"] for s in su], np.log10(su), "<", color="#D55E00", ms=8, mec="k", mew=0.5,
-                    label=r"$\phi_J\leq$ smallest jammed $\phi$", zorder=6)
         if self.dst_line:
             ax.plot([p for _, p in self.dst_line], np.log10([s for s, _ in self.dst_line]), "^-", color="#0072B2",
                     ms=8, lw=1.3, label="DST onset", zorder=6, path_effects=halo)
@@ -326,6 +322,7 @@ class Sweep:
         if self.jammed:
             ax.scatter([s["phi"] for s in self.jammed], np.log10([s["sigma"] for s in self.jammed]), marker="X", s=70,
                        color="k", edgecolors="w", label="shear-jammed", zorder=3)
+            ax.plot([], [], " ", label=r"(a jammed point bounds $\phi_J$ from above)")
         if self.unfinished:
             u = [s for s in self.unfinished if fin(s["phi"]) and fin(s["sigma"])]
             ax.scatter([s["phi"] for s in u], np.log10([s["sigma"] for s in u]), marker="+", s=50, color="0.5",
@@ -421,6 +418,10 @@ class Sweep:
                     c, xs = fit
                     x = np.linspace(xs.min(), xs.max(), 60)
                     ax.plot(x, np.polyval(c, x), "-", color=col, lw=2.5, alpha=0.45)
+                    xv = -c[1] / (2 * c[0]) if c[0] != 0 else np.nan
+                    if not (abs(xv - pc["phic"]) <= max(1e-4, 0.1 * (pc["err"] if fin(pc["err"]) else 0))):
+                        print(f"warning: sigma/sigma0 = {sig:g}: the parabola through the 3 largest chi_rig has its "
+                              f"vertex at {xv:.4f}, {self.source} says phi_c = {pc['phic']:.4f}", file=sys.stderr)
                     ax.errorbar([pc["phic"]], [np.polyval(c, pc["phic"])], xerr=[pc["err"] if fin(pc["err"]) else 0],
                                 fmt="*", color="#CC79A7", ms=14, mec="k", mew=0.5, capsize=3, zorder=6)
                     drawn = True

@@ -121,10 +121,16 @@ def main():
                 script("plot_timeseries.py", [rep["traj"], "--analysis", rep["ana"], "--frames", frames,
                                               "--from-strain", f"{sw.from_strain:g}"], "timeseries.png")
                 snap = [rep["traj"], "--analysis", rep["ana"]]
-                if sw.dim == 2:
-                    snap += ["--clusters", "rigid"]
-                    if a.lfdem:
-                        snap += ["--lfdem", a.lfdem]
+                with L.open_h5(rep["ana"], "analysis") as f:
+                    labels = L.has(f, "/frames/rigid_label")
+                    st = np.asarray(f["/frames/strain"][()], float) if L.has(f, "/frames/strain") else np.zeros(0)
+                if len(st):
+                    snap += ["--strain", f"{st[-1]:.12g}"]  # the last analysed frame (labels exist for it)
+                if sw.dim == 2 and (labels or a.lfdem):
+                    snap += ["--clusters", "rigid"] + (["--lfdem", a.lfdem] if a.lfdem else [])
+                elif sw.dim == 2:
+                    print(f"{rep['ana']}: no /frames/rigid_label and no --lfdem: snapshot with k>=3 clusters")
+                    snap += ["--clusters", "k3"]
                 else:
                     snap += ["--clusters", "k4"]
                 script("plot_snapshot.py", snap, "snapshot.png")

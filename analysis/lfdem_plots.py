@@ -735,7 +735,7 @@ def log_sigma_axis(ax):
     ax.set_ylabel(r"$\sigma/\sigma_0$ (log scale)")
 
 
-def nice_log_axis(ax, which="y"):
+def nice_log_axis(ax, which="y", integer=False):
     """Plain-number tick labels on a log axis (1, 2, 5, 10, ... ; 10^n only for wide ranges), so
     that a range under two decades still has labelled ticks and no "3x10^0" labels."""
     from matplotlib.ticker import FuncFormatter, LogLocator, NullFormatter
@@ -754,6 +754,12 @@ def nice_log_axis(ax, which="y"):
         return f"{v:g}"
 
     subs = (1.0,) if dec > 2.5 else ((1.0, 3.0) if dec > 1.2 else (1.0, 2.0, 5.0))
+    if dec < 0.7:  # under a decade: plain linear-looking ticks (integers where asked)
+        from matplotlib.ticker import MaxNLocator
+        axis.set_major_locator(MaxNLocator(nbins=5, integer=integer))
+        axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+        axis.set_minor_formatter(NullFormatter())
+        return
     axis.set_major_locator(LogLocator(base=10, subs=subs))
     axis.set_major_formatter(FuncFormatter(fmt))
     axis.set_minor_locator(LogLocator(base=10, subs=np.arange(2, 10) * 1.0))

@@ -80,7 +80,7 @@ def fix_ylim(ax, log, headroom=False):
 def grid(n, ncols):
     nc = min(n, ncols)
     nr = (n + nc - 1) // nc
-    fig, axes = plt.subplots(nr, nc, figsize=(4.4 * nc, 3.9 * nr), squeeze=False)
+    fig, axes = plt.subplots(nr, nc, figsize=(max(4.4 * nc, 6.8), 3.9 * nr + (0.6 if nr == 1 else 0)), squeeze=False)
     for k in range(n, nr * nc):
         axes.ravel()[k].set_visible(False)
     return fig, axes.ravel()
@@ -192,11 +192,12 @@ def main():
                 continue
             p = cn / cn.sum()
             k = cn > 0  # markers only: no line across sizes that never occur
-            ax.errorbar(sz[k], p[k], yerr=np.sqrt(cn[k]) / cn.sum(), fmt="o", ms=4, color=col, capsize=2,
+            e = np.sqrt(cn[k]) / cn.sum()
+            ax.errorbar(sz[k], p[k], yerr=[np.minimum(e, 0.9 * p[k]), e], fmt="o", ms=4, color=col, capsize=2,
                         label=f"{it['label']} ({cn.sum():.0f} clusters)")
         ax.set_xscale("log")
         ax.set_yscale("log")
-        L.nice_log_axis(ax, "x")
+        L.nice_log_axis(ax, "x", integer=True)
         L.nice_log_axis(ax, "y")
         ax.set_xlabel(r"cluster size $s$ (particles)")
         ax.set_ylabel(r"$P(s)$")

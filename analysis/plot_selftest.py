@@ -17,8 +17,13 @@ import subprocess
 import sys
 import tempfile
 
-import h5py
-import numpy as np
+try:
+    import h5py
+    import matplotlib  # noqa: F401  (the scripts need it)
+    import numpy as np
+except ImportError as e:  # exit 77: ctest counts the test as skipped
+    sys.stderr.write(f"plot_selftest.py: {e}: run with Debian's /usr/bin/python3 (python3-h5py, python3-matplotlib)\n")
+    sys.exit(77)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 PY = sys.executable

@@ -61,7 +61,7 @@ def main():
         with L.open_h5(path, "trajectory") as t:
             try:
                 sc = L.scene_of(t)
-                lab = f"φ={sc['system']['phi']}, σ/σ₀={sc['control']['value']:g}"
+                lab = rf"$\phi$ = {sc['system']['phi']}, $\sigma/\sigma_0$ = {sc['control']['value']:g}"
                 fs = sc.get("run", {}).get("sample_from", 0.0)
             except (L.InputError, KeyError, TypeError):
                 lab, fs = os.path.basename(path), 0.0
@@ -89,13 +89,16 @@ def main():
                 m = s >= win
                 mean = np.nanmean(v[m]) if m.any() else np.nan
                 axes[r].plot(s, v, "o-", ms=3, color=cols[k], lw=1, label=f"{lab}: mean {mean:.4g}")
+    xmax = max([ln.get_xdata().max() for ax in axes for ln in ax.get_lines() if len(ln.get_xdata())] + [win])
     for r, (kind, q) in enumerate(rows):
         ax = axes[r]
         ax.set_ylabel(YLAB.get(q, q), fontsize=8)
         if q in logy:
             ax.set_yscale("log")
+            L.nice_log_axis(ax, "y")
         ax.axvline(win, color="k", ls="--", lw=0.9)
-        ax.axvspan(win, ax.get_xlim()[1], color="0.9", zorder=0)
+        ax.axvspan(win, xmax, color="0.9", zorder=0)
+        ax.set_xlim(right=xmax * 1.01 if xmax > 0 else None)
         ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0), borderaxespad=0)
         ax.grid(alpha=0.3)
     axes[-1].set_xlabel(r"strain $\gamma$")

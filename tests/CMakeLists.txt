@@ -23,3 +23,13 @@ if(TARGET lfdem)
             ${CMAKE_CURRENT_BINARY_DIR}/sweep_slurm)
   set_tests_properties(sweep_slurm PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
 endif()
+
+# The plotting scripts (analysis/plot_*.py) on synthetic trajectories, ANALYSIS.h5 files and a
+# synthetic sweep folder (sweep.h5 in collect's layout), with Debian's /usr/bin/python3
+# (matplotlib, numpy, h5py from scripts/setup.sh). Skipped (77) where those modules are missing.
+if(TARGET lfdem)
+  add_test(NAME plot_selftest
+    COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/analysis/plot_selftest.py --lfdem $<TARGET_FILE:lfdem>)
+  set_tests_properties(plot_selftest PROPERTIES LABELS plots SKIP_RETURN_CODE 77 TIMEOUT 900
+                       ENVIRONMENT "OMP_NUM_THREADS=1;MPLBACKEND=Agg")
+endif()

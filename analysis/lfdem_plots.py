@@ -101,7 +101,8 @@ def run_main(main):
 def save(fig, out):
     d = os.path.dirname(os.path.abspath(out))
     os.makedirs(d, exist_ok=True)
-    fig.savefig(out, dpi=130, bbox_inches="tight")
+    dpi = float(os.environ.get("LFDEM_PLOT_DPI", 130))  # plot_sweep_dir.py --dpi sets it for every script
+    fig.savefig(out, dpi=dpi, bbox_inches="tight")
     plt.close(fig)
     print(f"wrote {out}")
 
@@ -369,7 +370,12 @@ def state_map(ax, phi, sigma, val, label, cmap="viridis", levels=12, iso=None, z
             import matplotlib.tri as mtri
             tri = mtri.Triangulation(phi, y)
             if np.ptp(val) > 0:
-                lev = np.linspace(-norm.vmax, norm.vmax, levels + 1) if norm is not None else levels
+                from matplotlib.ticker import MaxNLocator
+                if norm is not None:  # round, symmetric levels
+                    lev = MaxNLocator(nbins=levels, symmetric=True).tick_values(-norm.vmax, norm.vmax)
+                    norm = matplotlib.colors.TwoSlopeNorm(vcenter=0.0, vmin=lev[0], vmax=lev[-1])
+                else:
+                    lev = MaxNLocator(nbins=levels).tick_values(val.min(), val.max())
                 mappable = ax.tricontourf(tri, val, levels=lev, cmap=cmap, norm=norm)
                 ax.tricontour(tri, val, levels=mappable.levels, colors="white", linewidths=0.4, alpha=0.6)
                 if zero_line and val.min() < 0 < val.max():

@@ -41,6 +41,8 @@ def parse():
     p.add_argument("--lab", action="store_true", help="cluster-omega: lab-frame Omega_lab instead of Omega_nonaffine")
     p.add_argument("--min-cluster-size", type=int, default=1, help="cluster-omega: smallest cluster counted")
     p.add_argument("--ncols", type=int, default=3, help="panels per row")
+    p.add_argument("--min-samples", type=int, default=100,
+                   help="inside-outside: do not draw a population with fewer samples (default 100)")
     return p.parse_args()
 
 
@@ -117,10 +119,13 @@ def main():
             yall = np.asarray(L.need(f, "/pdf/all"), float)
             dx = float(np.mean(np.diff(x))) if len(x) > 1 else 1.0
             beyond = lambda y: max(0.0, 1.0 - float(np.nansum(y)) * dx) if np.nansum(y) > 0 else np.nan  # noqa: E731
-            envelope(ax, x, yin, L.need(f, f"/pdf/inside_{pop}{suf}"), IN_COL,
-                     f"inside {pop}" + (f" (n = {ni:.0f})" if ni is not None else ""))
-            envelope(ax, x, yout, L.need(f, f"/pdf/outside_{pop}{suf}"), OUT_COL,
-                     f"outside {pop}" + (f" (n = {no:.0f})" if no is not None else ""))
+            for y, e, col, side, n in ((yin, L.need(f, f"/pdf/inside_{pop}{suf}"), IN_COL, "inside", ni),
+                                       (yout, L.need(f, f"/pdf/outside_{pop}{suf}"), OUT_COL, "outside", no)):
+                lab = f"{side} {pop}" + (f" (n = {n:.0f})" if n is not None else "")
+                if n is not None and n < a.min_samples:  # a histogram of a handful of samples says nothing
+                    ax.plot([], [], "-", color=col, alpha=0.4, label=lab + f": < {a.min_samples}, not drawn")
+                else:
+                    envelope(ax, x, y, e, col, lab)
             envelope(ax, x, yall, L.need(f, "/pdf/all" + suf), "0.2", "all", "--")
             si, so = L.get_attr(f, "/pdf", "std_inside_" + pop), L.get_attr(f, "/pdf", "std_outside_" + pop)
             fmt = lambda v: f"{v:.3g}" if v is not None and np.isfinite(v) else "–"  # noqa: E731
@@ -218,13 +223,17 @@ def main():
                 W = W[sz >= a.min_cluster_size]
             data.append(W[np.isfinite(W)])
         allw = np.concatenate(data) if data else np.zeros(0)
-        if len(allw) == 0:
-            ax.text(0.5, 0.5, "no rigid clusters in these files", transform=ax.transAxes, ha="center")
+        MIN_N = 10  # fewer clusters than this in a file: no histogram for it
+        if len(allw) == 0 or max(len(W) for W in data) < MIN_N:
+            ax.text(0.5, 0.5, f"{len(allw)} rigid cluster(s) in these files: too few for a distribution "
+                    f"(need {MIN_N} in a file)", transform=ax.transAxes, ha="center", fontsize=8)
         else:
             lim = a.xmax or np.nanpercentile(np.abs(allw), 99.5) or 1.0
             edges = np.linspace(-lim, lim, a.bins + 1)
             for it, W, col in zip(items, data, cols):
-                if len(W) == 0:
+                if len(W) < MIN_N:
+                    if len(W):
+                        ax.plot([], [], " ", label=f"{it['label']}: {len(W)} cluster(s), not drawn")
                     continue
                 h, _ = np.histogram(W, bins=edges)
                 c = 0.5 * (edges[1:] + edges[:-1])
@@ -235,6 +244,8 @@ def main():
             if not a.lin:
                 ax.set_yscale("log")
             fix_ylim(ax, not a.lin)
+            if not a.lin:
+                L.nice_log_axis(ax, "y")
             ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
         ax.set_xlabel(r"$\Omega_\mathcal{C}$ $[\dot\gamma_0]$ (non-affine)" if not a.lab
                       else r"$\Omega_\mathcal{C}$ $[\dot\gamma_0]$ (lab frame)")

@@ -277,7 +277,8 @@ def main():
     if qh is not None and vscale is not None and np.isfinite(gd) and gd > 0:
         # the key: an arrow of the 95th-percentile speed, labelled in units of gammadot a_s
         ref = a.arrow_length * rad.min() / vscale
-        ax.quiverkey(qh, 0.72, -0.07, ref,
+        ky = -0.42 / (fig.get_size_inches()[1] * ax.get_position().height)  # at the x label's height, right
+        ax.quiverkey(qh, 0.74, ky, ref,
                      rf"$|\tilde v|$ = {ref / (gd * rad.min()):.2g} $\dot\gamma a_s$", labelpos="E", coordinates="axes",
                      fontproperties={"size": 8})
     ax.set_xlabel(r"$x$ (flow)")

@@ -251,8 +251,8 @@ class Sweep:
                     g0 = [s["gdot"] for s in ss if abs(s["sigma"] - so) < 1e-9 * max(1, so)]
                     if g0:
                         ax2.plot([so], g0[:1], "^", ms=11, mfc="none", mec="#0072B2", mew=1.8, zorder=5)
-        note = ("△: DST onset (first σ at which ⟨γ̇⟩ decreases)" if self.onset_by_phi
-                else "no DST onset found: ⟨γ̇⟩ increases with σ at every φ")
+        note = ("△: DST onset" + r" (first $\sigma$ at which $\langle\dot\gamma\rangle$ decreases)" if self.onset_by_phi
+                else r"no DST onset found: $\langle\dot\gamma\rangle$ increases with $\sigma$ at every $\phi$")
         for a_, yl in ((ax, L.label("eta_r")), (ax2, L.label("gammadot"))):
             if a_ is None:
                 continue
@@ -351,7 +351,8 @@ class Sweep:
                 lab += rf": $\phi_J$ = {pj:.3f}" + (rf" $\pm$ {v['err']:.3f}" if fin(v.get("err")) else "")
             ax.errorbar(phi, eta, yerr=np.where(np.isfinite(err), err, 0), fmt="o", color=col, capsize=2, label=lab)
             if fin(pj) and fin(A):
-                x = np.linspace(phi.min(), min(phi.max() + 0.5 * (pj - phi.max()), pj - 1e-3), 200)
+                lo, hi = self.phi_range
+                x = np.linspace(phi.min(), min(hi + 0.1 * (hi - lo), pj - 1e-3), 200)  # no far extrapolation
                 ax.plot(x, A * (1 - x / pj) ** -2, "-", color=col, lw=1)
         ax.set_yscale("log")
         L.nice_log_axis(ax, "y")
@@ -384,6 +385,9 @@ class Sweep:
             if pc and pc["found"]:
                 ax.axvline(pc["phic"], color=col, ls="--", lw=1)
         ax.set_ylim(0, max(top, 1e-3) * 1.9)  # headroom for the inset
+        if top == 0:
+            ax.text(0.5, 0.3, r"$m_\mathrm{rig}$" + f" ({rd}) = 0 at every point", transform=ax.transAxes,
+                    ha="center", fontsize=8, color="0.3")
         ins.set_ylabel(L.label("N_C"), fontsize=7)
         ins.set_xlabel(r"$\phi$", fontsize=7)
         ins.tick_params(labelsize=6)
@@ -428,6 +432,9 @@ class Sweep:
         ax.set_xlabel(r"$\phi$")
         ax.set_ylabel(L.label(f"chi_rig_{rd}") + r" $= N(\langle m^2\rangle-\langle m\rangle^2)$")
         ax.set_ylim(bottom=0)
+        if not any(np.nanmax([self.q(s, f"chi_rig_{rd}") for s in ss] + [0]) > 0 for _, ss in self.by_sigma()):
+            ax.text(0.5, 0.3, r"$\chi_\mathrm{rig}$" + f" ({rd}) = 0 at every point", transform=ax.transAxes,
+                    ha="center", fontsize=8, color="0.3")
         ax.set_title((r"★ $\phi_c$: vertex of the parabola (thick) through the 3 largest $\chi_\mathrm{rig}$"
                       if drawn else r"no interior $\chi_\mathrm{rig}$ peak at any stress: no $\phi_c$"), fontsize=9)
         outside_legend(ax)
@@ -465,7 +472,10 @@ class Sweep:
         ys = np.log10([s["sigma"] for s in self.states if fin(s["sigma"]) and s["sigma"] > 0])
         ax.set_ylim(ys.min() - 0.1, ys.max() + 0.1)
         L.log_sigma_axis(ax)
-        extra = {"Z_net": rf", dashed: $Z$ = {iso}" if iso else "", "C_omega_near": ", white: zero isoline"}.get(key, "")
+        fv = np.asarray(val, float)[np.isfinite(np.asarray(val, float))]
+        reached = iso is not None and len(fv) and fv.min() < iso < fv.max()
+        extra = {"Z_net": (rf", dashed: $Z$ = {iso}" + ("" if reached else " (not reached)")) if iso else "",
+                 "C_omega_near": ", white: zero isoline"}.get(key, "")
         ax.set_title(L.label(key) + extra, fontsize=9)
         outside_legend(ax)
         leg = ax.get_legend()

@@ -49,6 +49,7 @@ def parse():
     p.add_argument("--lfdem", default=os.environ.get("LFDEM_BIN"),
                    help="lfdem binary: snapshot labels by `lfdem rigidity` when analysis.h5 lacks /frames/rigid_label")
     p.add_argument("--no-points", action="store_true", help="only the sweep figures (no per-point figures)")
+    p.add_argument("--dpi", type=float, help="resolution of every PNG (default 130)")
     return p.parse_args()
 
 
@@ -59,6 +60,8 @@ def spec(st):
 def main():
     a = parse()
     out = a.output or os.path.join(a.dir, "figures")
+    if a.dpi:
+        os.environ["LFDEM_PLOT_DPI"] = f"{a.dpi:g}"  # this process and the scripts it runs
     os.makedirs(out, exist_ok=True)
     sw = PS.Sweep.from_sweep(a.dir, reading=a.reading, k=a.k, sigma_sel=a.sigma)
     made, failed = [], []

@@ -5,3 +5,6 @@ foreach(src ${LFDEM_BENCH_SOURCES})
   add_executable(${name} ${src})
   target_link_libraries(${name} PRIVATE lfdem_core)
 endforeach()
+# Kokkos Tools library counting deep-copy bytes between memory spaces per profiling region
+# (plain C++, no Kokkos link; loaded with KOKKOS_PROFILE_LIBRARY / KOKKOS_TOOLS_LIBS).
+add_library(kp_copy_counter MODULE ${CMAKE_CURRENT_SOURCE_DIR}/tools/kp_copy_counter.cpp)

@@ -24,7 +24,12 @@
 //     ratio = best apply / best triad of the same size's rounds (the header's triad is a
 //     separate best of 10);
 //   * memory per particle: the growth of the process' resident set (VmRSS, Linux) over the
-//     Simulation's construction and first steps, divided by N (host backends only).
+//     Simulation's construction and first steps, divided by N; on CUDA the growth of the
+//     device memory in use (cudaMemGetInfo) over the same span instead;
+//   * steps per second (1 / seconds per step); the seconds of generate_bidisperse (host,
+//     single-threaded) and of the Simulation's construction with its two warm-up steps.
+// Each timed step runs inside the Kokkos profiling region "lfdem::step", so that a Kokkos Tools
+// library (perf/tools/kp_copy_counter.cpp) can count the bytes deep-copied per step.
 // Scenes: 2D = the seed's system (phi 0.76, sigma/sigma0 100, mu 100, kn 1e4, Euler,
 // disp_max 1e-3, cg_tol 1e-8); 3D = scenes/bulk-3d.toml's (phi 0.56, sigma 50, mu 1, PC,
 // relaxation time 2e-3, lambda 0.02). generate_bidisperse(seed 1).
@@ -41,7 +46,11 @@
 #include <cstring>
 #include <fstream>
 #include <string>
+#include <type_traits>
 #include <vector>
+#ifdef KOKKOS_ENABLE_CUDA
+#include <cuda_runtime_api.h>
+#endif
 
 #include "kernels/cg.hpp"
 #include "perf/bench_util.hpp"
@@ -68,6 +77,19 @@ double rss_bytes() {
   while (std::getline(f, line))
     if (line.rfind("VmRSS:", 0) == 0) return 1024.0 * std::atof(line.c_str() + 6);
   return -1;
+}
+// bytes the run holds where the Simulation's arrays live: device memory in use on CUDA, the
+// resident set on host backends
+double mem_bytes() {
+#ifdef KOKKOS_ENABLE_CUDA
+  if (std::is_same<Mem, Kokkos::CudaSpace>::value || std::is_same<Mem, Kokkos::CudaUVMSpace>::value) {
+    Kokkos::fence();
+    size_t free_b = 0, total_b = 0;
+    if (cudaMemGetInfo(&free_b, &total_b) != cudaSuccess) return -1;
+    return double(total_b - free_b);
+  }
+#endif
+  return rss_bytes();
 }
 
 std::vector<int> parse_list(const char* s) {
@@ -129,6 +151,7 @@ struct Row {
   double t_step = 0, strain_per_step = 0, cg_per_step = 0;
   double t_nl = 0, t_rbuild = 0, t_apply = 0, t_apply_best = 0, t_spmv = 0, t_asm = 0, t_prec = 0, t_blas = 0;
   double t_ic_factor = 0, t_ic_sweep = 0;
+  double t_gen = 0, t_setup = 0;  // generate_bidisperse (host); Simulation construction + warm-up steps
   PhaseTimes ph;  // Simulation::phase_times() over the timed steps
   double bytes_apply = 0, bw_apply = 0, bw_stream = 0, mem_per_particle = 0;
   std::string note;
@@ -257,13 +280,18 @@ Row run(int N, int nsteps, int reps, const Triad& triad) {
   row.dim = DIM;
   row.threads = Exec().concurrency();
   SimParams p = params_for(DIM, N);
+  const double tg = now();
   InitialConfig c = generate_bidisperse(DIM, N, p.size_ratio, p.large_share, p.phi, 1);
+  row.t_gen = now() - tg;
   row.N = c.n();
-  const double rss0 = rss_bytes();
+  const double rss0 = mem_bytes();
   try {
+    const double ts = now();
     Simulation sim(p, c);
     for (int k = 0; k < 2; ++k) sim.step();  // warm-up (allocation of pair buffers)
-    const double rss1 = rss_bytes();
+    Kokkos::fence();
+    row.t_setup = now() - ts;
+    const double rss1 = mem_bytes();
     if (rss0 > 0 && rss1 > 0) row.mem_per_particle = (rss1 - rss0) / N;
     const double s0 = sim.strain();
     long cg = 0;
@@ -271,7 +299,9 @@ Row run(int N, int nsteps, int reps, const Triad& triad) {
     Kokkos::fence();
     const double t0 = now();
     for (int k = 0; k < nsteps; ++k) {
+      Kokkos::Profiling::pushRegion("lfdem::step");
       sim.step();
+      Kokkos::Profiling::popRegion();
       cg += sim.observables().cg_iterations;
     }
     Kokkos::fence();
@@ -330,7 +360,7 @@ int main(int argc, char** argv) {
                    "cg_iter_per_step,nl_build_s,pair_block_build_s,apply_2col_s,spmv_2col_s,assemble_s,"
                    "precond_2col_s,blas1_round_s,apply_bytes,apply_GBps,stream_triad_GBps,apply_over_stream,"
                    "mem_bytes_per_particle,phase_neighbor_s,phase_forces_s,phase_resistance_s,phase_ic0_factor_s,phase_cg_s,"
-                   "phase_stress_s,phase_other_s,ic0_factor_s,ic0_sweeps_2col_s,note\n");
+                   "phase_stress_s,phase_other_s,ic0_factor_s,ic0_sweeps_2col_s,steps_per_s,generate_s,setup_s,note\n");
     std::vector<std::pair<int, int>> jobs;
     for (int n : s2) jobs.push_back({2, n});
     for (int n : s3) jobs.push_back({3, n});
@@ -351,12 +381,12 @@ int main(int argc, char** argv) {
       }
       std::fflush(stdout);
       if (f) {
-        std::fprintf(f, "%d,%d,%d,%s,%d,%d,%d,%.6e,%.6e,%.6e,%.3f,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.4f,%.4f,%.4f,%.1f,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,\"%s\"\n",
+        std::fprintf(f, "%d,%d,%d,%s,%d,%d,%d,%.6e,%.6e,%.6e,%.3f,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.4f,%.4f,%.4f,%.1f,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.6e,%.4f,%.3f,%.3f,\"%s\"\n",
                      r.dim, r.N, r.threads, Exec::name(), r.npairs, r.active, r.steps, r.t_step, r.strain_per_step,
                      tps, r.cg_per_step, r.t_nl, r.t_rbuild, r.t_apply, r.t_spmv, r.t_asm, r.t_prec, r.t_blas,
                      r.bytes_apply, 1e-9 * r.bw_apply, 1e-9 * r.bw_stream, r.bw_apply / r.bw_stream, r.mem_per_particle,
                      r.ph.neighbor, r.ph.forces, r.ph.resistance, r.ph.precond, r.ph.solve, r.ph.stress, r.ph.update,
-                     r.t_ic_factor, r.t_ic_sweep, r.note.c_str());
+                     r.t_ic_factor, r.t_ic_sweep, r.t_step > 0 ? 1.0 / r.t_step : 0.0, r.t_gen, r.t_setup, r.note.c_str());
         std::fflush(f);
       }
     }

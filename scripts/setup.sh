@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # lfdem-kokkos: set up a Debian 12 machine (run as root).
 #   scripts/setup.sh           system packages + Kokkos/Kokkos Kernels 3.4.01 (Serial+OpenMP)
-#   scripts/setup.sh --cuda    additionally the same stack for CUDA (nvcc at /usr/local/cuda)
+#   scripts/setup.sh --cuda    additionally the same stack for CUDA (nvcc at /usr/local/cuda), for
+#                              the H100/H200 (sm_90, Kokkos_ARCH_HOPPER90; LFDEM_CUDA_ARCH=AMPERE80 etc.)
+#   scripts/setup.sh --cuda-only   system packages + the CUDA stack alone (scripts/build-gpu.sh)
 #   scripts/setup.sh --deps-only / --no-apt   skip apt (for machines already provisioned)
 # Idempotent: each step checks its own stamp or result and is skipped when done.
 # The install cache lives outside any build tree: $LFDEM_DEPS (default ~/.cache/lfdem-kokkos).
@@ -11,12 +13,13 @@ TRILINOS_VER=13.2.0
 TRILINOS_SHA256=0ddb47784ba7b8a6b9a07a4822b33be508feb4ccd54301b2a5d10c9e54524b90
 DEPS=${LFDEM_DEPS:-$HOME/.cache/lfdem-kokkos}
 JOBS=${LFDEM_JOBS:-$(nproc)}
-WANT_CUDA=0; DO_APT=1
+WANT_CUDA=0; WANT_HOST=1; DO_APT=1
 for a in "$@"; do
   case "$a" in
     --cuda) WANT_CUDA=1 ;;
+    --cuda-only) WANT_CUDA=1; WANT_HOST=0 ;;
     --no-apt) DO_APT=0 ;;
-    -h|--help) sed -n 2,8p "$0"; exit 0 ;;
+    -h|--help) sed -n 2,10p "$0"; exit 0 ;;
     *) echo "setup.sh: unknown option '$a'" >&2; exit 2 ;;
   esac
 done
@@ -136,15 +139,20 @@ build_stack() { # $1 = prefix, $2 = tag (host|cuda)
   if [ "$tag" = cuda ]; then
     local ksrc=$DEPS/src/kokkos-cuda-patched
     if [ ! -f "$ksrc/.patched" ]; then
-      step "[$tag] copy and patch Kokkos 3.4.01 for CUDA 13"
+      step "[$tag] copy Kokkos 3.4.01 to patch it for CUDA 13"
       rm -rf "$ksrc"; cp -a "$KSRC/kokkos" "$ksrc"
-      bash "$HERE/patch-kokkos-cuda13.sh" "$ksrc"
       touch "$ksrc/.patched"
     fi
+    step "[$tag] patch Kokkos 3.4.01 for CUDA 13 (idempotent)"
+    bash "$HERE/patch-kokkos-cuda13.sh" "$ksrc"
     cxx=$ksrc/bin/nvcc_wrapper
-    kopts+=(-DKokkos_ENABLE_CUDA=ON -DKokkos_ENABLE_CUDA_LAMBDA=ON -DKokkos_ARCH_${LFDEM_CUDA_ARCH:-AMPERE80}=ON
+    kopts+=(-DKokkos_ENABLE_CUDA=ON -DKokkos_ENABLE_CUDA_LAMBDA=ON -DKokkos_ARCH_${LFDEM_CUDA_ARCH:-HOPPER90}=ON
             -DCMAKE_CXX_COMPILER=$cxx)
-    kkopts+=(-DKokkosKernels_ENABLE_TPL_CUSPARSE=OFF -DKokkosKernels_ENABLE_TPL_CUBLAS=OFF -DCMAKE_CXX_COMPILER=$cxx)
+    # No explicit instantiations for CUDA: with nvcc each of the ~120 ETI files (OpenMP and Cuda
+    # spaces) takes a minute or more, while the few kernels we call (Blas1, spmv) instantiate
+    # from the headers in our own translation units, as Serial does on the host.
+    kkopts+=(-DKokkosKernels_ENABLE_TPL_CUSPARSE=OFF -DKokkosKernels_ENABLE_TPL_CUBLAS=OFF -DCMAKE_CXX_COMPILER=$cxx
+             -DKokkosKernels_ADD_DEFAULT_ETI=OFF -DKokkosKernels_INST_DOUBLE=OFF)
     export PATH=/usr/local/cuda/bin:$PATH
   else
     ksrc=$KSRC/kokkos
@@ -152,6 +160,8 @@ build_stack() { # $1 = prefix, $2 = tag (host|cuda)
   # Stamps hold the configuration they were built with: a changed option rebuilds.
   # (An empty stamp is from an earlier setup.sh that did not record options: kept as is.)
   local kstamp="${kopts[*]}" kkstamp="${kkopts[*]}"
+  # a changed patch script rebuilds the patched Kokkos too
+  [ "$tag" = cuda ] && kstamp+=" patches=$(sha256sum "$HERE/patch-kokkos-cuda13.sh" | cut -c1-16)"
   stale() { [ ! -f "$1" ] || { [ -s "$1" ] && [ "$(cat "$1")" != "$2" ]; }; }
   if stale "$prefix/.kokkos-done" "$kstamp"; then
     rm -f "$prefix/.kk-done"
@@ -178,9 +188,9 @@ build_stack() { # $1 = prefix, $2 = tag (host|cuda)
   fi
 }
 mkdir -p "$DEPS"
-build_stack "$DEPS/host" host
+if [ $WANT_HOST -eq 1 ]; then build_stack "$DEPS/host" host; fi
 if [ $WANT_CUDA -eq 1 ]; then
   [ -x /usr/local/cuda/bin/nvcc ] || { STEP="find nvcc"; echo "setup.sh: /usr/local/cuda/bin/nvcc not found" >&2; exit 1; }
   build_stack "$DEPS/cuda" cuda
 fi
-step "done: host stack in $DEPS/host$( [ $WANT_CUDA -eq 1 ] && echo ", CUDA stack in $DEPS/cuda")"
+step "done:$( [ $WANT_HOST -eq 1 ] && echo " host stack in $DEPS/host")$( [ $WANT_CUDA -eq 1 ] && echo " CUDA stack in $DEPS/cuda")"

@@ -19,12 +19,13 @@
 #include "analysis/lattice.hpp"
 #include "analysis/network.hpp"
 #include "analysis/pebble_game.hpp"
+#include "tests/test_paths.hpp"
 
 using namespace lfdem::analysis;
 namespace fs = std::filesystem;
 
 namespace {
-std::string cases_dir() { return std::string(LFDEM_SHARED_DIR) + "/cases/rigidity"; }
+std::string cases_dir() { return lfdem_test::shared_dir() + "/cases/rigidity"; }
 
 // Independent reference: plain (3,3) pebble game without components or contraction;
 // returns the rank of the edge-copy multiset.

@@ -11,6 +11,7 @@
 
 #include "src/errors.hpp"
 #include "src/initial_config.hpp"
+#include "tests/test_paths.hpp"
 
 using namespace lfdem;
 
@@ -125,7 +126,7 @@ TEST_CASE("bidisperse generator rejects impossible input with InputError", "[geo
 
 TEST_CASE("LF_DEM reader reads the reference configuration", "[geom]") {
   const std::string path =
-      std::string(LFDEM_SHARED_DIR) + "/reference/lfdem/D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
+      lfdem_test::shared_dir() + "/reference/lfdem/D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
   auto c = read_lfdem_config(path);
   CHECK(c.dim == 3);
   REQUIRE(c.n() == 200);

@@ -9,6 +9,7 @@
 #include "kernels/contact.hpp"
 #include "kernels/neighbor_list.hpp"
 #include "kernels/repulsion.hpp"
+#include "tests/test_backend_tol.hpp"
 
 using namespace lfdem;
 
@@ -283,7 +284,8 @@ TEST_CASE("many-body contact + repulsion forces sum to zero; gathers are determi
     }
   for (int i = 0; i < p.n; ++i)
     for (int c = 0; c < 3; ++c) CHECK(std::fabs(hF(i, c) - ref[3 * i + c]) <= 1e-12 * (1 + mag / p.n));
-  // Serial gives the same bits
+  // Serial gives the same bits on host backends; within 1e-12 of the largest force on a GPU
+  // (FMA contraction, device exp: tests/test_backend_tol.hpp)
   auto ps = dense_system<Kokkos::Serial, 3>(b, 6, 7, 0.3);
   NeighborList<Kokkos::Serial, 3> nls(0.5, 0.3);
   PairTable<Kokkos::HostSpace> pts;
@@ -298,11 +300,16 @@ TEST_CASE("many-body contact + repulsion forces sum to zero; gathers are determi
   repulsive_pair_forces<Kokkos::Serial, 3>(pts, ps, rp, pfs.f0, true);
   Vec3View<Kokkos::HostSpace> Fs("Fs", ps.n), Ts("Ts", ps.n);
   gather_pair_forces<Kokkos::Serial, 3>(pts, pfs.f0, pfs.t0, pfs.t1, Fs, Ts, false);
+  lfdem_test::MaxDiff mf, mt;
   for (int i = 0; i < p.n; ++i)
     for (int c = 0; c < 3; ++c) {
-      REQUIRE(Fs(i, c) == hF(i, c));
-      REQUIRE(Ts(i, c) == hT(i, c));
+      mf.add(hF(i, c), Fs(i, c));
+      mt.add(hT(i, c), Ts(i, c));
     }
+  INFO(Exec::name() << ": forces " << mf.unequal << " differ (max " << mf.diff << " of " << mf.scale << "), torques "
+                    << mt.unequal << " (max " << mt.diff << " of " << mt.scale << ")");
+  CHECK(mf.ok<Exec>());
+  CHECK(mt.ok<Exec>());
 }
 
 TEST_CASE("Coulomb bound |f_t| <= mu f_n holds after every update", "[geom]") {

@@ -9,6 +9,7 @@
 #include "kernels/cg.hpp"
 #include "kernels/ic0.hpp"
 #include "kernels/resistance.hpp"
+#include "tests/test_backend_tol.hpp"
 #include "tests/test_hydro_util.hpp"
 
 using namespace lfdem;
@@ -226,7 +227,8 @@ TEST_CASE("block IC(0) is exact on a chain (no fill-in)", "[hydro][ic0]") {
   ic0_exact_on_chain<Kokkos::DefaultExecutionSpace, 3>();
 }
 
-TEST_CASE("block IC(0): Serial and OpenMP give bitwise the same preconditioned vector", "[hydro][ic0][backend]") {
+// Serial vs the default space: bitwise on host backends, 1e-12 relative on a GPU (tests/test_backend_tol.hpp)
+TEST_CASE("block IC(0): Serial and the default space give the same preconditioned vector", "[hydro][ic0][backend]") {
   using D = Kokkos::DefaultExecutionSpace;
   using S = Kokkos::Serial;
   auto sd_ = hydro_test::jittered_scene<D>(3, 5);
@@ -252,13 +254,14 @@ TEST_CASE("block IC(0): Serial and OpenMP give bitwise the same preconditioned v
   Ms.apply(bs, zs, 2);
   auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), zd);
   auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), zs);
-  int diff = 0;
+  lfdem_test::MaxDiff md;
   for (int r = 0; r < nr; ++r)
-    for (int c = 0; c < 2; ++c) diff += hd(r, c) != hs(r, c);
-  CHECK(diff == 0);
+    for (int c = 0; c < 2; ++c) md.add(hd(r, c), hs(r, c));
+  INFO(D::name() << ": " << md.unequal << " entries differ, max |diff| " << md.diff << " of max " << md.scale);
+  CHECK(md.ok<D>());
 }
 
-TEST_CASE("chunked block IC(0): independent chunks, same answer, Serial = OpenMP bitwise", "[hydro][ic0]") {
+TEST_CASE("chunked block IC(0): independent chunks, same answer, Serial = default space", "[hydro][ic0]") {
   using D = Kokkos::DefaultExecutionSpace;
   using S = Kokkos::Serial;
   using Mem = D::memory_space;
@@ -302,7 +305,7 @@ TEST_CASE("chunked block IC(0): independent chunks, same answer, Serial = OpenMP
     nn += h1(r, 0) * h1(r, 0);
   }
   CHECK(std::sqrt(e / nn) < 1e-9);
-  // bitwise the same preconditioned vector on Serial and on the default space
+  // the same preconditioned vector on Serial and on the default space (bitwise on host backends)
   MultiVec<Mem> z("z", nr, 2);
   MultiVec<S::memory_space> bs("bs", nr, 2), zs("zs", nr, 2);
   Kokkos::deep_copy(bs, hb);
@@ -311,12 +314,15 @@ TEST_CASE("chunked block IC(0): independent chunks, same answer, Serial = OpenMP
   M3s.apply_dot(bs, zs, 2, rzs);
   auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
   auto hzs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), zs);
-  int diff = 0;
+  lfdem_test::MaxDiff md, mr;
   for (int r = 0; r < nr; ++r)
-    for (int c = 0; c < 2; ++c) diff += hz(r, c) != hzs(r, c);
-  CHECK(diff == 0);
-  CHECK(rz[0] == rzs[0]);
-  CHECK(rz[1] == rzs[1]);
+    for (int c = 0; c < 2; ++c) md.add(hz(r, c), hzs(r, c));
+  INFO(D::name() << ": " << md.unequal << " entries differ, max |diff| " << md.diff << " of max " << md.scale);
+  CHECK(md.ok<D>());
+  mr.add(rz[0], rzs[0]);
+  mr.add(rz[1], rzs[1]);
+  INFO("r.z " << rz[0] << " " << rz[1] << " vs Serial " << rzs[0] << " " << rzs[1]);
+  CHECK(mr.ok<D>());
   // the fused r.z equals a plain dot product
   double d0 = 0;
   for (int r = 0; r < nr; ++r) d0 += hb(r, 0) * hz(r, 0);

@@ -13,6 +13,7 @@
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 #include "src/simulation.hpp"
+#include "tests/test_paths.hpp"
 
 namespace {
 lfdem::SimParams lfdem_check_params(double sd) {
@@ -42,7 +43,7 @@ lfdem::SimParams lfdem_check_params(double sd) {
   return p;
 }
 std::string check_conf() {
-  return std::string(LFDEM_SHARED_DIR) + "/reference/lfdem/D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
+  return lfdem_test::shared_dir() + "/reference/lfdem/D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
 }
 }  // namespace
 
@@ -93,7 +94,7 @@ TEST_CASE("LF_DEM check configuration at t = 0, stress control, sd = 1e-8", "[hy
 
 TEST_CASE("LF_DEM reference run (sd = 1e-8, PC) over the first 0.01 strain", "[hydro][lfdem]") {
   // data_ file of the shipped LF_DEM run: strain, shear rate, viscosity every 0.001 strain
-  std::ifstream in(std::string(LFDEM_SHARED_DIR) +
+  std::ifstream in(lfdem_test::shared_dir() +
                    "/reference/lfdem/data_D3N200VF0.45Bidi1.4_0.5Cubic_1_repulsive_stress_stress5r.dat");
   REQUIRE(in.good());
   std::vector<double> ref_strain, ref_rate, ref_eta;

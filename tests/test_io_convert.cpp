@@ -17,12 +17,13 @@
 #include "src/errors.hpp"
 #include "src/h5md.hpp"
 #include "src/scene.hpp"
+#include "tests/test_paths.hpp"
 
 using Catch::Approx;
 using Catch::Matchers::ContainsSubstring;
 
 namespace {
-const std::string kRef = std::string(LFDEM_SHARED_DIR) + "/reference/lfdem/";
+const std::string kRef = lfdem_test::shared_dir() + "/reference/lfdem/";
 const std::string kConf = kRef + "D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
 const std::string kParams = kRef + "repulsive_stress.txt";
 std::string tmp_path(const std::string& name) {

@@ -9,6 +9,7 @@
 
 #include "src/errors.hpp"
 #include "src/scene.hpp"
+#include "tests/test_paths.hpp"
 
 using Catch::Matchers::ContainsSubstring;
 using lfdem::InputError;
@@ -29,7 +30,7 @@ std::string slurp(const std::string& p) {
   s << f.rdbuf();
   return s.str();
 }
-const std::string kScenes = std::string(LFDEM_SOURCE_DIR) + "/scenes/";
+const std::string kScenes = lfdem_test::source_dir() + "/scenes/";
 }  // namespace
 
 TEST_CASE("scene: malformed TOML reports the line", "[io][scene]") {

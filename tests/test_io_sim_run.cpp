@@ -25,6 +25,7 @@
 #include "src/errors.hpp"
 #include "src/h5md.hpp"
 #include "src/run.hpp"
+#include "tests/test_paths.hpp"
 
 using Catch::Matchers::ContainsSubstring;
 
@@ -100,7 +101,7 @@ Child spawn(const std::vector<std::string>& args) {
     ::close(fds[0]);
     ::close(fds[1]);
     std::vector<char*> av;
-    std::string bin = LFDEM_BINARY;
+    std::string bin = lfdem_test::lfdem_binary();
     av.push_back(&bin[0]);
     std::vector<std::string> copy = args;
     for (auto& a : copy) av.push_back(&a[0]);
@@ -195,7 +196,7 @@ TEST_CASE("run: restart from a checkpoint is bitwise identical (in process)", "[
 TEST_CASE("run: an LF_DEM parameter file converted to a scene reproduces LF_DEM at t = 0",
           "[io][sim]") {
   // spec §10.1: LF_DEM master on D3N200VF0.45Bidi1.4_0.5Cubic_1.dat with repulsive_stress.txt
-  const std::string ref = std::string(LFDEM_SHARED_DIR) + "/reference/lfdem/";
+  const std::string ref = lfdem_test::shared_dir() + "/reference/lfdem/";
   const std::string conf = ref + "D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
   std::string text;
   {

@@ -37,6 +37,7 @@ W=$(mktemp -d /tmp/gpu-check.XXXXXX)
 if [ $MODE = gpu ]; then
   C=${LFDEM_CARRY:-$ROOT/build-gpu/carry}
   BIN=$C/bin LIB=$C/lib SHARED=$C/shared
+  chmod +x "$BIN"/* 2>/dev/null  # in case the copy lost the mode bits
   LFDEM=$BIN/lfdem TESTS=$BIN/lfdem_tests BENCH=$BIN/bench_scaling TRAJ=$BIN/bench_trajectory KP=$BIN/libkp_copy_counter.so
   TEST_SPEC=${LFDEM_GPU_TESTS:-}
   CASES=${LFDEM_GPU_CASES:-"2:10000:10:20:45 2:100000:10:20:70 2:1000000:5:10:150 3:10000:10:20:50 3:100000:5:10:110"}
@@ -135,6 +136,27 @@ do_tests() {
   run tests "$TESTS_CAP" "$TESTS" "${spec[@]}" --durations yes --colour-mode none --reporter console \
       --reporter "junit::out=$W/tests-junit.xml"
   grep -E "^(test cases|All tests passed)" "$W/tests.log" 2>/dev/null | tail -2 | sed 's/^/   /'
+  # A crash (signal) or a timeout ends the whole suite: then each test case in its own process
+  # (30 s each) for what is left of the budget, into tests-per-case.csv (name, rc, seconds).
+  local rc; rc=$(awk -F, '$1 == "tests" {print $2}' "$W/steps.csv" | tail -1)
+  if [ -n "$rc" ] && [ "$rc" != skipped ] && [ "$rc" -ge 124 ]; then
+    echo "== tests crashed or timed out (rc $rc): one process per test case"
+    "$TESTS" "${spec[@]}" --list-tests --verbosity quiet > "$W/tests-names.txt" 2>/dev/null
+    echo "name,rc,seconds" > "$W/tests-per-case.csv"
+    local name t s0 r
+    while IFS= read -r name; do
+      [ -n "$name" ] || continue
+      t=$(allow 30); [ "$t" -lt 5 ] && { echo "\"$name\",skipped,0" >> "$W/tests-per-case.csv"; continue; }
+      s0=$(date +%s)
+      # Catch2 test spec: escape its special characters in the name
+      timeout -k 3 "$t" "$TESTS" "$(printf '%s' "$name" | sed 's/[][,*\\]/\\&/g')" --colour-mode none \
+          < /dev/null >> "$W/tests-per-case.log" 2>&1
+      r=$?
+      echo "\"$name\",$r,$(( $(date +%s) - s0 ))" >> "$W/tests-per-case.csv"
+    done < "$W/tests-names.txt"
+    echo "   per case: $(awk -F, 'NR > 1 {n[$(NF-1)]++} END {for (k in n) printf "rc %s: %d  ", k, n[k]}' "$W/tests-per-case.csv")"
+    pack
+  fi
 }
 
 # --- trajectories: default space vs Serial ------------------------------------------------------

@@ -136,17 +136,20 @@ do_tests() {
   run tests "$TESTS_CAP" "$TESTS" "${spec[@]}" --durations yes --colour-mode none --reporter console \
       --reporter "junit::out=$W/tests-junit.xml"
   grep -E "^(test cases|All tests passed)" "$W/tests.log" 2>/dev/null | tail -2 | sed 's/^/   /'
-  # A crash (signal) or a timeout ends the whole suite: then each test case in its own process
-  # (30 s each) for what is left of the budget, into tests-per-case.csv (name, rc, seconds).
+  # A crash (signal) or a timeout ends the whole suite: then each test case that did not finish
+  # (no "<seconds> s: <name>" line of --durations in tests.log) in its own process (60 s each)
+  # for what is left of the budget, into tests-per-case.csv (name, rc, seconds).
   local rc; rc=$(awk -F, '$1 == "tests" {print $2}' "$W/steps.csv" | tail -1)
   if [ -n "$rc" ] && [ "$rc" != skipped ] && [ "$rc" -ge 124 ]; then
     echo "== tests crashed or timed out (rc $rc): one process per test case"
     "$TESTS" "${spec[@]}" --list-tests --verbosity quiet > "$W/tests-names.txt" 2>/dev/null
+    grep -E '^[0-9]+\.[0-9]+ s: ' "$W/tests.log" | sed -E 's/^[0-9.]+ s: //' > "$W/tests-finished.txt"
     echo "name,rc,seconds" > "$W/tests-per-case.csv"
     local name t s0 r
     while IFS= read -r name; do
       [ -n "$name" ] || continue
-      t=$(allow 30); [ "$t" -lt 5 ] && { echo "\"$name\",skipped,0" >> "$W/tests-per-case.csv"; continue; }
+      grep -Fxq -- "$name" "$W/tests-finished.txt" && continue
+      t=$(allow 60); [ "$t" -lt 5 ] && { echo "\"$name\",skipped,0" >> "$W/tests-per-case.csv"; continue; }
       s0=$(date +%s)
       # Catch2 test spec: escape its special characters in the name
       timeout -k 3 "$t" "$TESTS" "$(printf '%s' "$name" | sed 's/[][,*\\]/\\&/g')" --colour-mode none \

@@ -5,8 +5,10 @@
 
 #ifdef LFDEM_KP_COPY_COUNTER
 #include <dlfcn.h>
+#include <unistd.h>
 
 #include <cstdint>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -68,7 +70,9 @@ TEST_CASE("kp_copy_counter: deep-copy bytes between spaces per region, fills apa
   pop();
   copy(dev, "x", a, host, "hx", b, 1000);       // outside any region
   copy(dev, "x", a, dev, "x", a, 64);           // a view onto itself: not a copy
-  const std::string csv = "kp_copy_counter_test.csv";
+  const char* tmp = std::getenv("TMPDIR");
+  const std::string csv = std::string(tmp && *tmp ? tmp : "/tmp") + "/kp_copy_counter_test_" +
+                          std::to_string((long)::getpid()) + ".csv";
   ::setenv("LFDEM_KP_CSV", csv.c_str(), 1);
   fin();
   ::unsetenv("LFDEM_KP_CSV");

@@ -4,13 +4,16 @@
 # 1. scripts/setup.sh --cuda-only: apt packages + Kokkos/Kokkos Kernels 3.4.01 for CUDA, patched for
 #    nvcc 13 and Kokkos_ARCH_HOPPER90 (LFDEM_SKIP_SETUP=1 skips this step; LFDEM_CUDA_ARCH picks
 #    another Kokkos arch, e.g. AMPERE80);
-# 2. configures DIR/cmake with nvcc_wrapper (Release; libstdc++, libgcc, HDF5 and the CUDA runtime
-#    linked statically) and builds lfdem, lfdem_tests, bench_scaling, bench_trajectory and the
-#    Kokkos Tools library kp_copy_counter;
+# 2. configures DIR/cmake with nvcc_wrapper (Release; HDF5 linked statically, --as-needed) and
+#    builds lfdem, lfdem_tests, bench_scaling, bench_trajectory and the Kokkos Tools library
+#    kp_copy_counter. libstdc++ stays shared: Debian's libtomlplusplus.so needs it, and one copy
+#    per process is safer than a static one beside it (exceptions cross toml++); the CUDA runtime
+#    stays shared too (Kokkos 3.4's exported target names libcudart.so): both are carried;
 # 3. fills DIR/carry/ (what travels to the GPU machine; scripts/gpu-check.sh reads it there):
 #      bin/     the stripped executables and libkp_copy_counter.so
-#      lib/     the shared libraries they need beyond glibc and the NVIDIA driver (libgomp, libsz, ...),
-#               found through LD_LIBRARY_PATH set by gpu-check.sh
+#      lib/     the shared libraries they need beyond glibc and the NVIDIA driver (libcudart,
+#               libstdc++, libgcc_s, libgomp, libtomlplusplus, libsz, libaec, libz), found through
+#               LD_LIBRARY_PATH set by gpu-check.sh
 #      shared/  shared/cases and shared/reference (test data beside the checkout, which does not travel)
 #      BUILD-INFO.txt  sizes, ldd, the GPU code embedded (scripts/fatbin_list.py), the commit
 #    and checks that carry/ is under the 64 MiB a device call carries.
@@ -44,8 +47,7 @@ if [ ! -f "$B/cmake/CMakeCache.txt" ]; then
   cmake -S "$ROOT" -B "$B/cmake" -DCMAKE_BUILD_TYPE=Release -DCMAKE_CXX_COMPILER="$W" \
         -DCMAKE_PREFIX_PATH="$DEPS/cuda" -DLFDEM_BUILD_PERF=ON -DLFDEM_SHARED_DIR="$SHARED" \
         -DHDF5_USE_STATIC_LIBRARIES=ON \
-        "-DCMAKE_EXE_LINKER_FLAGS=-static-libstdc++ -static-libgcc -Wl,--as-needed" \
-        "-DCMAKE_MODULE_LINKER_FLAGS=-static-libstdc++ -static-libgcc" \
+        "-DCMAKE_EXE_LINKER_FLAGS=-Wl,--as-needed" \
         ${LFDEM_CMAKE_ARGS:-}
 fi
 STEP="build"

@@ -28,6 +28,7 @@
 #include "src/errors.hpp"
 #include "src/file_guard.hpp"
 #include "src/h5md.hpp"
+#include "tests/test_paths.hpp"
 #include "src/initial_config.hpp"
 #include "src/memory_estimate.hpp"
 #include "src/omp_env.hpp"
@@ -117,7 +118,7 @@ Child spawn(const std::vector<std::string>& args) {
     ::close(fds[0]);
     ::close(fds[1]);
     std::vector<char*> av;
-    std::string bin = LFDEM_BINARY;
+    std::string bin = lfdem_test::lfdem_binary();
     av.push_back(&bin[0]);
     std::vector<std::string> copy = args;
     for (auto& a : copy) av.push_back(&a[0]);
@@ -585,7 +586,7 @@ namespace {
 // `env -i PATH=/usr/bin:/bin VARS lfdem ARGS` (a shell without OMP_* variables); stdout and
 // stderr together.
 std::string run_clean_env(const std::string& vars, const std::string& args, int& rc) {
-  std::string cmd = "env -i PATH=/usr/bin:/bin " + vars + " " + std::string(LFDEM_BINARY) + " " + args + " 2>&1";
+  std::string cmd = "env -i PATH=/usr/bin:/bin " + vars + " " + lfdem_test::lfdem_binary() + " " + args + " 2>&1";
   FILE* p = ::popen(cmd.c_str(), "r");
   std::string out;
   char buf[512];

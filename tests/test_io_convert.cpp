@@ -20,12 +20,13 @@
 #include "src/h5md.hpp"
 #include "src/scene.hpp"
 #include "analysis/cli.hpp"
+#include "tests/test_paths.hpp"
 
 using Catch::Approx;
 using Catch::Matchers::ContainsSubstring;
 
 namespace {
-const std::string kRef = std::string(LFDEM_SHARED_DIR) + "/reference/lfdem/";
+const std::string kRef = lfdem_test::shared_dir() + "/reference/lfdem/";
 const std::string kConf = kRef + "D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
 const std::string kParams = kRef + "repulsive_stress.txt";
 std::string tmp_path(const std::string& name) {
@@ -225,7 +226,7 @@ TEST_CASE("convert: bad parameter files and controls", "[io][convert]") {
 
 // ---- files written by LF_DEM itself (tests/data/lfdem/README.md)
 namespace {
-const std::string kData = std::string(LFDEM_SOURCE_DIR) + "/tests/data/lfdem/";
+const std::string kData = lfdem_test::source_dir() + "/tests/data/lfdem/";
 const std::string kPar2 = kData + "par_D2N40VF0.78Bidi1.4_0.5Square_1_fric_stress100r_shear.dat";
 const std::string kInt2 = kData + "int_D2N40VF0.78Bidi1.4_0.5Square_1_fric_stress100r_shear.dat";
 const std::string kPar3 = kData + "par_D3N40VF0.45Bidi1.4_0.5Cubic_1_fric_rate0.2r_shear.dat";

@@ -19,12 +19,13 @@
 #include "src/h5md.hpp"
 #include "src/run.hpp"
 #include "src/scene.hpp"
+#include "tests/test_paths.hpp"
 
 using Catch::Approx;
 
 namespace {
-const std::string kData = std::string(LFDEM_SOURCE_DIR) + "/tests/data/lfdem/";
-const std::string kParams = std::string(LFDEM_SHARED_DIR) + "/reference/lfdem/repulsive_stress.txt";
+const std::string kData = lfdem_test::source_dir() + "/tests/data/lfdem/";
+const std::string kParams = lfdem_test::shared_dir() + "/reference/lfdem/repulsive_stress.txt";
 
 std::string tmp_path(const std::string& name) {
   return "/tmp/lfdem_test_lfdem_data_" + std::to_string((long)::getpid()) + "_" + name;

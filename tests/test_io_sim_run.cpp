@@ -25,6 +25,7 @@
 #include "src/errors.hpp"
 #include "src/h5md.hpp"
 #include "src/run.hpp"
+#include "tests/test_paths.hpp"
 #include "tests/test_run_util.hpp"
 
 using namespace lfdem_test;
@@ -166,7 +167,7 @@ TEST_CASE("run: --strain 0 evaluates the starting configuration only", "[io][sim
 TEST_CASE("run: an LF_DEM parameter file converted to a scene reproduces LF_DEM at t = 0",
           "[io][sim]") {
   // spec §10.1: LF_DEM master on D3N200VF0.45Bidi1.4_0.5Cubic_1.dat with repulsive_stress.txt
-  const std::string ref = std::string(LFDEM_SHARED_DIR) + "/reference/lfdem/";
+  const std::string ref = lfdem_test::shared_dir() + "/reference/lfdem/";
   const std::string conf = ref + "D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
   std::string text;
   {

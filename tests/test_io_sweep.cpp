@@ -21,6 +21,7 @@
 #include "analysis/statistics.hpp"
 #include "src/errors.hpp"
 #include "src/scene.hpp"
+#include "tests/test_paths.hpp"
 #include "tests/test_run_util.hpp"
 
 using Catch::Approx;
@@ -258,7 +259,7 @@ TEST_CASE("lfdem sweep: resume after SIGKILL is bitwise the uninterrupted sweep;
         ::dup2(devnull, 1);
         ::dup2(devnull, 2);
         ::setenv("OMP_PROC_BIND", "false", 1);
-        std::string bin = LFDEM_BINARY;
+        std::string bin = lfdem_test::lfdem_binary();
         std::vector<std::string> args = {bin, "sweep", sb, "-d", d + "/out", "-j", "2", "--threads", "1"};
         std::vector<char*> av;
         for (auto& a : args) av.push_back(&a[0]);
@@ -320,7 +321,7 @@ TEST_CASE("lfdem sweep: resume after SIGKILL is bitwise the uninterrupted sweep;
 
   // lfdem analyze takes the run's window ([run].sample_from = the sweep's from_strain) by default
   {
-    std::string cmd = std::string("OMP_PROC_BIND=false ") + LFDEM_BINARY + " analyze " + root +
+    std::string cmd = std::string("OMP_PROC_BIND=false ") + lfdem_test::lfdem_binary() + " analyze " + root +
                       "/a/out/points/phi0.6_value5/traj.h5 2>&1";
     FILE* f = ::popen(cmd.c_str(), "r");
     REQUIRE(f);
@@ -329,7 +330,7 @@ TEST_CASE("lfdem sweep: resume after SIGKILL is bitwise the uninterrupted sweep;
     while (std::fgets(buf, sizeof buf, f)) out += buf;
     CHECK(::pclose(f) == 0);
     CHECK_THAT(out, ContainsSubstring("frames with strain >= 0.008"));
-    cmd = std::string("OMP_PROC_BIND=false ") + LFDEM_BINARY + " analyze " + root +
+    cmd = std::string("OMP_PROC_BIND=false ") + lfdem_test::lfdem_binary() + " analyze " + root +
           "/a/out/points/phi0.6_value5/traj.h5 --from-strain 5 2>&1";
     f = ::popen(cmd.c_str(), "r");
     REQUIRE(f);

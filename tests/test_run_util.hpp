@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "src/h5md.hpp"
+#include "tests/test_paths.hpp"
 
 namespace lfdem_test {
 
@@ -61,7 +62,7 @@ inline Child spawn(const std::vector<std::string>& args) {
     ::close(fds[0]);
     ::close(fds[1]);
     std::vector<char*> av;
-    std::string bin = LFDEM_BINARY;
+    std::string bin = lfdem_test::lfdem_binary();
     av.push_back(&bin[0]);
     std::vector<std::string> copy = args;
     for (auto& a : copy) av.push_back(&a[0]);

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <fstream>
+#include <vector>
 #include <stdexcept>
 
 #include "src/errors.hpp"
@@ -230,12 +232,61 @@ std::uint64_t checkpoint_digest(const Checkpoint& c) {
   return h;
 }
 
+// Whole-file checksum in a 512-byte HDF5 user block: "LFDEM-CKPT FNV1A64 <hex>\n" over every
+// byte after the block. Verified before HDF5 parses anything, so a damaged file never reaches
+// HDF5's own readers (a damaged variable-length string can crash them).
+constexpr std::size_t kUserBlock = 512;
+const char kFileSig[] = "LFDEM-CKPT FNV1A64 ";
+
+std::uint64_t file_digest(const std::string& path, std::size_t from) {
+  std::ifstream f(path, std::ios::binary);
+  f.seekg((std::streamoff)from);
+  std::uint64_t h = kFnvOffset;
+  std::vector<char> buf(1 << 16);
+  while (f) {
+    f.read(buf.data(), (std::streamsize)buf.size());
+    std::streamsize n = f.gcount();
+    if (n <= 0) break;
+    h = fnv1a(buf.data(), (std::size_t)n, h);
+  }
+  return h;
+}
+
+void seal_file(const std::string& path) {
+  std::string head = std::string(kFileSig) + hex64(file_digest(path, kUserBlock)) + "\n";
+  std::fstream f(path, std::ios::in | std::ios::out | std::ios::binary);
+  f.seekp(0);
+  f.write(head.data(), (std::streamsize)head.size());
+  f.flush();
+  if (!f) throw std::runtime_error("cannot write the checksum block of " + path);
+}
+
+// Throws InputError for a file whose checksum block does not match; returns without a check
+// for checkpoints written before the block existed (they start with the HDF5 signature) and
+// files without the block.
+void verify_file(const std::string& path) {
+  std::ifstream f(path, std::ios::binary);
+  char head[64] = {0};
+  f.read(head, sizeof head);
+  if (f.gcount() >= 8 && std::memcmp(head, "\x89HDF\r\n\x1a\n", 8) == 0) return;  // older format
+  const std::size_t ns = sizeof kFileSig - 1;
+  // no block of ours (not HDF5 at all, or the block itself damaged): HDF5's own check and the
+  // payload checksum decide
+  if ((std::size_t)f.gcount() < ns + 16 || std::memcmp(head, kFileSig, ns) != 0) return;
+  std::string stored(head + ns, 16);
+  if (stored != hex64(file_digest(path, kUserBlock)))
+    throw InputError(path + ": checkpoint is corrupt: its file checksum does not match its contents "
+                     "(damaged after it was written); use an earlier checkpoint or start the run again");
+}
+
 void write_checkpoint(const std::string& path, const Checkpoint& c) {
   h5::quiet_errors();
   const std::string tmp = path + ".tmp." + std::to_string((long)::getpid());
   try {
     {
-      hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+      h5::Id fcpl(H5Pcreate(H5P_FILE_CREATE));
+      H5Pset_userblock(fcpl, kUserBlock);
+      hid_t f = H5Fcreate(tmp.c_str(), H5F_ACC_TRUNC, fcpl, H5P_DEFAULT);
       if (f < 0) throw InputError(tmp + ": cannot create the checkpoint file: " + h5::last_error("create"));
       h5::Id file(f);
       h5::Id g = group(file, "checkpoint");
@@ -276,6 +327,7 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
                        std::vector<long long>(c.config.species.begin(), c.config.species.end()));
       if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error(h5::last_error("flush"));
     }
+    seal_file(tmp);
     fsync_path(tmp, false);
     if (std::rename(tmp.c_str(), path.c_str()) != 0)
       throw InputError(path + ": cannot move the new checkpoint into place");
@@ -294,6 +346,7 @@ Checkpoint read_checkpoint(const std::string& path) {
   h5::quiet_errors();
   struct stat sb;
   if (::stat(path.c_str(), &sb) != 0) throw InputError(path + ": no such checkpoint file");
+  verify_file(path);
   if (H5Fis_hdf5(path.c_str()) <= 0) throw InputError(path + ": not an HDF5 file");
   hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
   if (f < 0) throw InputError(path + ": HDF5 file cannot be opened: " + h5::open_failure_reason(path));

@@ -458,6 +458,7 @@ TEST_CASE("faults: checkpoints are checksummed and validated", "[faults]") {
     REQUIRE(H5Adelete(g, "checksum") >= 0);
     H5Gclose(g);
     H5Fclose(f);
+    poke(tp("old.ckpt.h5"), 0, "        ", 8);  // and no whole-file checksum block (older format)
     lfdem::Checkpoint c = lfdem::read_checkpoint(tp("old.ckpt.h5"));
     CHECK_FALSE(c.has_checksum);
   }

@@ -208,7 +208,7 @@ HostFrame TrajectoryReader::frame(int t) const {
   f.N = P.N;
   const double* e = &P.edges[9 * (size_t)t];
   f.lx = e[0];
-  f.ly = e[4];
+  f.ly = P.dim == 2 ? 0.0 : e[4];  // 2D files store a nominal y edge (2 a_max) for viewers
   f.lz = e[8];
   f.shear_disp = e[6];
   f.strain = P.strain[t];

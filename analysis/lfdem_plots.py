@@ -387,6 +387,8 @@ def read_frame(traj, t=None, strain=None):
     e = np.asarray(traj[base + "box/edges/value"][t], float)
     fr["lx"], fr["ly"], fr["lz"], fr["delta"] = e[0, 0], e[1, 1], e[2, 2], e[2, 0]
     fr["dim"] = traj_dim(traj)
+    if fr["dim"] == 2:
+        fr["ly"] = 0.0  # 2D files store a nominal y edge (the monolayer thickness 2 a_max) for viewers
     step = np.asarray(need(traj, base + "position/step"), np.int64)[t]
     fr["step"] = int(step)
     fr["shear_rate"] = np.nan

@@ -73,7 +73,8 @@ enable_sources() {
 
 if [ $DO_APT -eq 1 ]; then
   PKGS="build-essential cmake ninja-build pkg-config libhdf5-dev hdf5-tools libtomlplusplus-dev
-        python3 python3-matplotlib python3-numpy python3-h5py xz-utils dpkg-dev slurm-wlm munge"
+        python3 python3-matplotlib python3-numpy python3-h5py xz-utils dpkg-dev slurm-wlm munge
+        python3-mdanalysis paraview python3-paraview xvfb xauth ffmpeg python3-pil"
   need=0
   for p in $PKGS libcatch2-dev; do dpkg -s "$p" >/dev/null 2>&1 || need=1; done
   if [ $need -eq 1 ]; then

@@ -23,6 +23,7 @@
 #include "src/errors.hpp"
 #include "src/h5md.hpp"
 #include "src/scene.hpp"
+#include "src/xdmf.hpp"
 
 namespace lfdem {
 std::string program_version();
@@ -654,13 +655,18 @@ parameter file to a scene. The direction follows from the files:
                             LF_DEM's configuration format (header np1 np2 vf lx ly lz ...)
   TRAJ.h5  par_NAME.dat     every frame as an LF_DEM par_ file (centred frame, origin_zero_flow)
   TRAJ.h5  int_NAME.dat     every frame's contacts as an LF_DEM int_ file
+  TRAJ.h5  TRAJ.xdmf        XDMF description for ParaView (particles with radius, velocity,
+                            omega, species; rigid_label with --analysis ANALYSIS.h5); it
+                            refers to TRAJ.h5, which stays in place (`lfdem run` writes
+                            one; an existing .xdmf/.xmf is replaced without --force)
   CONF.dat OUT.h5           an LF_DEM configuration as a one-frame trajectory (zero velocities)
   par_NAME.dat OUT.h5       LF_DEM par_ frames (and contacts with --int int_NAME.dat)
   PARAMS.txt SCENE.toml     an LF_DEM parameter file plus its control (-s / -r) as a scene
                             with [conventions].lfdem_compat = true
 
 options:
-  --to dat|par|int|h5|toml  output kind when the OUTPUT name does not tell
+  --to dat|par|int|h5|toml|xdmf  output kind when the OUTPUT name does not tell
+  --analysis FILE           with xdmf: `lfdem analyze` output whose /frames/rigid_label to add
   --frame K                 frame index for a configuration (negative counts from the end)
   --int FILE                int_ file to read with a par_ file
   -s VALUE, --stress VALUE  LF_DEM stress control, e.g. -s 100r (sigma/sigma0 = 100)
@@ -727,7 +733,7 @@ void write_trajectory(const std::string& out, const std::vector<HostFrame>& fram
 
 int convert_main(int argc, char** argv) {
   std::vector<std::string> pos;
-  std::string to, int_path, control, config;
+  std::string to, int_path, control, config, analysis;
   int frame = -1;
   bool force = false;
   for (int i = 1; i < argc; ++i) {
@@ -745,6 +751,7 @@ int convert_main(int argc, char** argv) {
       if (e == v.c_str() || *e) throw InputError("lfdem convert: --frame needs an integer, got '" + v + "'");
       frame = (int)x;
     } else if (a == "--int") int_path = need(a);
+    else if (a == "--analysis") analysis = need(a);
     else if (a == "-s" || a == "--stress") control = "-s " + need(a);
     else if (a == "-r" || a == "--rate") control = "-r " + need(a);
     else if (a == "--config") config = need(a);
@@ -758,13 +765,17 @@ int convert_main(int argc, char** argv) {
   if (to.empty()) {
     if (ends_with(out, ".toml")) to = "toml";
     else if (ends_with(out, ".h5") || ends_with(out, ".hdf5")) to = "h5";
+    else if (ends_with(out, ".xdmf") || ends_with(out, ".xmf")) to = "xdmf";
     else if (ob.rfind("par_", 0) == 0) to = "par";
     else if (ob.rfind("int_", 0) == 0) to = "int";
     else if (ends_with(out, ".dat")) to = "dat";
     else throw InputError("lfdem convert: cannot tell the output kind of '" + out + "'; use --to");
   }
   if (!exists_file(in)) throw InputError(in + ": no such file");
-  refuse_overwrite(out, force);
+  // an XDMF file is a description of data kept elsewhere: replacing it loses nothing
+  if (!(to == "xdmf" && (ends_with(out, ".xdmf") || ends_with(out, ".xmf")))) refuse_overwrite(out, force);
+  if (!analysis.empty() && to != "xdmf")
+    throw InputError("lfdem convert: --analysis goes with an xdmf output only");
 
   if (to == "toml") {
     if (control.empty()) throw InputError("lfdem convert: a parameter file needs its control, -s VALUEr or -r VALUEr");
@@ -803,8 +814,12 @@ int convert_main(int argc, char** argv) {
         (to == "par" ? write_par_frame : write_int_frame)(o, f);
       }
       if (!o) throw InputError(out + ": write failed");
+    } else if (to == "xdmf") {
+      int n = write_xdmf(in, out, analysis);
+      std::cerr << "lfdem convert: wrote " << out << " (" << n << " frames of " << in << ")\n";
+      return 0;
     } else {
-      throw InputError("lfdem convert: from an HDF5 trajectory the output must be dat, par or int");
+      throw InputError("lfdem convert: from an HDF5 trajectory the output must be dat, par, int or xdmf");
     }
     std::cerr << "lfdem convert: wrote " << out << "\n";
     return 0;

@@ -323,6 +323,31 @@ const char* kContactFrameSets[] = {"/contacts/step", "/contacts/strain", "/conta
 const char* kContactRowSets[] = {"/contacts/pairs", "/contacts/state", "/contacts/normal_force",
                                  "/contacts/tangential_force", "/contacts/image"};
 
+// The simulation's reduced units as attributes `reduced_unit` (length a_s = the small radius,
+// time 1/gammadot0). Not H5MD `unit` attributes (optional in H5MD): MDAnalysis' H5MDReader
+// rejects every unit string outside its physical table, even with convert_units=False, so a
+// `unit` of "a_s" would make our files unreadable there; see docs/interfaces.md.
+void write_reduced_unit_attrs(hid_t file) {
+  static const char* const units[][2] = {
+      {"/particles/all/position/value", "a_s"},
+      {"/particles/all/velocity/value", "a_s gammadot0"},
+      {"/particles/all/angular_velocity/value", "gammadot0"},
+      {"/particles/all/box/edges/value", "a_s"},
+      {"/particles/all/radius", "a_s"},
+      {"/particles/all/position/time", "gammadot0-1"},
+      {"/particles/all/velocity/time", "gammadot0-1"},
+      {"/particles/all/angular_velocity/time", "gammadot0-1"},
+      {"/particles/all/box/edges/time", "gammadot0-1"}};
+  for (auto& u : units) {
+    Id d(h5::checked(H5Dopen2(file, u[0], H5P_DEFAULT), std::string("open dataset ") + u[0]));
+    h5::write_string_attr(d, "reduced_unit", u[1]);
+  }
+}
+
+double max_radius(const std::vector<double>& r) {
+  return r.empty() ? 0.0 : *std::max_element(r.begin(), r.end());
+}
+
 std::vector<std::string> all_dataset_paths() {
   std::vector<std::string> v;
   for (auto g : kFrameGroups)
@@ -380,6 +405,14 @@ void TrajectoryWriter::create(const std::string& path, const HostFrame& layout,
       Id d(H5Dcreate2(all, "species", H5T_STD_I32LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
       H5Dwrite(d, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, layout.species.data());
     }
+    {  // H5MD `id` (time independent): particle i has id i; the XDMF polyvertex connectivity
+      hsize_t n = N;
+      std::vector<int> id(N);
+      for (int i = 0; i < N_; ++i) id[i] = i;
+      Id sp(H5Screate_simple(1, &n, nullptr));
+      Id d(H5Dcreate2(all, "id", H5T_STD_I32LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT));
+      H5Dwrite(d, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, id.data());
+    }
     Id box = make_group(all, "box");
     h5::write_int_attr(box, "dimension", {3});
     h5::write_string_array_attr(box, "boundary", {"periodic", "periodic", "periodic"});
@@ -421,6 +454,8 @@ void TrajectoryWriter::create(const std::string& path, const HostFrame& layout,
     h5::write_int_attr(p, "dim", {dim_});
     h5::write_int_attr(p, "N", {N_});
   }
+  write_reduced_unit_attrs(file_);
+  y_edge_2d_ = 2 * max_radius(layout.radius);
   open_datasets();
   flush();
 }
@@ -459,6 +494,10 @@ void TrajectoryWriter::append(const std::string& path, int dim, int N, long keep
   }
   dim_ = dim;
   N_ = N;
+  if (!h5::exists(file_, "/particles/all/radius"))
+    throw InputError(path + ": not an lfdem trajectory: missing dataset /particles/all/radius");
+  y_edge_2d_ = 2 * max_radius(h5::read_doubles(file_, "/particles/all/radius"));
+  write_reduced_unit_attrs(file_);
   open_datasets();
   // frames: keep those with step <= keep_up_to_step (steps are nondecreasing)
   auto steps = h5::read_int64s(file_, "/particles/all/position/step");
@@ -511,7 +550,10 @@ void TrajectoryWriter::write_frame(const HostFrame& f) {
     append_rows(ds_.at(P + name + "/time"), H5T_NATIVE_DOUBLE, 1, &time);
     append_rows(ds_.at(P + name + "/value"), H5T_NATIVE_DOUBLE, 1, data->data());
   }
-  double edges[9] = {f.lx, 0, 0, 0, f.ly, 0, f.shear_disp, 0, f.lz};
+  // 2D: a nominal y edge = the monolayer's thickness 2 a_max, so that the box is a 3D cell for
+  // viewers (MDAnalysis); readers of 2D files take ly = 0
+  const double ly = dim_ == 2 ? y_edge_2d_ : f.ly;
+  double edges[9] = {f.lx, 0, 0, 0, ly, 0, f.shear_disp, 0, f.lz};
   append_rows(ds_.at(P + "box/edges/step"), H5T_NATIVE_LLONG, 1, &step);
   append_rows(ds_.at(P + "box/edges/time"), H5T_NATIVE_DOUBLE, 1, &time);
   append_rows(ds_.at(P + "box/edges/value"), H5T_NATIVE_DOUBLE, 1, edges);
@@ -681,7 +723,7 @@ void TrajectoryReader::read_frame(int t, HostFrame& f) const {
     double e[9];
     rd("/particles/all/box/edges/value", H5T_NATIVE_DOUBLE, t, 1, e);
     f.lx = e[0];
-    f.ly = e[4];
+    f.ly = dim_ == 2 ? 0.0 : e[4];  // 2D files store the nominal thickness 2 a_max
     f.lz = e[8];
     f.shear_disp = e[6];
     const hsize_t s0 = (hsize_t)c_start_[t], M = (hsize_t)c_count_[t];

@@ -94,6 +94,7 @@ class TrajectoryWriter {
   int dim_ = 0, N_ = 0;
   long frames_ = 0, obs_rows_ = 0;
   long long contact_rows_ = 0;
+  double y_edge_2d_ = 0;  // 2D: the y edge written to box/edges (2 a_max)
   std::map<std::string, h5::Id> ds_;
 };
 

@@ -21,6 +21,7 @@
 #include "src/progress.hpp"
 #include "src/scene.hpp"
 #include "src/simulation.hpp"
+#include "src/xdmf.hpp"
 
 namespace lfdem {
 std::string program_version();
@@ -343,6 +344,13 @@ int run(const RunOptions& opt) {
   const long steps_here = (long)(sim.steps() - total_steps_before);
   const long traj_frames = traj.frames();
   traj.close();
+  // the ParaView description of the trajectory as it now stands (every outcome below)
+  const std::string xdmf = xdmf_path_for(out);
+  try {
+    write_xdmf(out, xdmf);
+  } catch (const std::exception& e) {
+    std::cerr << "lfdem run: warning: no XDMF description written: " << e.what() << "\n";
+  }
   if (status == kRunDiverged) {
     status_file.write(failure.find("shear jammed") != std::string::npos ? "jammed" : "diverged",
                       sim.strain(), strain_begin, p.strain_end, sim.steps(), wall, failure);
@@ -373,7 +381,8 @@ int run(const RunOptions& opt) {
       o << "mean eta_r over strain >= " << p.sample_from << ": " << sum_eta / sum_w;
     else
       o << "no sampled window (strain >= " << p.sample_from << " not reached)";
-    o << "\n  trajectory " << out << " (" << traj_frames << " frames), checkpoint " << ckpt;
+    o << "\n  trajectory " << out << " (" << traj_frames << " frames; ParaView: " << xdmf
+      << "), checkpoint " << ckpt;
     const PhaseTimes& ph = sim.phase_times();
     const double tt = ph.total();
     if (tt > 0 && ph.steps > 0) {

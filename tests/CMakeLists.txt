@@ -23,3 +23,22 @@ if(TARGET lfdem)
             ${CMAKE_CURRENT_BINARY_DIR}/sweep_slurm)
   set_tests_properties(sweep_slurm PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
 endif()
+
+# Viewing trajectories in other tools (tests/viz/): tiny 2D and 3D runs (fixture), then
+# MDAnalysis reads them, ParaView (pvbatch under xvfb-run) opens the XDMF files and renders a
+# frame to PNG, analysis/plot_movie.py writes an MP4 and a GIF. A missing tool (installed by
+# scripts/setup.sh) is a failure naming the Debian package.
+if(TARGET lfdem)
+  set(LFDEM_VIZ_DIR ${CMAKE_CURRENT_BINARY_DIR}/viz)
+  add_test(NAME viz_runs
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viz/make_runs.sh $<TARGET_FILE:lfdem> ${PROJECT_SOURCE_DIR} ${LFDEM_VIZ_DIR})
+  set_tests_properties(viz_runs PROPERTIES FIXTURES_SETUP viz_runs LABELS viz TIMEOUT 300)
+  add_test(NAME viz_mdanalysis
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/viz/check_mdanalysis.py ${LFDEM_VIZ_DIR})
+  add_test(NAME viz_paraview
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viz/run_paraview.sh ${LFDEM_VIZ_DIR})
+  add_test(NAME viz_movie
+    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viz/check_movie.sh ${PROJECT_SOURCE_DIR} ${LFDEM_VIZ_DIR})
+  set_tests_properties(viz_mdanalysis viz_paraview viz_movie PROPERTIES
+    FIXTURES_REQUIRED viz_runs LABELS viz TIMEOUT 300)
+endif()

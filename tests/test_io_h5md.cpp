@@ -9,6 +9,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -160,9 +161,29 @@ TEST_CASE("h5md: every path, type and shape of the layout", "[io][h5md]") {
   CHECK(dims(f, "/particles/all/box/edges/value") == std::vector<hsize_t>{3, 3, 3});
   {
     auto e = lfdem::h5::read_doubles(f, "/particles/all/box/edges/value");
-    // frame 2: rows (lx,0,0), (0,ly,0), (D_x,0,lz)
+    // frame 2: rows (lx,0,0), (0,ly,0), (D_x,0,lz); 2D: ly = the nominal thickness 2 a_max
+    HostFrame f2 = make_frame(5, 2, 3);
+    const double amax = *std::max_element(f2.radius.begin(), f2.radius.end());
+    REQUIRE(f2.dim == 2);
     CHECK(std::vector<double>(e.begin() + 18, e.end()) ==
-          std::vector<double>{10, 0, 0, 0, 0, 0, 0.5, 0, 8});
+          std::vector<double>{10, 0, 0, 0, 2 * amax, 0, 0.5, 0, 8});
+    lfdem::TrajectoryReader rd(path);
+    HostFrame back;
+    rd.read_frame(2, back);
+    CHECK(back.ly == 0.0);  // readers of 2D files take ly = 0
+  }
+  // H5MD id = 0 .. N-1; the reduced units named on the particle data
+  CHECK(lfdem::h5::read_int32s(f, "/particles/all/id") == std::vector<int>{0, 1, 2, 3, 4});
+  for (auto [ds, unit] : std::vector<std::pair<std::string, std::string>>{
+           {"/particles/all/position/value", "a_s"}, {"/particles/all/velocity/value", "a_s gammadot0"},
+           {"/particles/all/angular_velocity/value", "gammadot0"}, {"/particles/all/box/edges/value", "a_s"},
+           {"/particles/all/radius", "a_s"}, {"/particles/all/position/time", "gammadot0-1"}}) {
+    INFO(ds);
+    hid_t d = H5Dopen2(f, ds.c_str(), H5P_DEFAULT);
+    REQUIRE(d >= 0);
+    CHECK(lfdem::h5::read_string_attr(d, "reduced_unit") == unit);
+    CHECK(H5Aexists(d, "unit") == 0);  // no H5MD unit: MDAnalysis refuses reduced-unit strings
+    H5Dclose(d);
   }
   // observables: 4 rows each
   for (const auto& n : lfdem::observable_names()) {

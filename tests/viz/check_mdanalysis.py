@@ -67,7 +67,11 @@ for name in ("r2.h5", "r3.h5"):
         check("convert_units" in str(e), f"{name}: default reading stops with: ValueError {str(e)[:90]}...")
     except Exception as e:
         check(False, f"{name}: default reading failed with {type(e).__name__}: {e} (an unit string MDAnalysis cannot read?)")
-    r = H5MDReader(path, convert_units=False)
+    try:
+        r = H5MDReader(path, convert_units=False)
+    except Exception as e:
+        check(False, f"{name}: H5MDReader(convert_units=False) failed: {type(e).__name__}: {e}")
+        continue
     check(r.n_frames == T and r.n_atoms == N, f"{name}: reader holds {r.n_frames} frames of {r.n_atoms} atoms")
     worst = 0.0
     box_ok = True
@@ -85,11 +89,13 @@ for name in ("r2.h5", "r3.h5"):
     check(worst < 1e-4 * max(1.0, float(np.abs(P).max()), float(np.abs(V).max())),
           f"{name}: positions, velocities and time of every frame as stored (max |diff| {worst:.2g}, float32)")
     last = r[T - 1]  # (iterating leaves the reader rewound to frame 0)
-    check(box_ok, f"{name}: a box in every frame = the edge vectors (last: {np.round(last.dimensions, 4).tolist()})")
+    ld = None if last.dimensions is None else np.asarray(last.dimensions, float)
+    check(box_ok, f"{name}: a box in every frame = the edge vectors (last: {None if ld is None else np.round(ld, 4).tolist()})")
     if dim == 2:
-        check(abs(float(last.dimensions[1]) - 2 * amax) < 1e-5, f"{name}: 2D y edge = 2 a_max = {2 * amax}")
-    check(abs(E[-1][2, 0]) > 1e-6 and abs(last.dimensions[4] - 90) > 1e-3,
-          f"{name}: the Lees-Edwards tilt shows in beta (last frame D_x = {E[-1][2, 0]:.4g}, beta = {last.dimensions[4]:.4f})")
+        check(ld is not None and abs(ld[1] - 2 * amax) < 1e-5, f"{name}: 2D y edge = 2 a_max = {2 * amax}")
+    check(ld is not None and abs(E[-1][2, 0]) > 1e-6 and abs(ld[4] - 90) > 1e-3,
+          f"{name}: the Lees-Edwards tilt shows in beta (last frame D_x = {E[-1][2, 0]:.4g}, "
+          f"beta = {None if ld is None else round(ld[4], 4)})")
     u = mda.Universe.empty(N, trajectory=False)
     u.load_new(path, format="H5MD", convert_units=False)
     u.trajectory[-1]

@@ -78,7 +78,8 @@ class TrajectoryWriter {
   // keep_up_to_step (they are re-written by the continued run), then appends.
   void append(const std::string& path, int dim, int N, long keep_up_to_step);
 
-  void write_frame(const HostFrame& f);        // particles, box edges, contacts
+  // particles, box edges (2D: the y edge is the nominal thickness 2 a_max), contacts
+  void write_frame(const HostFrame& f);
   void write_observables(const Observables& o);  // one row of every /observables/<name>
   void flush();
   void close();
@@ -114,7 +115,7 @@ class TrajectoryReader {
   const std::vector<long long>& frame_steps() const { return steps_; }
   const std::vector<double>& frame_strains() const { return strains_; }
   // Frame t (negative: from the end, -1 = last). Observables of the same step (if written) go
-  // into f.obs, shear_rate from them.
+  // into f.obs, shear_rate from them. 2D: f.ly = 0 (the stored y edge is nominal).
   void read_frame(int t, HostFrame& f) const;
 
   struct Series {

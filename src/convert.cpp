@@ -23,6 +23,7 @@
 #include "src/errors.hpp"
 #include "src/h5md.hpp"
 #include "src/scene.hpp"
+#include "src/xdmf.hpp"
 
 namespace lfdem {
 std::string program_version();
@@ -855,6 +856,10 @@ parameter file to a scene. The direction follows from the files:
   TRAJ.h5  int_NAME.dat     every frame's contacts as an LF_DEM int_ file
   TRAJ.h5  data_NAME.dat    every observable row as an LF_DEM data_ file (LF_DEM's columns;
                             those we do not compute are written as n, LF_DEM's empty mark)
+  TRAJ.h5  TRAJ.xdmf        XDMF description for ParaView (particles with radius, velocity,
+                            omega, species; rigid_label with --analysis ANALYSIS.h5); it
+                            refers to TRAJ.h5, which stays in place (`lfdem run` writes
+                            one; an existing .xdmf/.xmf is replaced without --force)
   CONF.dat OUT.h5           an LF_DEM configuration as a one-frame trajectory (zero velocities)
   par_NAME.dat OUT.h5       LF_DEM par_ frames (and contacts with --int int_NAME.dat)
   PARAMS.txt SCENE.toml     an LF_DEM parameter file plus its control (-s / -r) as a scene
@@ -866,7 +871,8 @@ parameter file to a scene. The direction follows from the files:
                             CONF_PARAMS_stress100r_shear.toml, in the current folder
 
 options:
-  --to dat|par|int|data|h5|toml  output kind when the OUTPUT name does not tell
+  --to dat|par|int|data|h5|toml|xdmf  output kind when the OUTPUT name does not tell
+  --analysis FILE           with xdmf: `lfdem analyze` output whose /frames/rigid_label to add
   --frame K                 frame index for a configuration (negative counts from the end)
   --int FILE                int_ file to read with a par_ file
   -s VALUE, --stress VALUE  LF_DEM stress control, e.g. -s 100r (sigma/sigma0 = 100)
@@ -971,7 +977,7 @@ void write_trajectory(const std::string& out, const std::vector<HostFrame>& fram
 
 int convert_main(int argc, char** argv) {
   std::vector<std::string> pos;
-  std::string to, int_path, control, config;
+  std::string to, int_path, control, config, analysis;
   int frame = -1;
   bool force = false;
   for (int i = 1; i < argc; ++i) {
@@ -989,6 +995,7 @@ int convert_main(int argc, char** argv) {
       if (e == v.c_str() || *e) throw InputError("--frame needs an integer, got '" + v + "'");
       frame = (int)x;
     } else if (a == "--int") int_path = need(a);
+    else if (a == "--analysis") analysis = need(a);
     else if (a == "-s" || a == "--stress") control = "-s " + need(a);
     else if (a == "-r" || a == "--rate") control = "-r " + need(a);
     else if (a == "--config") config = need(a);
@@ -1039,6 +1046,7 @@ int convert_main(int argc, char** argv) {
   if (to.empty()) {
     if (ends_with(out, ".toml")) to = "toml";
     else if (ends_with(out, ".h5") || ends_with(out, ".hdf5")) to = "h5";
+    else if (ends_with(out, ".xdmf") || ends_with(out, ".xmf")) to = "xdmf";
     else if (ob.rfind("par_", 0) == 0) to = "par";
     else if (ob.rfind("int_", 0) == 0) to = "int";
     else if (ob.rfind("data_", 0) == 0) to = "data";
@@ -1046,7 +1054,10 @@ int convert_main(int argc, char** argv) {
     else throw InputError("cannot tell the output kind of '" + out + "'; use --to");
   }
   if (!exists_file(in)) throw InputError(in + ": no such file");
-  refuse_overwrite(out, force);
+  // an XDMF file is a description of data kept elsewhere: replacing it loses nothing
+  if (!(to == "xdmf" && (ends_with(out, ".xdmf") || ends_with(out, ".xmf")))) refuse_overwrite(out, force);
+  if (!analysis.empty() && to != "xdmf")
+    throw InputError("lfdem convert: --analysis goes with an xdmf output only");
 
   if (to == "toml") {
     if (control.empty())
@@ -1116,8 +1127,12 @@ int convert_main(int argc, char** argv) {
       if (!o) throw InputError(out + ": cannot write");
       write_lfdem_data(o, r);
       if (!o) throw InputError(out + ": write failed");
+    } else if (to == "xdmf") {
+      int n = write_xdmf(in, out, analysis);
+      std::cerr << "lfdem convert: wrote " << out << " (" << n << " frames of " << in << ")\n";
+      return 0;
     } else {
-      throw InputError("from an HDF5 trajectory the output must be dat, par, int or data (--to " + to + ")");
+      throw InputError("from an HDF5 trajectory the output must be dat, par, int, data or xdmf (--to " + to + ")");
     }
     std::cerr << "lfdem convert: wrote " << out << "\n";
     return 0;

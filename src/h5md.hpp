@@ -89,7 +89,8 @@ class TrajectoryWriter {
   // frames_complete, so a frame cut short is never read (and a later frame never half-read).
   // A failed write throws std::runtime_error "<path>: ... failed: <reason>" and leaves the
   // writer failed(): every later write throws, close() only releases the file.
-  void write_frame(const HostFrame& f);        // particles, box edges, contacts
+  // particles, box edges (2D: the y edge is the nominal thickness 2 a_max), contacts
+  void write_frame(const HostFrame& f);
   // Rename the open file to `path` (same file system); later messages name `path`.
   void move_to(const std::string& path);
   void write_observables(const Observables& o);  // one row of every /observables/<name>
@@ -113,6 +114,7 @@ class TrajectoryWriter {
   int dim_ = 0, N_ = 0;
   long frames_ = 0, obs_rows_ = 0;
   long long contact_rows_ = 0;
+  double y_edge_2d_ = 0;  // 2D: the y edge written to box/edges (2 a_max)
   std::map<std::string, h5::Id> ds_;
 };
 
@@ -138,7 +140,7 @@ class TrajectoryReader {
   const std::vector<long long>& frame_steps() const { return steps_; }
   const std::vector<double>& frame_strains() const { return strains_; }
   // Frame t (negative: from the end, -1 = last). Observables of the same step (if written) go
-  // into f.obs, shear_rate from them.
+  // into f.obs, shear_rate from them. 2D: f.ly = 0 (the stored y edge is nominal).
   void read_frame(int t, HostFrame& f) const;
 
   struct Series {

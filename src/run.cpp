@@ -24,6 +24,7 @@
 #include "src/progress.hpp"
 #include "src/scene.hpp"
 #include "src/simulation.hpp"
+#include "src/xdmf.hpp"
 
 namespace lfdem {
 std::string program_version();
@@ -520,6 +521,13 @@ int run(const RunOptions& opt) {
   const long steps_here = (long)(sim.steps() - total_steps_before);
   const long traj_frames = traj.frames();
   traj.close();
+  // the ParaView description of the trajectory as it now stands (every outcome below)
+  const std::string xdmf = xdmf_path_for(out);
+  try {
+    write_xdmf(out, xdmf);
+  } catch (const std::exception& e) {
+    std::cerr << "lfdem run: warning: no XDMF description written: " << e.what() << "\n";
+  }
   const bool have_ckpt = file_exists(ckpt);
   std::string ckpt_state = "in the checkpoint " + ckpt;
   if (!ckpt_failure.empty()) {
@@ -571,7 +579,8 @@ int run(const RunOptions& opt) {
       o << "no sampled window: the run ended at strain " << sim.strain()
         << ", before [run].sample_from = " << p.sample_from
         << " (the steady-state window; run longer, or set [run].sample_from to average earlier)";
-    o << "\n  trajectory " << out << " (" << traj_frames << " frames), checkpoint " << ckpt;
+    o << "\n  trajectory " << out << " (" << traj_frames << " frames; ParaView: " << xdmf
+      << "), checkpoint " << ckpt;
     const PhaseTimes& ph = sim.phase_times();
     const double tt = ph.total();
     if (tt > 0 && ph.steps > 0) {

@@ -9,7 +9,8 @@
 #    kp_copy_counter. libstdc++ stays shared: Debian's libtomlplusplus.so needs it, and one copy
 #    per process is safer than a static one beside it (exceptions cross toml++); the CUDA runtime
 #    stays shared too (Kokkos 3.4's exported target names libcudart.so): both are carried;
-# 3. fills DIR/carry/ (what travels to the GPU machine; scripts/gpu-check.sh reads it there):
+# 3. stages in DIR/stage/ and packs into DIR/carry/carry.tar.gz (what travels to the GPU machine,
+#    gzip-ed to stay under the 64 MiB a device call carries; scripts/gpu-check.sh unpacks it):
 #      bin/     the stripped executables and libkp_copy_counter.so
 #      lib/     the shared libraries they need beyond glibc and the NVIDIA driver (libcudart,
 #               libstdc++, libgcc_s, libgomp, libtomlplusplus, libsz, libaec, libz), found through
@@ -54,7 +55,7 @@ STEP="build"
 cmake --build "$B/cmake" -j "$JOBS" --target lfdem lfdem_tests bench_scaling bench_trajectory kp_copy_counter
 
 STEP="fill $B/carry"
-C=$B/carry
+C=$B/stage
 rm -rf "$C"; mkdir -p "$C/bin" "$C/lib" "$C/shared"
 cp "$B/cmake/lfdem" "$B/cmake/tests/lfdem_tests" "$B/cmake/perf/bench_scaling" "$B/cmake/perf/bench_trajectory" \
    "$B/cmake/perf/libkp_copy_counter.so" "$C/bin/"
@@ -85,14 +86,20 @@ STEP="report"
   echo "## GPU code (scripts/fatbin_list.py)"
   for f in lfdem lfdem_tests bench_scaling bench_trajectory; do echo "$f:"; python3 "$ROOT/scripts/fatbin_list.py" "$C/bin/$f" || true; done
 } > "$C/BUILD-INFO.txt" 2>&1
-cat "$C/BUILD-INFO.txt"
-total=$(du -sb "$C" | cut -f1)
-if [ "$total" -gt $((64 * 1024 * 1024)) ]; then
-  echo "build-gpu.sh: $C is $total bytes, over the 64 MiB a device call carries" >&2; exit 1
+STEP="pack $B/carry/carry.tar.gz"
+K=$B/carry
+rm -rf "$K"; mkdir -p "$K"
+tar czf "$K/carry.tar.gz" -C "$C" .
+cp "$C/BUILD-INFO.txt" "$K/BUILD-INFO.txt"
+echo "packed: $(du -b "$K/carry.tar.gz" | cut -f1) bytes (gzip of the staged $(du -sb "$C" | cut -f1))" >> "$K/BUILD-INFO.txt"
+cat "$K/BUILD-INFO.txt"
+total=$(du -sb "$K" | cut -f1)
+if [ "$total" -gt $((60 * 1024 * 1024)) ]; then
+  echo "build-gpu.sh: $K is $total bytes; with the working tree over the 64 MiB a device call carries" >&2; exit 1
 fi
 arch_num=$(case "$LFDEM_CUDA_ARCH" in HOPPER90) echo 90;; AMPERE80) echo 80;; AMPERE86) echo 86;; *) echo "";; esac)
 if [ -n "$arch_num" ]; then
   python3 "$ROOT/scripts/fatbin_list.py" "$C/bin/lfdem_tests" --require-elf "$arch_num" >/dev/null \
     || { echo "build-gpu.sh: lfdem_tests holds no sm_$arch_num code" >&2; exit 1; }
 fi
-echo "build-gpu.sh: done; carry $(realpath --relative-to="$ROOT" "$C" 2>/dev/null || echo "$C") ($total bytes)"
+echo "build-gpu.sh: done; carry $(realpath --relative-to="$ROOT" "$K" 2>/dev/null || echo "$K") ($total bytes)"

@@ -36,6 +36,11 @@ W=$(mktemp -d /tmp/gpu-check.XXXXXX)
 
 if [ $MODE = gpu ]; then
   C=${LFDEM_CARRY:-$ROOT/build-gpu/carry}
+  if [ -f "$C/carry.tar.gz" ]; then  # scripts/build-gpu.sh packs bin/ lib/ shared/ (gzip)
+    mkdir -p "$W/carry" && tar xzf "$C/carry.tar.gz" -C "$W/carry" \
+      || echo "gpu-check.sh: cannot unpack $C/carry.tar.gz" >&2
+    C=$W/carry
+  fi
   BIN=$C/bin LIB=$C/lib SHARED=$C/shared
   chmod +x "$BIN"/* 2>/dev/null  # in case the copy lost the mode bits
   LFDEM=$BIN/lfdem TESTS=$BIN/lfdem_tests BENCH=$BIN/bench_scaling TRAJ=$BIN/bench_trajectory KP=$BIN/libkp_copy_counter.so
@@ -70,7 +75,7 @@ pack() {
   cp "$W/steps.csv" "$OUT/steps.csv" 2>/dev/null
   [ -f "$W/probe.txt" ] && cp "$W/probe.txt" "$OUT/probe.txt"
   [ -f "$W/tests.log" ] && cp "$W/tests.log" "$OUT/tests.log"
-  tar czf "$OUT/gpu-check.tar.gz.tmp" -C "$W" . 2>/dev/null && mv "$OUT/gpu-check.tar.gz.tmp" "$OUT/gpu-check.tar.gz"
+  tar czf "$OUT/gpu-check.tar.gz.tmp" --exclude=./carry -C "$W" . 2>/dev/null && mv "$OUT/gpu-check.tar.gz.tmp" "$OUT/gpu-check.tar.gz"
 }
 # run NAME CAP CMD...: CMD under `timeout`, stdout+stderr to $W/NAME.log, one line in steps.csv
 run() {

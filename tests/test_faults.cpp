@@ -29,6 +29,7 @@
 #include "src/file_guard.hpp"
 #include "src/h5md.hpp"
 #include "tests/test_paths.hpp"
+#include "tests/test_run_util.hpp"
 #include "src/initial_config.hpp"
 #include "src/memory_estimate.hpp"
 #include "src/omp_env.hpp"
@@ -101,59 +102,12 @@ std::string error_of(F f) {
 }
 
 #ifdef LFDEM_BINARY
-struct Child {
-  pid_t pid = -1;
-  int err_fd = -1;
-};
-Child spawn(const std::vector<std::string>& args) {
-  int fds[2];
-  REQUIRE(::pipe(fds) == 0);
-  Child c;
-  c.pid = ::fork();
-  REQUIRE(c.pid >= 0);
-  if (c.pid == 0) {
-    ::dup2(fds[1], 2);
-    int devnull = ::open("/dev/null", O_WRONLY);
-    ::dup2(devnull, 1);
-    ::close(fds[0]);
-    ::close(fds[1]);
-    std::vector<char*> av;
-    std::string bin = lfdem_test::lfdem_binary();
-    av.push_back(&bin[0]);
-    std::vector<std::string> copy = args;
-    for (auto& a : copy) av.push_back(&a[0]);
-    av.push_back(nullptr);
-    ::setenv("OMP_NUM_THREADS", "1", 1);
-    ::setenv("OMP_PROC_BIND", "false", 1);
-    ::execv(bin.c_str(), av.data());
-    ::_exit(127);
-  }
-  ::close(fds[1]);
-  c.err_fd = fds[0];
-  return c;
-}
-bool read_until(int fd, const std::string& marker, std::string& out) {
-  char buf[512];
-  while (out.find(marker) == std::string::npos) {
-    ssize_t n = ::read(fd, buf, sizeof buf);
-    if (n <= 0) return false;
-    out.append(buf, (size_t)n);
-  }
-  return true;
-}
-int finish(Child& c, std::string& out) {
-  read_until(c.err_fd, "\x01never\x01", out);
-  ::close(c.err_fd);
-  int st = 0;
-  ::waitpid(c.pid, &st, 0);
-  if (WIFEXITED(st)) return WEXITSTATUS(st);
-  if (WIFSIGNALED(st)) return 1000 + WTERMSIG(st);
-  return -1;
-}
-int run_binary(const std::vector<std::string>& args, std::string& err) {
-  Child c = spawn(args);
-  return finish(c, err);
-}
+// the binary on one thread (tests/test_run_util.hpp)
+using lfdem_test::Child;
+using lfdem_test::finish;
+using lfdem_test::read_until;
+Child spawn(const std::vector<std::string>& args) { return lfdem_test::spawn(args, "1"); }
+int run_binary(const std::vector<std::string>& args, std::string& err) { return lfdem_test::run_binary(args, err, "1"); }
 #endif
 
 }  // namespace

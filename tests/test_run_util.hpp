@@ -49,7 +49,8 @@ struct Child {
   int err_fd = -1;
 };
 // Start `lfdem ARGS` with stderr on a pipe.
-inline Child spawn(const std::vector<std::string>& args) {
+// threads: OMP_NUM_THREADS of the child.
+inline Child spawn(const std::vector<std::string>& args, const char* threads = "2") {
   int fds[2];
   REQUIRE(::pipe(fds) == 0);
   Child c;
@@ -67,7 +68,7 @@ inline Child spawn(const std::vector<std::string>& args) {
     std::vector<std::string> copy = args;
     for (auto& a : copy) av.push_back(&a[0]);
     av.push_back(nullptr);
-    ::setenv("OMP_NUM_THREADS", "2", 1);
+    ::setenv("OMP_NUM_THREADS", threads, 1);
     ::setenv("OMP_PROC_BIND", "false", 1);
     ::execv(bin.c_str(), av.data());
     ::_exit(127);
@@ -95,8 +96,8 @@ inline int finish(Child& c, std::string& out) {
   if (WIFSIGNALED(st)) return 1000 + WTERMSIG(st);
   return -1;
 }
-inline int run_binary(const std::vector<std::string>& args, std::string& err) {
-  Child c = spawn(args);
+inline int run_binary(const std::vector<std::string>& args, std::string& err, const char* threads = "2") {
+  Child c = spawn(args, threads);
   return finish(c, err);
 }
 #endif

@@ -97,7 +97,7 @@ int analyze_main(int argc, char** argv) {
       std::printf("  rigid clusters ((3,3) pebble game): <N_C> = %.2f, <largest> = %.1f\n", s.N_C, s.largest_cluster);
       for (int q = 0; q < 4; ++q)
         std::printf("    m_rig[%-12s] = %.4f  (std %.4f)  chi_rig = %.4f%s\n", reading_name((RigidReading)q), s.m_rig[q],
-                    s.m_rig_std[q], s.chi_rig[q], q == 1 ? "   <- default reading" : "");
+                    s.m_rig_std[q], s.chi_rig[q], q == (int)kDefaultReading ? "   <- default reading (the paper's)" : "");
     } else {
       std::printf("  rigid clusters: the (3,3) pebble game does not apply in 3D (k-neighbour clusters only)\n");
     }

@@ -14,6 +14,13 @@ namespace lfdem::analysis {
 // Which particles count as "rigid" for m_rig (FORMAT.md readings).
 enum class RigidReading { member, interior, allnbr, isolated };
 const char* reading_name(RigidReading r);
+// The one default reading, used by /summary@m_rig, /summary@chi_rig, `lfdem analyze`'s summary,
+// the plots and the inside/outside populations: `member` (every particle of a rigid cluster).
+// The paper's text defines n_i through "a rigid cluster whose contacts are all internal", but its
+// numbers count members: at phi = 0.740 it quotes m_rig = 0.19 as ~380 particles in ~75 clusters,
+// ~5 per cluster, and clusters that small have almost no particle without an outside contact
+// (on our N = 2000 runs the interior reading is 4-7x smaller than member).
+constexpr RigidReading kDefaultReading = RigidReading::member;
 
 struct AnalysisOptions {
   double from_strain = 2.0;   // frames with strain < from_strain are skipped by TrajectoryAnalysis
@@ -24,7 +31,7 @@ struct AnalysisOptions {
   int rt_ntheta = 36;
   double pdf_max = 5.0;       // P(omega') on [-pdf_max, pdf_max]
   int pdf_bins = 100;
-  RigidReading inside = RigidReading::member;  // 2D inside/outside populations
+  RigidReading inside = kDefaultReading;  // 2D inside/outside populations
   std::vector<int> ks_2d{3}, ks_3d{4, 5};
   bool correlations = true;
 };

@@ -429,8 +429,9 @@ void write_analysis_h5(const std::string& path, const TrajectoryAnalysis& ta, co
         attr(g, "m_rig_std_" + n, s.m_rig_std[qq]);
         attr(g, "chi_rig_" + n, s.chi_rig[qq]);
       }
-      attr(g, "m_rig", s.m_rig[1]);
-      attr(g, "chi_rig", s.chi_rig[1]);
+      attr(g, "m_rig", s.m_rig[(int)kDefaultReading]);
+      attr(g, "chi_rig", s.chi_rig[(int)kDefaultReading]);
+      attr_s(g, "m_rig_reading", reading_name(kDefaultReading));
       attr(g, "N_C", s.N_C);
       attr(g, "largest_cluster", s.largest_cluster);
     }

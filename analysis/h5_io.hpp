@@ -40,8 +40,9 @@ double trajectory_window_start(const std::string& traj, double fallback);
 //               n_wrapping_clusters, m_rig_{member,interior,allnbr_rigid,isolated};
 //               k<k>/{n_kparticles, n_kclusters, largest, percolating (winding), extent_spanning,
 //               percolating_x, [percolating_y,] percolating_z}  (k = 3 in 2D; 4, 5 in 3D)
-//  /summary     attrs: n_frames, N, dim, Z, Z_net, sliding_fraction; 2D m_rig_<reading>,
-//               m_rig_std_<reading>, chi_rig_<reading>, m_rig/chi_rig (= interior reading),
+//  /summary     attrs: n_frames, N, dim, Z, Z_net, sliding_fraction; 2D m_rig_<reading>, m_rig and
+//               chi_rig of the default reading m_rig_reading (kDefaultReading: member),
+//               m_rig_std_<reading>, chi_rig_<reading>,
 //               N_C, largest_cluster; f_perc_k<k>, f_extent_k<k>, f_perc_{x,[y,]z}_k<k>;
 //               r0_vx, r0_vz, C_omega_near, omega_std, omega_kurtosis, omega_prime_std
 //  /clusters/   (2D) size, count (cluster-size distribution over all frames); Omega_nonaffine,

@@ -428,8 +428,11 @@ LABELS = {
 for _rd in ("member", "interior", "allnbr_rigid", "isolated"):
     LABELS["m_rig_" + _rd] = r"$\langle m_\mathrm{rig}\rangle$" + f" ({_rd})"
     LABELS["chi_rig_" + _rd] = r"$\chi_\mathrm{rig}$" + f" ({_rd})"
-LABELS["m_rig"] = LABELS["m_rig_interior"]
-LABELS["chi_rig"] = LABELS["chi_rig_interior"]
+# The default m_rig reading everywhere (C++ kDefaultReading, /summary@m_rig_reading): cluster
+# members, the reading whose counts match the paper's (0.19 = ~380 particles in ~75 clusters).
+DEFAULT_READING = "member"
+LABELS["m_rig"] = LABELS["m_rig_" + DEFAULT_READING]
+LABELS["chi_rig"] = LABELS["chi_rig_" + DEFAULT_READING]
 
 
 def label(key):

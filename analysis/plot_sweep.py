@@ -33,8 +33,8 @@ Two kinds of input:
             Suppl. S2-S4, S9]
   overview  flow, state, eta-phi, mrig, chi, znet, fperc in one figure
 --table FILE.csv writes the state points to FILE.csv and the lines to FILE_lines.csv.
-The m_rig reading (--reading, default interior = /summary@m_rig, the one `lfdem run`'s summary
-reports) picks m_rig, chi_rig and phi_c.
+The m_rig reading (--reading, default member = /summary@m_rig, the one `lfdem analyze` reports
+first and the one whose counts match the paper's) picks m_rig, chi_rig and phi_c.
 """
 import argparse
 import csv
@@ -53,8 +53,8 @@ S_LAB = r"$\sigma/\sigma_0$"
 
 
 def add_args(p):
-    p.add_argument("--reading", default="interior", choices=READINGS + tuple(L.READING_ALIASES),
-                   help="m_rig reading for m_rig, chi_rig, phi_c (default interior)")
+    p.add_argument("--reading", default=L.DEFAULT_READING, choices=READINGS + tuple(L.READING_ALIASES),
+                   help="m_rig reading for m_rig, chi_rig, phi_c (default %(default)s)")
     p.add_argument("--k", type=int, help="k of f_perc_k<k> (default 3 in 2D, 4 in 3D)")
     p.add_argument("--sigma", type=float, action="append", help="only this stress (repeatable) in per-stress plots")
 
@@ -98,7 +98,7 @@ class Sweep:
     onset_by_phi: {phi: sigma}. phic: {sigma: dict(found, phic, err, note)} for the reading.
     """
 
-    def __init__(self, reading="interior", k=None, sigma_sel=None):
+    def __init__(self, reading=L.DEFAULT_READING, k=None, sigma_sel=None):
         self.reading = L.READING_ALIASES.get(reading, reading)
         self.k_opt = k
         self.sigma_sel = sigma_sel

@@ -120,7 +120,7 @@ def main():
                 rep = m[0]
             print(f"representative point: {rep['name']} (phi = {rep['phi']:g}, sigma/sigma0 = {rep['sigma']:g})")
             if rep["traj"]:
-                frames = "m_rig_interior,Z_net" if sw.dim == 2 else "Z_net,k4/percolating"
+                frames = "m_rig_member,Z_net" if sw.dim == 2 else "Z_net,k4/percolating"
                 script("plot_timeseries.py", [rep["traj"], "--analysis", rep["ana"], "--frames", frames,
                                               "--from-strain", f"{sw.from_strain:g}"], "timeseries.png")
                 snap = [rep["traj"], "--analysis", rep["ana"]]

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Time series vs strain: trajectory observables (/observables/<name>, default viscosity =
 eta_r, shear_rate, Z) of one or more TRAJ.h5 files, and optionally per-frame analysis series of
-ANALYSIS.h5 files (/frames/<name>, e.g. m_rig_interior, Z_net, n_clusters, omega_std,
+ANALYSIS.h5 files (/frames/<name>, e.g. m_rig_member, Z_net, n_clusters, omega_std,
 k3/percolating), e.g. for the strain-resolved rigid fraction (paper Suppl. Fig. S7).
 
 One averaging window for every curve: strain >= --from-strain, else the first ANALYSIS.h5's
@@ -32,7 +32,7 @@ def parse():
                    help="comma list of /observables names (viscosity, viscosity_contact, viscosity_hydro, "
                         "viscosity_repulsive, shear_rate, Z, N1, N2, min_gap, max_overlap, dt, cg_iterations)")
     p.add_argument("--analysis", nargs="*", default=[], help="ANALYSIS.h5 files for per-frame series")
-    p.add_argument("--frames", default="m_rig_interior,Z_net",
+    p.add_argument("--frames", default="m_rig_member,Z_net",
                    help="comma list of /frames datasets of the ANALYSIS.h5 files (k3/percolating etc. allowed)")
     p.add_argument("--from-strain", type=float, help="start of the averaging window (strain)")
     p.add_argument("--logy", default="viscosity", help="comma list of quantities with log y axis ('' = none)")

@@ -71,3 +71,13 @@ if(TARGET lfdem)
   set_tests_properties(viz_mdanalysis viz_paraview viz_movie PROPERTIES
     FIXTURES_REQUIRED viz_runs LABELS viz TIMEOUT 300)
 endif()
+
+# Docs check: every ```sh block of README.md and docs/ runs as written (shortened only by the
+# substitutions listed in tests/docs_check.py), every other command line is checked against its
+# command's --help.
+if(TARGET lfdem)
+  add_test(NAME docs_check
+    COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_check.py --lfdem $<TARGET_FILE:lfdem>
+            --source ${PROJECT_SOURCE_DIR})
+  set_tests_properties(docs_check PROPERTIES LABELS docs TIMEOUT 900)
+endif()

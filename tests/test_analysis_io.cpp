@@ -205,6 +205,31 @@ TEST_CASE("trajectory reader round trip and lfdem analyze output", "[analysis]")
   H5Aread(a, H5T_NATIVE_DOUBLE, &m);
   H5Aclose(a);
   CHECK(m == Approx(7.0 / 30));
+  // the one default reading: /summary@m_rig is the member reading, and says so
+  double md = -1;
+  a = H5Aopen(g, "m_rig", H5P_DEFAULT);
+  H5Aread(a, H5T_NATIVE_DOUBLE, &md);
+  H5Aclose(a);
+  CHECK(md == m);
+  a = H5Aopen(g, "m_rig_reading", H5P_DEFAULT);
+  REQUIRE(a >= 0);
+  {
+    hid_t ty = H5Aget_type(a);
+    std::string rd;
+    if (H5Tis_variable_str(ty) > 0) {
+      char* c = nullptr;
+      H5Aread(a, ty, &c);
+      rd = c ? c : "";
+      H5free_memory(c);
+    } else {
+      rd.resize(H5Tget_size(ty));
+      H5Aread(a, ty, rd.data());
+      rd = rd.c_str();
+    }
+    H5Tclose(ty);
+    CHECK(rd == "member");
+  }
+  H5Aclose(a);
   H5Gclose(g);
   H5Fclose(h);
   fs::remove_all(dir);

@@ -29,7 +29,11 @@ void analyze_usage(std::ostream& os) {
         "  N_C; k-percolation; r0; omega statistics). With -o, writes ANALYSIS.h5 (no file without\n"
         "  -o): per-frame results, summary attributes, cluster sizes and rotations, correlations,\n"
         "  PDFs, per-frame rigid labels (layout: docs/interfaces.md).\n"
-        "  R, DR in units of the smallest radius a_s (default: R = half the box, DR = 0.1).\n";
+        "  R, DR in units of the smallest radius a_s (default: R = half the box, DR = 0.1).\n"
+        "  m_rig readings (docs/rigidity-format.md): member = every particle of a rigid cluster, the\n"
+        "  default of every output (/summary@m_rig, plots) and the reading whose counts match the\n"
+        "  paper's; interior, allnbr_rigid (alias allnbr), isolated are stricter. --inside picks the\n"
+        "  'inside rigid clusters' population of the PDFs and C_omega(r, theta) (default member).\n";
 }
 }  // namespace
 

@@ -515,6 +515,15 @@ void prepare_folder(const Spec& s) {
   const std::string idf = s.dir + "/base_scene.toml";
   if (is_dir(s.dir) && path_exists(idf)) {
     std::string was = read_text(idf);
+    if (was != s.identity) {
+      // compare by value: a folder made by an older lfdem lacks the keys added since, which
+      // then take their defaults (the same physics), so parse it with today's key table
+      try {
+        was = scene_identity(parse_scene(was, idf, s.dir, false));
+      } catch (const InputError&) {
+        // not parseable today: compare the text as it is
+      }
+    }
     if (was != s.identity)
       throw InputError(s.dir + ": this sweep folder was made from a different base scene; "
                        "refusing to mix two physics in one folder. Differences:" +

@@ -303,6 +303,21 @@ TEST_CASE("lfdem sweep: resume after SIGKILL is bitwise the uninterrupted sweep;
   CHECK_THAT(err, ContainsSubstring("different base scene") && ContainsSubstring("mu") &&
                       ContainsSubstring("2.0 now"));
   write_sweep(root + "/a", 1.0);
+  // a folder made by an older lfdem, whose scenes lack a key added since (here [output]
+  // stress_parts), resumes: keys are compared by value, a missing key by its default
+  {
+    const std::string idf = root + "/a/out/base_scene.toml";
+    std::string t = slurp(idf);
+    const std::string key = "stress_parts = \"per_force\"\n";
+    const auto at = t.find(key);
+    REQUIRE(at != std::string::npos);
+    t.erase(at, key.size());
+    std::ofstream(idf) << t;
+    err.clear();
+    CHECK(run_binary({"sweep", sa, "-d", root + "/a/out"}, err) == 0);
+    CHECK_THAT(err, ContainsSubstring("every state point"));
+    CHECK_THAT(err, !ContainsSubstring("different base scene"));
+  }
 
   // collect of the finished sweep: one row per point, the window and the lines
   REQUIRE(run_binary({"sweep", "collect", root + "/a/out"}, err) == 0);

@@ -306,7 +306,7 @@ void ResistanceOperator<Exec, DIM>::precondition(const MultiVec<Mem>& r, const M
 
 template <class Exec, int DIM>
 void ResistanceOperator<Exec, DIM>::hydro_rhs(const MultiVec<Mem>& b, int col,
-                                              bool accumulate) const {
+                                              bool accumulate, unsigned which) const {
   const int n = n_;
   if (n == 0) return;
   auto offs = pt.full_offsets;
@@ -326,6 +326,7 @@ void ResistanceOperator<Exec, DIM>::hydro_rhs(const MultiVec<Mem>& b, int col,
   const bool dash_t = hs_.dash_ct > 0;
   const int cc = col;
   const bool acc_in = accumulate;
+  const bool want_lub = (which & RhsLubrication) != 0, want_dash = (which & RhsDashpot) != 0;
   Kokkos::parallel_for(
       "lfdem::R_hydro_rhs", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
         double F[3] = {0, 0, 0}, T[3] = {0, 0, 0};
@@ -336,6 +337,7 @@ void ResistanceOperator<Exec, DIM>::hydro_rhs(const MultiVec<Mem>& b, int col,
             const int k = fp(e);
             const int kk = kd(k);
             if (kk == PairNone) continue;
+            if (kk == PairLub ? !want_lub : !want_dash) continue;
             const bool first = p0(k) == i;
             const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
             if (kk == PairLub) {

@@ -13,7 +13,9 @@
 //     R.precondition(r, z, ncols)  z = D^-1 r (per-particle block inverse)
 //     R.apply_dot / R.precondition_dot  the same, also returning x.y per column (fused for CG)
 //     R.has_pair_blocks()        false: R is block diagonal (no lubrication, no dashpot active)
-//     R.hydro_rhs(b, col, accumulate)   column col (+)= R_FE:E^ - R_dash . U^inf at unit rate
+//     R.hydro_rhs(b, col, accumulate[, which])   column col (+)= R_FE:E^ - R_dash . U^inf at unit
+//                                rate; which = RhsLubrication | RhsDashpot (default both) picks
+//                                the lubrication (R_FE:E^) or the dashpot (-R_dash . U^inf) part
 //     R.assemble()               the same operator as a KokkosSparse::CrsMatrix (for spmv)
 //   Small dense SPD helpers: spd_cholesky<N>, spd_inverse<N> (hand-written, tested).
 //
@@ -30,6 +32,9 @@
 namespace lfdem {
 
 enum PairKind : int { PairNone = 0, PairLub = 1, PairDashpot = 2 };
+// parts of the rate-proportional right-hand side (hydro_rhs): the flow-driven lubrication force
+// R_FE:E^ and the dashpots' -R_dash . U^inf
+enum RhsPart : unsigned { RhsLubrication = 1u, RhsDashpot = 2u, RhsAll = 3u };
 
 struct HydroSettings {
   int lub_model = 2;          // 0 none, 1 normal (X^A, X^G, X^M only), 2 tangential
@@ -184,7 +189,7 @@ class ResistanceOperator {
   // z = D^-1 r and rz[c] = r(:,c) . z(:,c) in the same pass (CG's r.z)
   void precondition_dot(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols, double rz[2]) const;
   // b(:, col) (+)= R_FE:E^ - R_dash . U^inf(E^), unit shear rate (spec §3.7, §4.2)
-  void hydro_rhs(const MultiVec<Mem>& b, int col, bool accumulate) const;
+  void hydro_rhs(const MultiVec<Mem>& b, int col, bool accumulate, unsigned which = RhsAll) const;
   Crs assemble() const;
 
   bool has_pair_blocks() const { return n_active_ > 0; }

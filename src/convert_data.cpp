@@ -25,7 +25,7 @@ const DataColumn kDataColumns[] = {
     {"shear rate", "shear_rate"},
     {"viscosity", "viscosity"},
     {"Viscosity(contact)", "viscosity_contact"},
-    {"Viscosity(dashpot)", ""},
+    {"Viscosity(dashpot)", "viscosity_dashpot"},
     {"Viscosity(hydro)", "viscosity_hydro"},
     {"Viscosity(repulsion)", "viscosity_repulsive"},
     {"inviscid function 0th", ""},

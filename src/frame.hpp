@@ -10,7 +10,13 @@ namespace lfdem {
 struct Observables {
   double strain = 0, time = 0, dt = 0;
   double shear_rate = 0;
+  // eta_r and its groups (docs/interfaces.md, "Stress groups"; [output] stress_parts):
+  // contact = springs + dashpots (x.F, and the stresslet of the velocity the springs induce),
+  // hydro = flow-driven (solvent, R_SE:E and the stresslet of the velocity R_FE:E induces),
+  // repulsive (x.F + the stresslet of its velocity), dashpot = the stresslet of the velocity the
+  // dashpots' affine force -R_dash.U^inf induces (0 with stress_parts = "total_velocity")
   double viscosity = 0, viscosity_contact = 0, viscosity_hydro = 0, viscosity_repulsive = 0;
+  double viscosity_dashpot = 0;
   double N1 = 0, N2 = 0;
   double Z = 0;            // 2 N_frictional / N (= frictional_contact_number; kept for old readers)
   double contact_number = 0;             // 2 N_contacts / N, every contact (state >= 1)
@@ -29,8 +35,9 @@ struct Observables {
   // particle pressure -tr(sigma)/3 of the total stress and of the contact group, in sigma0
   double pressure = 0, pressure_contact = 0;
   // stress tensors in sigma0, components xx, xy, xz, yz, yy, zz (LF_DEM's order), of the total
-  // and of each group: [0] total, [1] contact (springs + dashpots), [2] hydro, [3] repulsive
-  double stress[4][6] = {};
+  // and of each group: [0] total, [1] contact, [2] hydro, [3] repulsive, [4] dashpot (as above)
+  static constexpr int kStressGroups = 5;
+  double stress[kStressGroups][6] = {};
   int cg_iterations = 0;   // total over the right-hand sides of this evaluation
   double cg_residual = 0;
   int n_contacts = 0;
@@ -51,6 +58,10 @@ struct PhaseTimes {
   long cg_iterations = 0;  // summed over right-hand sides
   long ic0_shifted = 0;    // IC(0) factorisations that needed a diagonal shift
   long ic0_failed = 0;     // ... that failed even shifted (block Jacobi used instead)
+  // outside step(): the per-force stress groups of written rows (Simulation::output_observables,
+  // [output] stress_parts = "per_force"): seconds, rows, CG iterations
+  double stress_parts = 0;
+  long stress_parts_rows = 0, stress_parts_cg_iterations = 0;
   double total() const { return neighbor + forces + resistance + precond + solve + stress + update; }
 };
 

@@ -16,12 +16,12 @@
 namespace lfdem {
 
 namespace {
-const char* const kStressGroups[4] = {"total", "contact", "hydro", "repulsive"};
+const char* const kStressGroups[Observables::kStressGroups] = {"total", "contact", "hydro", "repulsive", "dashpot"};
 const char* const kStressComps[6] = {"xx", "xy", "xz", "yz", "yy", "zz"};
 // "stress_<group>_<component>" -> &o.stress[g][k]; null for another name
 const double* stress_entry(const Observables& o, const std::string& n) {
   if (n.rfind("stress_", 0) != 0) return nullptr;
-  for (int g = 0; g < 4; ++g)
+  for (int g = 0; g < Observables::kStressGroups; ++g)
     for (int k = 0; k < 6; ++k)
       if (n == std::string("stress_") + kStressGroups[g] + "_" + kStressComps[k]) return &o.stress[g][k];
   return nullptr;
@@ -35,8 +35,8 @@ const std::vector<std::string>& observable_names() {
         "viscosity_repulsive", "N1", "N2", "Z", "min_gap", "max_overlap", "dt", "cg_iterations",
         "contact_number", "frictional_contact_number", "n_interactions", "pressure",
         "pressure_contact", "max_velocity", "max_angular_velocity", "max_tangential_displacement",
-        "energy"};
-    for (int g = 0; g < 4; ++g)
+        "energy", "viscosity_dashpot"};
+    for (int g = 0; g < Observables::kStressGroups; ++g)
       for (int k = 0; k < 6; ++k) v.push_back(std::string("stress_") + kStressGroups[g] + "_" + kStressComps[k]);
     return v;
   }();
@@ -50,6 +50,7 @@ double observable_value(const Observables& o, const std::string& n) {
   if (n == "viscosity_contact") return o.viscosity_contact;
   if (n == "viscosity_hydro") return o.viscosity_hydro;
   if (n == "viscosity_repulsive") return o.viscosity_repulsive;
+  if (n == "viscosity_dashpot") return o.viscosity_dashpot;
   if (n == "N1") return o.N1;
   if (n == "N2") return o.N2;
   if (n == "Z") return o.Z;
@@ -77,6 +78,7 @@ void set_observable_value(Observables& o, const std::string& n, double v) {
   else if (n == "viscosity_contact") o.viscosity_contact = v;
   else if (n == "viscosity_hydro") o.viscosity_hydro = v;
   else if (n == "viscosity_repulsive") o.viscosity_repulsive = v;
+  else if (n == "viscosity_dashpot") o.viscosity_dashpot = v;
   else if (n == "N1") o.N1 = v;
   else if (n == "N2") o.N2 = v;
   else if (n == "Z") o.Z = v;

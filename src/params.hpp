@@ -15,6 +15,11 @@ enum class Integrator { Euler, PredictorCorrector };
 enum class Preconditioner { Auto, BlockJacobi, IC0 };
 // friction_model as LF_DEM: 0 frictionless, 1 Coulomb (mu finite), 3 infinite friction (always static)
 enum class FrictionModel { None = 0, Coulomb = 1, Infinite = 3 };
+// How the stress is split into groups (docs/interfaces.md, "Stress groups"). PerForce (LF_DEM's
+// booking, the default): each force's group holds its x.F part and the lubrication stresslet of
+// the velocity that force alone induces; "hydro" only the flow-driven part. TotalVelocity: the
+// stresslet of the total velocity is hydro (no dashpot group). The total is the same.
+enum class StressParts { PerForce, TotalVelocity };
 
 struct SimParams {
   // system
@@ -85,6 +90,7 @@ struct SimParams {
   double data_every = 0.01;       // observables cadence
   double frame_every = 0.05;      // particle frames + contacts cadence
   double checkpoint_every = 0.5;  // periodic checkpoints
+  StressParts stress_parts = StressParts::PerForce;  // stress groups of the written rows
   std::string backend = "default";  // "default" (OpenMP/CUDA) or "serial"
 
   void apply_lfdem_compat() {

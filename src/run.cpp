@@ -342,7 +342,7 @@ int run(const RunOptions& opt) {
 
   TrajectoryWriter traj;
   auto current_obs = [&]() {
-    Observables o = sim.observables();
+    Observables o = sim.output_observables();  // the stress groups as [output] stress_parts books them
     o.step = sim.steps();
     o.strain = sim.strain();
     o.time = sim.time();
@@ -593,6 +593,14 @@ int run(const RunOptions& opt) {
                     100 * ph.resistance / tt, 100 * ph.precond / tt, 100 * ph.solve / tt,
                     100 * ph.stress / tt, 100 * ph.update / tt, (double)ph.cg_iterations / ph.steps);
       o << b;
+      if (ph.stress_parts_rows > 0) {
+        std::snprintf(b, sizeof b,
+                      "\n  per-force stress groups of %ld written rows: %.3g s (%.2g%% of the time in step()), "
+                      "%.1f CG it/row",
+                      ph.stress_parts_rows, ph.stress_parts, 100 * ph.stress_parts / tt,
+                      (double)ph.stress_parts_cg_iterations / ph.stress_parts_rows);
+        o << b;
+      }
       if (ph.ic0_shifted || ph.ic0_failed)
         o << "; IC(0) shifted " << ph.ic0_shifted << "x, failed (block Jacobi used) " << ph.ic0_failed << "x";
     }

@@ -81,6 +81,7 @@ sample_from = 2.0
 data_every = 0.01
 frame_every = 0.05
 checkpoint_every = 0.5
+stress_parts = "per_force"
 )TOML";
 
 const std::string& default_scene_toml() {
@@ -307,6 +308,13 @@ const std::vector<KeyDef>& key_table() {
                   "strain between particle frames (+ contacts), > 0"));
     v.push_back(R("output", "checkpoint_every", &P::checkpoint_every, 0, false, kInf, true,
                   "strain between checkpoints, >= 0 (0 = only at the end / on a signal)"));
+    v.push_back(E("output", "stress_parts", {"per_force", "total_velocity"},
+                  [](const P& p) { return (int)p.stress_parts; },
+                  [](P& p, int i) { p.stress_parts = (StressParts)i; },
+                  "stress groups of the written rows: \"per_force\" (LF_DEM's booking: each force's "
+                  "x.F and the lubrication stresslet of the velocity it alone induces; hydro = the "
+                  "flow-driven part; extra solves on written rows only) or \"total_velocity\" (the "
+                  "stresslet of the total velocity is hydro; no dashpot group)"));
     return v;
   }();
   return t;

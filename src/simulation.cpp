@@ -23,6 +23,7 @@
 #include "kernels/neighbor_list.hpp"
 #include "kernels/repulsion.hpp"
 #include "kernels/resistance.hpp"
+#include "kernels/row_reduce.hpp"
 #include "kernels/stress.hpp"
 #include "src/errors.hpp"
 
@@ -37,6 +38,7 @@ class SimulationBase {
   virtual double time() const = 0;
   virtual long steps() const = 0;
   virtual const Observables& observables() const = 0;
+  virtual Observables output_observables() = 0;
   virtual void snapshot(HostFrame& f) const = 0;
   virtual void export_state(RestartState& s) const = 0;
   virtual void import_state(const RestartState& s) = 0;
@@ -237,6 +239,20 @@ class SimImpl final : public SimulationBase {
   double time() const override { return time_ / u_.X; }
   long steps() const override { return step_; }
   const Observables& observables() const override { return obs_; }
+  Observables output_observables() override {
+    if (p_.stress_parts == StressParts::TotalVelocity) return obs_;
+    if (parts_step_ != step_ || !parts_valid_) {
+      parts_obs_ = obs_;
+      Kokkos::Timer t;
+      stress_parts(parts_obs_);
+      Kokkos::fence();
+      pht_.stress_parts += t.seconds();
+      ++pht_.stress_parts_rows;
+      parts_step_ = step_;
+      parts_valid_ = true;
+    }
+    return parts_obs_;
+  }
   const SimParams& params() const override { return p_; }
   const PhaseTimes& phase_times() const override { return pht_; }
   void reset_phase_times() override { pht_ = PhaseTimes(); }
@@ -385,6 +401,8 @@ class SimImpl final : public SimulationBase {
     jam_win_strain_ = b.jam_win_strain;
     obs_ = b.obs;
     if (nl_.rebuild_count() != b.rebuilds) force_rebuild_ = true;
+    eval_current_ = false;  // R_, ic_ and the pair forces are those of the failed step
+    parts_valid_ = false;
     update_pair_geometry<Exec, DIM>(parts_, box_, pt_);  // the step moved the geometry in place
     resize_pair_buffers();
   }
@@ -594,7 +612,18 @@ class SimImpl final : public SimulationBase {
   }
 
   void evaluate();
-  void pack_forces(int col, bool accumulate);
+  void pack_forces(int col, bool accumulate) { pack_forces_into(b_, col, accumulate); }
+  void pack_forces_into(const MultiVec<Mem>& B, int col, bool accumulate);
+  void stress_parts(Observables& o);
+  void remove_drift(const MultiVec<Mem>& X, int ncols);
+  // per-force stress groups of the written rows (output_observables): the observables with
+  // the groups rebooked, for step parts_step_; eval_current_: R_, ic_, the pair forces belong
+  // to the current state (false after import/restore until the next evaluate)
+  Observables parts_obs_;
+  long parts_step_ = -1;
+  bool parts_valid_ = false, eval_current_ = false, ic_current_ = false;
+  MultiVec<Mem> bp_, xp_;
+  CGWorkspace<Exec> wsp_;
 
   // phase timers: lap(slot) charges the time since the previous lap to slot
   void lap_start() {
@@ -651,9 +680,9 @@ class SimImpl final : public SimulationBase {
 };
 
 template <class Exec, int DIM>
-void SimImpl<Exec, DIM>::pack_forces(int col, bool accumulate) {
+void SimImpl<Exec, DIM>::pack_forces_into(const MultiVec<Mem>& Bv, int col, bool accumulate) {
   auto F = fbuf_, T = tbuf_;
-  auto B = b_;
+  auto B = Bv;
   const int c = col;
   Kokkos::parallel_for(
       "lfdem::pack_forces", Kokkos::RangePolicy<Exec>(0, n_), KOKKOS_LAMBDA(const int i) {
@@ -693,6 +722,7 @@ void SimImpl<Exec, DIM>::evaluate() {
     bool ic = use_ic0_;
     if (ic) {
       ic = ic_.factor(R_);
+      ic_current_ = ic;
       if (!ic) ++pht_.ic0_failed;  // not SPD even shifted: block Jacobi for this solve
       else if (ic_.shift() > 0) ++pht_.ic0_shifted;
       lap(pht_.precond);
@@ -713,6 +743,7 @@ void SimImpl<Exec, DIM>::evaluate() {
         << ") at strain " << fmtg(strain_);
       throw DivergenceError(m.str());
     }
+    remove_drift(x_, ncols);
   } else {
     R_.precondition(b_, x_, ncols);  // exact: block-diagonal operator
   }
@@ -907,7 +938,159 @@ void SimImpl<Exec, DIM>::evaluate() {
   o.cg_residual = cg.ncols > 0 ? (ncols == 2 ? cg.max_residual() : cg.residual[0]) : 0.0;
   o.step = step_;
   obs_ = o;
+  eval_current_ = true;
+  parts_valid_ = false;
   lap(pht_.update);
+}
+
+// The drag-weighted mean translation of a CG solution. Every right-hand side is a sum of
+// pair forces, equal and opposite on the two particles (springs, repulsion, R_FE:E and the
+// dashpots' -R_dash.U^inf alike), and the pair blocks resist only relative motion, so summing
+// R_FU U = F over particles leaves sum_i sd a_i U_i = 0: the exact solution has no drag-weighted
+// mean translation. A uniform translation is R_FU's softest mode (eigenvalue ~ sd a), so CG
+// stopped at a relative residual leaves most of its error there: with LF_DEM's sd_coeff = 1e-8
+// a mean velocity of ~0.7 a_s gammadot0 (2D, sigma/sigma0 = 100), 17 % of max_velocity, that
+// the exact solve (LF_DEM's Cholesky) does not have. It moves no stress (the stresslets see
+// relative velocities only) but shortens dt through max_velocity and shifts every particle.
+// Removing it projects the solution onto the subspace that holds the exact one.
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::remove_drift(const MultiVec<Mem>& X, int ncols) {
+  constexpr int NT = DIM == 3 ? 3 : 2;  // translational unknowns per particle (2D: U_x, U_z)
+  auto rad = parts_.radius;
+  for (int c = 0; c < ncols; ++c) {
+    double m[3] = {0, 0, 0}, w = 0;
+    const int cc = c;
+    if (NT == 3)
+      reduce_rows<Exec>(
+          "lfdem::drift", n_,
+          KOKKOS_LAMBDA(const int i, double& a0, double& a1, double& a2, double& aw) {
+            const double a = rad(i);
+            a0 += a * X(i * ND + 0, cc);
+            a1 += a * X(i * ND + 1, cc);
+            a2 += a * X(i * ND + 2, cc);
+            aw += a;
+          },
+          m[0], m[1], m[2], w);
+    else
+      reduce_rows<Exec>(
+          "lfdem::drift", n_,
+          KOKKOS_LAMBDA(const int i, double& a0, double& a1, double& a2, double& aw) {
+            const double a = rad(i);
+            a0 += a * X(i * ND + 0, cc);
+            a1 += a * X(i * ND + 1, cc);
+            a2 += 0;
+            aw += a;
+          },
+          m[0], m[1], m[2], w);
+    if (!(w > 0)) continue;
+    const double d0 = m[0] / w, d1 = m[1] / w, d2 = m[2] / w;
+    Kokkos::parallel_for(
+        "lfdem::remove_drift", Kokkos::RangePolicy<Exec>(0, n_), KOKKOS_LAMBDA(const int i) {
+          X(i * ND + 0, cc) -= d0;
+          X(i * ND + 1, cc) -= d1;
+          if (NT == 3) X(i * ND + 2, cc) -= d2;
+        });
+  }
+}
+
+// Per-force stress groups (LF_DEM's booking, docs/interfaces.md "Stress groups"). evaluate()
+// books the lubrication stresslet -R_SU.U~ of the whole non-affine velocity as hydro. The
+// velocity is linear in the forces, U~ = U_springs + U_repulsion + U_dashpot + U_flow, each the
+// solution of R_FU U = (that force); LF_DEM books the stresslet of each part with its force.
+// Here U_springs, U_repulsion and U_dashpot (the response to the dashpots' -R_dash.U^inf) are
+// solved with the operator of the current state, their stresslets (stress_sums with neither
+// affine nor force terms: the hydro group of a column is exactly -R_SU.U of that column) move
+// to contact, repulsive and dashpot, and hydro keeps the rest, so the total is unchanged
+// bit for bit and hydro = solvent + R_SE:E^ + the stresslet of U_flow (to the CG tolerance).
+// Scaling as in evaluate(): springs and repulsion are rate-independent, the dashpot part is
+// rate-proportional (x gamma_dot under stress control; the rate-controlled solve is at unit
+// rate in internal units). A component that does not converge makes the groups NaN (the
+// total stays): the split is then unknown, not wrong.
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
+  for (int k = 0; k < 6; ++k) o.stress[4][k] = 0;
+  o.viscosity_dashpot = 0;
+  if (n_ == 0 || !R_.has_pair_blocks()) return;  // no lubricated pair: no stresslet to move
+  if (!eval_current_) {  // after a restart: the forces, operator and factor of this state
+    if (pt_.npairs > 0) contact_spring_forces<Exec, DIM>(pt_, parts_, hist_, cp_, pf_);
+    R_.build(parts_, pt_, hist_.state, hs_);
+    ic_current_ = false;
+    eval_current_ = true;
+  }
+  if (R_.lubricated_pairs() == 0) return;
+  const bool rep = repulsive_pair_forces<Exec, DIM>(pt_, parts_, rp_, rep_f0_, false);
+  // components: 0 springs (group contact), 1 repulsion (repulsive), 2 dashpots (dashpot)
+  int comp[3], nc = 0;
+  if (pt_.npairs > 0) comp[nc++] = 0;
+  if (rep) comp[nc++] = 1;
+  if (R_.dashpot_pairs() > 0) comp[nc++] = 2;
+  if (nc == 0) return;
+  const int nrows = n_ * ND;
+  if ((int)bp_.extent(0) != nrows) {
+    bp_ = MultiVec<Mem>("lfdem::parts_rhs", nrows, 2);
+    xp_ = MultiVec<Mem>("lfdem::parts_sol", nrows, 2);
+  }
+  if (use_ic0_ && !ic_current_) ic_current_ = ic_.factor(R_);
+  double gu[3][6] = {};  // stresslet sums per component (internal units, stress_sums order)
+  bool ok = true;
+  for (int c0 = 0; c0 < nc; c0 += 2) {
+    const int m = std::min(2, nc - c0);
+    for (int c = 0; c < m; ++c) {
+      const int q = comp[c0 + c];
+      if (q == 0) {
+        gather_pair_forces<Exec, DIM>(pt_, pf_.f0, pf_.t0, pf_.t1, fbuf_, tbuf_, false);
+        pack_forces_into(bp_, c, false);
+      } else if (q == 1) {
+        Vec3View<Mem> none;
+        gather_pair_forces<Exec, DIM>(pt_, rep_f0_, none, none, fbuf_, none, false);
+        Kokkos::deep_copy(tbuf_, 0.0);  // central force: no torque
+        pack_forces_into(bp_, c, false);
+      } else {
+        R_.hydro_rhs(bp_, c, false, RhsDashpot);
+      }
+    }
+    Kokkos::deep_copy(xp_, 0.0);
+    wsp_.resize(nrows, m);
+    CGResult cg;
+    if (use_ic0_ && ic_current_)
+      cg = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, bp_, xp_, m, p_.cg_tol, p_.cg_max_iter,
+                           wsp_);
+    else
+      cg = pcg_solve<Exec>(R_, bp_, xp_, m, p_.cg_tol, p_.cg_max_iter, wsp_);
+    pht_.stress_parts_cg_iterations += cg.total_iterations();
+    if (!cg.converged) ok = false;
+    remove_drift(xp_, m);
+    StressColumn cols[2];  // neither affine nor force terms: hydro group = -R_SU.U of the column
+    const StressSums ss = stress_sums<Exec, DIM>(R_, xp_, m, cols, Vec3View<Mem>(), Vec3View<Mem>());
+    for (int c = 0; c < m; ++c)
+      for (int k = 0; k < 6; ++k) gu[comp[c0 + c]][k] = ss.v[c][GroupHydro][k];
+  }
+  if (!ok) {
+    for (int g = 1; g < Observables::kStressGroups; ++g)
+      for (int k = 0; k < 6; ++k) o.stress[g][k] = NAN;
+    o.viscosity_contact = o.viscosity_hydro = o.viscosity_repulsive = o.viscosity_dashpot = NAN;
+    o.pressure_contact = NAN;
+    return;
+  }
+  // to the output units of evaluate(): stress x 6 pi X; rate-proportional parts x gamma_dot
+  const double us = 6 * M_PI * u_.X / volume_;
+  const double rp = u_.rate ? 1.0 : shear_rate_;
+  const int to_group[3] = {1, 3, 4};  // contact, repulsive, dashpot
+  const int order[6] = {0, 1, 2, 4, 3, 5};  // stored xx, xy, xz, yz, yy, zz <- sums' xx, xy, xz, yy, yz, zz
+  for (int q = 0; q < 3; ++q) {
+    const double f = us * (q == 2 ? rp : 1.0);
+    for (int k = 0; k < 6; ++k) {
+      const double d = f * gu[q][order[k]];
+      o.stress[to_group[q]][k] += d;
+      o.stress[2][k] -= d;
+    }
+  }
+  const double g = o.shear_rate;
+  o.viscosity_contact = o.stress[1][2] / g;
+  o.viscosity_hydro = o.stress[2][2] / g;
+  o.viscosity_repulsive = o.stress[3][2] / g;
+  o.viscosity_dashpot = o.stress[4][2] / g;
+  o.pressure_contact = -(o.stress[1][0] + o.stress[1][4] + o.stress[1][5]) / 3;
 }
 
 template <class Exec, int DIM>
@@ -1296,6 +1479,8 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
     for (int g = 0; g < 4; ++g)
       for (int k = 0; k < 6; ++k) o.stress[g][k] = e[10 + 6 * g + k];
   }
+  eval_current_ = false;  // the repulsion forces and IC(0) factor are not restored
+  parts_valid_ = false;
 }
 
 }  // namespace detail
@@ -1333,6 +1518,7 @@ double Simulation::strain() const { return impl_->strain(); }
 double Simulation::time() const { return impl_->time(); }
 long Simulation::steps() const { return impl_->steps(); }
 const Observables& Simulation::observables() const { return impl_->observables(); }
+Observables Simulation::output_observables() { return impl_->output_observables(); }
 void Simulation::snapshot(HostFrame& f) const { impl_->snapshot(f); }
 void Simulation::export_state(RestartState& s) const { impl_->export_state(s); }
 void Simulation::import_state(const RestartState& s) { impl_->import_state(s); }

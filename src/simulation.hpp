@@ -37,6 +37,11 @@ class Simulation {
   double time() const;
   long steps() const;
   const Observables& observables() const;  // of the current state
+  // The same with the stress groups as [output] stress_parts books them: for "per_force" (the
+  // default) the lubrication stresslet of the velocity each force alone induces moves from
+  // hydro to that force's group (extra solves of the current operator, once per step however
+  // often it is called). The total and every non-group observable are observables()'s.
+  Observables output_observables();
   void snapshot(HostFrame& f) const;       // copy the state to the host
   void export_state(RestartState& s) const;
   void import_state(const RestartState& s);

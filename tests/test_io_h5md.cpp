@@ -193,8 +193,8 @@ TEST_CASE("h5md: every path, type and shape of the layout", "[io][h5md]") {
     CHECK(dims(f, (b + "/time").c_str()) == std::vector<hsize_t>{4});
     CHECK(dims(f, (b + "/value").c_str()) == std::vector<hsize_t>{4});
   }
-  // 13 original + 9 LF_DEM data_ quantities + 24 stress tensor components (4 groups x 6)
-  CHECK(lfdem::observable_names().size() == 13 + 9 + 24);
+  // 13 original + 10 LF_DEM data_ quantities + 30 stress tensor components (5 groups x 6)
+  CHECK(lfdem::observable_names().size() == 13 + 10 + 30);
   CHECK(lfdem::h5::read_doubles(f, "/observables/viscosity/value") == std::vector<double>{10, 11, 12, 13});
   CHECK(lfdem::h5::read_doubles(f, "/observables/cg_iterations/value") == std::vector<double>{17, 18, 19, 20});
   // contacts

@@ -69,8 +69,25 @@ DataFile read_data(const std::string& path) {
 }
 
 // Our run of `conf` under LF_DEM's check parameters and `control`, evaluated at strain 0.
-std::string run_strain0(const std::string& conf, const std::string& control, const std::string& name) {
-  auto conv = lfdem::convert_lfdem_parameters(kParams, control, conf);
+// lubrication "normal": LF_DEM's check parameters with lubrication_model = normal (as the
+// parameter file the reference was made with, tests/data/lfdem/README.md)
+std::string normal_lubrication_params() {
+  std::ifstream in(kParams);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  std::string t = ss.str();
+  const std::string a = "lubrication_model = tangential;";
+  const auto at = t.find(a);
+  REQUIRE(at != std::string::npos);
+  t.replace(at, a.size(), "lubrication_model = normal;");
+  const std::string path = tmp_path("fricn.txt");
+  std::ofstream(path) << t;
+  return path;
+}
+
+std::string run_strain0(const std::string& conf, const std::string& control, const std::string& name,
+                        const std::string& params = kParams) {
+  auto conv = lfdem::convert_lfdem_parameters(params, control, conf);
   const std::string scene = tmp_path(name + ".toml"), out = tmp_path(name + ".h5");
   std::ofstream(scene) << lfdem::scene_to_toml(conv.params);
   lfdem::RunOptions o;
@@ -91,7 +108,7 @@ void check_printed(double ours, double lfdem, const char* what) {
   CHECK(ours == Approx(lfdem).epsilon(1e-5).margin(1e-12));
 }
 
-void compare_with_lfdem(const std::string& traj, const std::string& data_path) {
+void compare_with_lfdem(const std::string& traj, const std::string& data_path, bool contacts = true) {
   const DataFile L = read_data(data_path);
   lfdem::TrajectoryReader r(traj);
   auto v = [&](const char* n) { return r.observable(n).value.at(0); };
@@ -108,20 +125,25 @@ void compare_with_lfdem(const std::string& traj, const std::string& data_path) {
   check_printed(v("max_angular_velocity"), L.at(0, "max angular velocity"), "max angular velocity");
   check_printed(v("max_tangential_displacement"), L.at(0, "max tangential displacement"), "max tangential displacement");
   check_printed(v("energy"), L.at(0, "energy"), "energy");
-  CHECK(v("contact_number") > 0);  // the configurations start with overlaps
+  if (contacts) CHECK(v("contact_number") > 0);  // the _ov configurations start with overlaps
+  else CHECK(v("contact_number") == 0);
   CHECK(v("Z") == v("frictional_contact_number"));
-  // the groups add up to the total (their split differs from LF_DEM's: docs/interfaces.md)
-  CHECK(v("viscosity_contact") + v("viscosity_hydro") + v("viscosity_repulsive") == Approx(v("viscosity")).epsilon(1e-12));
-  const double lf_parts = L.at(0, "Viscosity(contact)") + L.at(0, "Viscosity(dashpot)") + L.at(0, "Viscosity(hydro)") +
-                          L.at(0, "Viscosity(repulsion)");
-  check_printed(v("viscosity_contact") + v("viscosity_hydro") + v("viscosity_repulsive"), lf_parts, "sum of the parts");
+  // the groups, booked per force as LF_DEM does (docs/interfaces.md, "Stress groups"), each to
+  // LF_DEM's printed digits, and they add up to the total
+  check_printed(v("viscosity_contact"), L.at(0, "Viscosity(contact)"), "Viscosity(contact)");
+  check_printed(v("viscosity_dashpot"), L.at(0, "Viscosity(dashpot)"), "Viscosity(dashpot)");
+  check_printed(v("viscosity_hydro"), L.at(0, "Viscosity(hydro)"), "Viscosity(hydro)");
+  check_printed(v("viscosity_repulsive"), L.at(0, "Viscosity(repulsion)"), "Viscosity(repulsion)");
+  check_printed(v("pressure_contact"), L.at(0, "particle pressure contact"), "particle pressure contact");
+  CHECK(v("viscosity_contact") + v("viscosity_hydro") + v("viscosity_repulsive") + v("viscosity_dashpot") ==
+        Approx(v("viscosity")).epsilon(1e-12));
   // the stress tensors: groups add up, and give eta, N1, N2 and the pressures
   const char* comps[6] = {"xx", "xy", "xz", "yz", "yy", "zz"};
   double tot[6];
   for (int k = 0; k < 6; ++k) {
     tot[k] = v(("stress_total_" + std::string(comps[k])).c_str());
     double sum = 0;
-    for (const char* g : {"contact", "hydro", "repulsive"})
+    for (const char* g : {"contact", "hydro", "repulsive", "dashpot"})
       sum += v(("stress_" + std::string(g) + "_" + comps[k]).c_str());
     CHECK(sum == Approx(tot[k]).epsilon(1e-12).margin(1e-12));
   }
@@ -149,6 +171,69 @@ TEST_CASE("observables: LF_DEM's data_ columns at strain 0, 3D rate control with
   std::remove(traj.c_str());
 }
 
+TEST_CASE("observables: LF_DEM's data_ columns at strain 0, 2D rate control with contacts", "[io][lfdem_data]") {
+  const std::string traj = run_strain0(kData + "D2N40VF0.79Bidi1.4_0.5Square_ov.dat", "-r 0.2r", "d2r");
+  compare_with_lfdem(traj, kData + "data_D2N40VF0.79Bidi1.4_0.5Square_ov_fric_rate0.2r_shear.dat");
+  std::remove(traj.c_str());
+}
+
+TEST_CASE("observables: LF_DEM's data_ columns at strain 0, 3D stress control with contacts", "[io][lfdem_data]") {
+  const std::string traj = run_strain0(kData + "D3N40VF0.46Bidi1.4_0.5Cubic_ov.dat", "-s 10r", "d3s");
+  compare_with_lfdem(traj, kData + "data_D3N40VF0.46Bidi1.4_0.5Cubic_ov_fric_stress10r_shear.dat");
+  std::remove(traj.c_str());
+}
+
+TEST_CASE("observables: LF_DEM's data_ columns at strain 0, normal lubrication, 2D stress and 3D rate control",
+          "[io][lfdem_data]") {
+  const std::string prm = normal_lubrication_params();
+  std::string traj = run_strain0(kData + "D2N40VF0.79Bidi1.4_0.5Square_ov.dat", "-s 100r", "d2n", prm);
+  compare_with_lfdem(traj, kData + "data_D2N40VF0.79Bidi1.4_0.5Square_ov_fricn_stress100r_shear.dat");
+  std::remove(traj.c_str());
+  traj = run_strain0(kData + "D3N40VF0.46Bidi1.4_0.5Cubic_ov.dat", "-r 0.2r", "d3n", prm);
+  compare_with_lfdem(traj, kData + "data_D3N40VF0.46Bidi1.4_0.5Cubic_ov_fricn_rate0.2r_shear.dat");
+  std::remove(traj.c_str());
+  std::remove(prm.c_str());
+}
+
+TEST_CASE("observables: LF_DEM's data_ columns at strain 0, contact-free 2D stress and 3D rate control",
+          "[io][lfdem_data]") {
+  std::string traj = run_strain0(kData + "D2N40VF0.78Bidi1.4_0.5Square_1.dat", "-s 100r", "d2c");
+  compare_with_lfdem(traj, kData + "data_D2N40VF0.78Bidi1.4_0.5Square_1_fric_stress100r_shear.dat", false);
+  std::remove(traj.c_str());
+  traj = run_strain0(kData + "D3N40VF0.45Bidi1.4_0.5Cubic_1.dat", "-r 0.2r", "d3c");
+  compare_with_lfdem(traj, kData + "data_D3N40VF0.45Bidi1.4_0.5Cubic_1_fric_rate0.2r_shear.dat", false);
+  std::remove(traj.c_str());
+}
+
+TEST_CASE("observables: stress_parts = \"total_velocity\" books the whole stresslet as hydro", "[io][lfdem_data]") {
+  const std::string conf = kData + "D2N40VF0.79Bidi1.4_0.5Square_ov.dat";
+  const std::string a = run_strain0(conf, "-s 100r", "pf");
+  auto conv = lfdem::convert_lfdem_parameters(kParams, "-s 100r", conf);
+  conv.params.stress_parts = lfdem::StressParts::TotalVelocity;
+  const std::string scene = tmp_path("tv.toml"), b = tmp_path("tv.h5");
+  std::ofstream(scene) << lfdem::scene_to_toml(conv.params);
+  lfdem::RunOptions o;
+  o.scene_path = scene;
+  o.output_path = b;
+  o.quiet = true;
+  o.force = true;
+  o.strain_override = 0;
+  REQUIRE(lfdem::run(o) == 0);
+  lfdem::TrajectoryReader ra(a), rb(b);
+  auto va = [&](const char* n) { return ra.observable(n).value.at(0); };
+  auto vb = [&](const char* n) { return rb.observable(n).value.at(0); };
+  CHECK(va("viscosity") == vb("viscosity"));  // the same total, bit for bit
+  CHECK(va("shear_rate") == vb("shear_rate"));
+  CHECK(vb("viscosity_dashpot") == 0);
+  // the stresslets the springs, repulsion and dashpots induce are hydro in total_velocity
+  CHECK(vb("viscosity_hydro") != va("viscosity_hydro"));
+  CHECK(vb("viscosity_hydro") - va("viscosity_hydro") ==
+        Approx(va("viscosity_contact") - vb("viscosity_contact") + va("viscosity_repulsive") - vb("viscosity_repulsive") +
+               va("viscosity_dashpot"))
+            .epsilon(1e-9));
+  for (const auto& f : {scene, b, lfdem::default_checkpoint_for_output(b), a}) std::remove(f.c_str());
+}
+
 TEST_CASE("convert: TRAJ.h5 -> LF_DEM data_ file (LF_DEM's columns and names)", "[io][lfdem_data]") {
   const std::string ref = kData + "data_D2N40VF0.79Bidi1.4_0.5Square_ov_fric_stress100r_shear.dat";
   const std::string traj = run_strain0(kData + "D2N40VF0.79Bidi1.4_0.5Square_ov.dat", "-s 100r", "conv");
@@ -172,9 +257,10 @@ TEST_CASE("convert: TRAJ.h5 -> LF_DEM data_ file (LF_DEM's columns and names)", 
     CHECK(D.at(0, "number of interaction") == r.observable("n_interactions").value[0]);
   }
   CHECK(D.at(0, "kn") == L.at(0, "kn"));
-  CHECK(std::isnan(D.at(0, "Viscosity(dashpot)")));  // not computed: "n"
   for (const char* n : {"viscosity", "shear rate", "N1 viscosity", "N2 viscosity", "particle pressure",
-                        "contact number", "frictional contact number", "number of interaction"})
+                        "contact number", "frictional contact number", "number of interaction",
+                        "Viscosity(contact)", "Viscosity(dashpot)", "Viscosity(hydro)", "Viscosity(repulsion)",
+                        "particle pressure contact"})
     check_printed(D.at(0, n), L.at(0, n), n);
   // an older trajectory (no pressure observable): read, and written as "n"
   {

@@ -5,7 +5,7 @@
 # frame_every 0.05), from a sheared state (contacts present).
 #   perf/stress_parts_cost.sh [LFDEM] [WORKDIR] [REPS] [STRAIN]
 # Defaults: build/lfdem, /tmp/lfdem_stress_parts, 3 repetitions, 0.05 strain per timed run.
-# The two settings are run alternately, REPS times each, 2 threads. Prints one CSV line per run
+# The two settings are run alternately (ABBA order), REPS times each, 2 threads. Prints one CSV line per run
 # (mode, rep, wall s, steps, s in step(), s in the parts, rows, CG it/row) and the medians; the
 # in-process share (parts time / step time) does not depend on how loaded the machine is, the
 # wall ratio does. The trajectories of the two settings are compared bitwise: the split must
@@ -23,9 +23,12 @@ if [ ! -s "$D/warm.h5" ]; then
   echo "# making a sheared state: $S to strain 0.3 (once)" >&2
   "$L" run "$S" --set run.strain=0.3 --set output.frame_every=0.3 -o "$D/warm.h5" --force -q
 fi
+{
 echo "mode,rep,wall_s,steps,step_s,parts_s,rows,cg_it_per_row"
 for r in $(seq 1 "$REPS"); do
-  for m in per_force total_velocity; do
+  modes="per_force total_velocity"
+  [ $((r % 2)) -eq 0 ] && modes="total_velocity per_force"  # ABBA: drift of the machine cancels
+  for m in $modes; do
     out="$D/$m.$r.h5"
     t0=$(date +%s.%N)
     "$L" run "$S" --set system.init_file="$D/warm.h5" --set output.stress_parts=$m --strain "$STRAIN" \
@@ -40,7 +43,8 @@ for r in $(seq 1 "$REPS"); do
     it=$(sed -n 's/.*, \([0-9.]*\) CG it\/row.*/\1/p' <<<"$pl")
     echo "$m,$r,$(echo "$t1 - $t0" | bc),${steps:-},${step_s:-},${parts_s:-0},${rows:-0},${it:-}"
   done
-done | tee "$D/runs.csv"
+done
+} | tee "$D/runs.csv"
 /usr/bin/python3 - "$D/runs.csv" <<'EOF'
 import csv, statistics as st, sys
 rows = list(csv.DictReader(open(sys.argv[1])))

@@ -1020,18 +1020,28 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
   if (R_.lubricated_pairs() == 0) return;
   const bool rep = repulsive_pair_forces<Exec, DIM>(pt_, parts_, rp_, rep_f0_, false);
   // components: 0 springs (group contact), 1 repulsion (repulsive), 2 dashpots (dashpot)
+  // Under stress control the solve of this state already holds U_RI = U_springs + U_repulsion
+  // (x_ column 0, the checkpointed warm start after a restart), so U_repulsion's stresslet is
+  // that of U_RI minus U_springs' and one two-column pass solves everything (rate control:
+  // the single solve mixes all four, so springs, repulsion and dashpots are solved).
+  const bool rep_by_difference = !u_.rate && rep;
   int comp[3], nc = 0;
   if (pt_.npairs > 0) comp[nc++] = 0;
-  if (rep) comp[nc++] = 1;
+  if (rep && !rep_by_difference) comp[nc++] = 1;
   if (R_.dashpot_pairs() > 0) comp[nc++] = 2;
-  if (nc == 0) return;
+  double gu[3][6] = {};  // stresslet sums per component (internal units, stress_sums order)
+  if (rep_by_difference) {
+    StressColumn c1[2];
+    const StressSums sri = stress_sums<Exec, DIM>(R_, x_, 1, c1, Vec3View<Mem>(), Vec3View<Mem>());
+    for (int k = 0; k < 6; ++k) gu[1][k] = sri.v[0][GroupHydro][k];  // minus U_springs' below
+  }
+  if (nc == 0 && !rep_by_difference) return;
   const int nrows = n_ * ND;
   if ((int)bp_.extent(0) != nrows) {
     bp_ = MultiVec<Mem>("lfdem::parts_rhs", nrows, 2);
     xp_ = MultiVec<Mem>("lfdem::parts_sol", nrows, 2);
   }
-  if (use_ic0_ && !ic_current_) ic_current_ = ic_.factor(R_);
-  double gu[3][6] = {};  // stresslet sums per component (internal units, stress_sums order)
+  if (use_ic0_ && !ic_current_ && nc > 0) ic_current_ = ic_.factor(R_);
   bool ok = true;
   for (int c0 = 0; c0 < nc; c0 += 2) {
     const int m = std::min(2, nc - c0);
@@ -1065,6 +1075,8 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
     for (int c = 0; c < m; ++c)
       for (int k = 0; k < 6; ++k) gu[comp[c0 + c]][k] = ss.v[c][GroupHydro][k];
   }
+  if (rep_by_difference)
+    for (int k = 0; k < 6; ++k) gu[1][k] -= gu[0][k];  // U_repulsion = U_RI - U_springs
   if (!ok) {
     for (int g = 1; g < Observables::kStressGroups; ++g)
       for (int k = 0; k < 6; ++k) o.stress[g][k] = NAN;

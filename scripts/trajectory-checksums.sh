@@ -1,0 +1,59 @@
+#!/usr/bin/env bash
+# The bitwise safety net for changes that must not change behaviour (refactors): a fixed set
+# of short runs, and one SHA-256 per run over everything the run computed (positions,
+# velocities, angular velocities, every observable row, the contact network of every frame).
+#   scripts/trajectory-checksums.sh [LFDEM] [WORKDIR]      (default build/lfdem, a temp dir)
+# Prints "name threads sha256" lines; run it before and after a change and diff the output.
+# Runs: 2D and 3D, stress and rate control, Euler and predictor-corrector, frictional contacts
+# from overlaps, LF_DEM conventions, and a restart (its checksum must equal the uninterrupted
+# run's: the line "restart ... same as 2d-stress-euler" says so), each on 1 and on 2 threads
+# (the thread count changes the rounding of reductions, so the two columns differ from each
+# other but each must stay the same across the change). ~1 min on 2 cores.
+set -euo pipefail
+ROOT=$(cd "$(dirname "$0")/.." && pwd)
+L=$(readlink -f "${1:-$ROOT/build/lfdem}")
+W=${2:-$(mktemp -d /tmp/lfdem_checksums.XXXXXX)}
+mkdir -p "$W"
+cd "$W"
+Q="$ROOT/scenes/quick.toml" M="$ROOT/scenes/monolayer-2d.toml" B="$ROOT/scenes/bulk-3d.toml"
+# name | scene | overrides
+RUNS=(
+  "2d-stress-euler|$Q|--set run.strain=0.04 --set output.frame_every=0.01"
+  "2d-rate-pc|$Q|--set run.strain=0.04 --set control.mode=rate --set control.value=1 --set integration.method=predictor_corrector"
+  "2d-contacts-lfdem|$M|--set system.N=200 --set system.phi=0.79 --set run.strain=0.01 --set conventions.lfdem_compat=true --set output.frame_every=0.005"
+  "3d-stress-pc|$B|--set system.N=150 --set run.strain=0.01 --set integration.method=predictor_corrector --set output.frame_every=0.005"
+  "3d-rate-euler|$B|--set system.N=150 --set system.phi=0.6 --set run.strain=0.01 --set control.mode=rate --set control.value=1 --set output.frame_every=0.005"
+)
+sum() {
+  /usr/bin/python3 - "$1" <<'EOF'
+import hashlib, sys
+import h5py
+h = hashlib.sha256()
+with h5py.File(sys.argv[1], "r") as f:
+    paths = ["/particles/all/position/value", "/particles/all/velocity/value",
+             "/particles/all/angular_velocity/value", "/particles/all/position/step",
+             "/contacts/pairs", "/contacts/state", "/contacts/normal_force", "/contacts/tangential_force",
+             "/contacts/count"]
+    paths += sorted(f"/observables/{k}/value" for k in f["/observables"].keys())
+    for p in paths:
+        if p in f:
+            h.update(p.encode())
+            h.update(f[p][()].tobytes())
+print(h.hexdigest())
+EOF
+}
+for t in 1 2; do
+  for r in "${RUNS[@]}"; do
+    IFS='|' read -r name scene over <<<"$r"
+    # shellcheck disable=SC2086
+    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over -o "$name.t$t.h5" --force -q
+    echo "$name $t $(sum "$name.t$t.h5")"
+  done
+  # restart: the first run stopped at strain 0.02 and continued to 0.04 in a new file
+  IFS='|' read -r name scene over <<<"${RUNS[0]}"
+  # shellcheck disable=SC2086
+  env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over --strain 0.02 -o "restart.t$t.h5" --force -q
+  env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run --restart "restart.t$t.ckpt.h5" --strain 0.04 -q
+  a=$(sum "restart.t$t.h5") b=$(sum "$name.t$t.h5")
+  echo "restart $t $a $([ "$a" = "$b" ] && echo "same as $name" || echo "DIFFERS from $name")"
+done

@@ -8,46 +8,30 @@
 #include "src/convert.hpp"
 #include "src/errors.hpp"
 #include "src/h5md.hpp"
+#include "src/observables.hpp"
 #include "src/scene.hpp"
 
 namespace lfdem {
 
 namespace {
-// LF_DEM's data_ columns (its order and names, LF_DEM 00fa7cc0) and the observable of ours that
-// fills each; "" = none (written as "n", LF_DEM's mark of an empty column).
-struct DataColumn {
-  const char* lfdem;
-  const char* ours;
+// LF_DEM's data_ columns in its order (LF_DEM 00fa7cc0). Each is filled by the observable whose
+// registry entry names it (src/observables.cpp, ObservableDef::lfdem), the time, or kn/kt/kr
+// from the scene; a column no observable fills is written as "n" (LF_DEM's empty mark).
+const char* const kDataColumns[] = {
+    "time", "cumulated shear strain", "shear rate", "viscosity", "Viscosity(contact)", "Viscosity(dashpot)",
+    "Viscosity(hydro)", "Viscosity(repulsion)", "inviscid function 0th", "inviscid function 3rd", "N1 viscosity",
+    "N2 viscosity", "particle pressure", "particle pressure contact", "energy", "min gap",
+    "max tangential displacement", "max rolling displacement", "contact number", "frictional contact number",
+    "number of interaction", "max velocity", "max angular velocity", "dt", "kn", "kt", "kr",
 };
-const DataColumn kDataColumns[] = {
-    {"time", "#time"},
-    {"cumulated shear strain", "strain"},
-    {"shear rate", "shear_rate"},
-    {"viscosity", "viscosity"},
-    {"Viscosity(contact)", "viscosity_contact"},
-    {"Viscosity(dashpot)", "viscosity_dashpot"},
-    {"Viscosity(hydro)", "viscosity_hydro"},
-    {"Viscosity(repulsion)", "viscosity_repulsive"},
-    {"inviscid function 0th", ""},
-    {"inviscid function 3rd", ""},
-    {"N1 viscosity", "N1"},
-    {"N2 viscosity", "N2"},
-    {"particle pressure", "pressure"},
-    {"particle pressure contact", "pressure_contact"},
-    {"energy", "energy"},
-    {"min gap", "min_gap"},
-    {"max tangential displacement", "max_tangential_displacement"},
-    {"max rolling displacement", ""},
-    {"contact number", "contact_number"},
-    {"frictional contact number", "frictional_contact_number"},
-    {"number of interaction", "n_interactions"},
-    {"max velocity", "max_velocity"},
-    {"max angular velocity", "max_angular_velocity"},
-    {"dt", "dt"},
-    {"kn", "#kn"},
-    {"kt", "#kt"},
-    {"kr", "#kr"},
-};
+// what fills an LF_DEM column: "#time", "#kn", "#kt", "#kr", an observable name, or ""
+std::string column_source(const std::string& lf) {
+  if (lf == "time") return "#time";
+  if (lf == "kn" || lf == "kt" || lf == "kr") return "#" + lf;
+  for (const auto& d : observable_registry())
+    if (d.output && d.lfdem == lf) return d.name;
+  return "";
+}
 }  // namespace
 
 void write_lfdem_data(std::ostream& o, const TrajectoryReader& r) {
@@ -75,14 +59,14 @@ void write_lfdem_data(std::ostream& o, const TrajectoryReader& r) {
     << f.lz << "\n# flow_type shear\n";
   o << "# data in repulsion units.\n";
   int c = 1;
-  for (const auto& d : kDataColumns) o << "#" << c++ << ": " << d.lfdem << "\n";
+  for (const char* d : kDataColumns) o << "#" << c++ << ": " << d << "\n";
   o << "#" << c << "-" << c + 2 << ": shear strain\n\n";
   const int rows = r.n_observable_rows();
   const TrajectoryReader::Series* time_src = r.has_observable("strain") ? &r.observable("strain") : nullptr;
   for (int k = 0; k < rows; ++k) {
     double strain = 0;
-    for (const auto& d : kDataColumns) {
-      const std::string ours = d.ours;
+    for (const char* d : kDataColumns) {
+      const std::string ours = column_source(d);
       if (ours.empty()) {
         o << "n ";
       } else if (ours == "#time") {

@@ -12,91 +12,31 @@
 
 #include "src/errors.hpp"
 #include "src/h5_diagnose.hpp"
+#include "src/observables.hpp"
 
 namespace lfdem {
 
-namespace {
-const char* const kStressGroups[Observables::kStressGroups] = {"total", "contact", "hydro", "repulsive", "dashpot"};
-const char* const kStressComps[6] = {"xx", "xy", "xz", "yz", "yy", "zz"};
-// "stress_<group>_<component>" -> &o.stress[g][k]; null for another name
-const double* stress_entry(const Observables& o, const std::string& n) {
-  if (n.rfind("stress_", 0) != 0) return nullptr;
-  for (int g = 0; g < Observables::kStressGroups; ++g)
-    for (int k = 0; k < 6; ++k)
-      if (n == std::string("stress_") + kStressGroups[g] + "_" + kStressComps[k]) return &o.stress[g][k];
-  return nullptr;
-}
-}  // namespace
-
+// The /observables names, values and setters: the registry of src/observables.hpp.
 const std::vector<std::string>& observable_names() {
   static const std::vector<std::string> n = [] {
-    std::vector<std::string> v = {
-        "strain", "shear_rate", "viscosity", "viscosity_contact", "viscosity_hydro",
-        "viscosity_repulsive", "N1", "N2", "Z", "min_gap", "max_overlap", "dt", "cg_iterations",
-        "contact_number", "frictional_contact_number", "n_interactions", "pressure",
-        "pressure_contact", "max_velocity", "max_angular_velocity", "max_tangential_displacement",
-        "energy", "viscosity_dashpot"};
-    for (int g = 0; g < Observables::kStressGroups; ++g)
-      for (int k = 0; k < 6; ++k) v.push_back(std::string("stress_") + kStressGroups[g] + "_" + kStressComps[k]);
+    std::vector<std::string> v;
+    for (const auto& d : observable_registry())
+      if (d.output) v.push_back(d.name);
     return v;
   }();
   return n;
 }
 
 double observable_value(const Observables& o, const std::string& n) {
-  if (n == "strain") return o.strain;
-  if (n == "shear_rate") return o.shear_rate;
-  if (n == "viscosity") return o.viscosity;
-  if (n == "viscosity_contact") return o.viscosity_contact;
-  if (n == "viscosity_hydro") return o.viscosity_hydro;
-  if (n == "viscosity_repulsive") return o.viscosity_repulsive;
-  if (n == "viscosity_dashpot") return o.viscosity_dashpot;
-  if (n == "N1") return o.N1;
-  if (n == "N2") return o.N2;
-  if (n == "Z") return o.Z;
-  if (n == "min_gap") return o.min_gap;
-  if (n == "max_overlap") return o.max_overlap;
-  if (n == "dt") return o.dt;
-  if (n == "cg_iterations") return (double)o.cg_iterations;
-  if (n == "contact_number") return o.contact_number;
-  if (n == "frictional_contact_number") return o.frictional_contact_number;
-  if (n == "n_interactions") return (double)o.n_interactions;
-  if (n == "pressure") return o.pressure;
-  if (n == "pressure_contact") return o.pressure_contact;
-  if (n == "max_velocity") return o.max_velocity;
-  if (n == "max_angular_velocity") return o.max_angular_velocity;
-  if (n == "max_tangential_displacement") return o.max_tangential_displacement;
-  if (n == "energy") return o.energy;
-  if (const double* e = stress_entry(o, n)) return *e;
-  throw std::invalid_argument("unknown observable " + n);
+  const ObservableDef* d = find_observable(n);
+  if (!d || !d->output) throw std::invalid_argument("unknown observable " + n);
+  return d->get(o);
 }
 
 void set_observable_value(Observables& o, const std::string& n, double v) {
-  if (n == "strain") o.strain = v;
-  else if (n == "shear_rate") o.shear_rate = v;
-  else if (n == "viscosity") o.viscosity = v;
-  else if (n == "viscosity_contact") o.viscosity_contact = v;
-  else if (n == "viscosity_hydro") o.viscosity_hydro = v;
-  else if (n == "viscosity_repulsive") o.viscosity_repulsive = v;
-  else if (n == "viscosity_dashpot") o.viscosity_dashpot = v;
-  else if (n == "N1") o.N1 = v;
-  else if (n == "N2") o.N2 = v;
-  else if (n == "Z") o.Z = v;
-  else if (n == "min_gap") o.min_gap = v;
-  else if (n == "max_overlap") o.max_overlap = v;
-  else if (n == "dt") o.dt = v;
-  else if (n == "cg_iterations") o.cg_iterations = (int)v;
-  else if (n == "contact_number") o.contact_number = v;
-  else if (n == "frictional_contact_number") o.frictional_contact_number = v;
-  else if (n == "n_interactions") o.n_interactions = (int)v;
-  else if (n == "pressure") o.pressure = v;
-  else if (n == "pressure_contact") o.pressure_contact = v;
-  else if (n == "max_velocity") o.max_velocity = v;
-  else if (n == "max_angular_velocity") o.max_angular_velocity = v;
-  else if (n == "max_tangential_displacement") o.max_tangential_displacement = v;
-  else if (n == "energy") o.energy = v;
-  else if (const double* e = stress_entry(o, n)) *const_cast<double*>(e) = v;
-  else throw std::invalid_argument("unknown observable " + n);
+  const ObservableDef* d = find_observable(n);
+  if (!d || !d->output) throw std::invalid_argument("unknown observable " + n);
+  d->set(o, v);
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -506,6 +446,10 @@ void TrajectoryWriter::create(const std::string& path, const HostFrame& layout,
     Id o = make_group(file_, "observables");
     for (auto& n : observable_names()) {
       Id g = make_group(o, n.c_str());
+      const ObservableDef* d = find_observable(n);  // what it is, for readers (h5ls -v, h5py attrs)
+      h5::write_string_attr(g, "description", d->description);
+      h5::write_string_attr(g, "reduced_unit", d->unit);
+      if (!d->lfdem.empty()) h5::write_string_attr(g, "lfdem_column", d->lfdem);
       create_ext(g, "step", H5T_STD_I64LE, {}, 256);
       create_ext(g, "time", H5T_IEEE_F64LE, {}, 256);
       create_ext(g, "value", H5T_IEEE_F64LE, {}, 256);

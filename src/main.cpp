@@ -17,6 +17,7 @@
 #include "src/memory_estimate.hpp"
 #include "src/omp_env.hpp"
 #include "src/run.hpp"
+#include "src/observables.hpp"
 #include "src/scene.hpp"
 #include "src/sweep.hpp"
 
@@ -62,7 +63,7 @@ Threads: OMP_NUM_THREADS or KOKKOS_NUM_THREADS (or --kokkos-num-threads=N).
 )";
 
 const char* kSceneHelp = R"(usage: lfdem scene [SCENE.toml] [--set SECTION.KEY=VALUE ...] [--print | -o OUT.toml]
-       lfdem scene --keys | --default
+       lfdem scene --keys | --observables | --default
 
 Validates SCENE (default: the embedded default scene) with its --set overrides and reports the
 first problem with its file:line (or the --set that caused it). Options:
@@ -70,6 +71,8 @@ first problem with its file:line (or the --set that caused it). Options:
   --print     print the resolved scene (every key with its value), as TOML
   -o OUT      write the resolved scene to OUT (a scene that `lfdem run OUT` runs as is)
   --keys      list every section and key with its type, default and meaning
+  --observables  list every observable a run writes (/observables/<name>): unit, meaning,
+              the LF_DEM data_ column it fills
   --default   print the embedded default scene (identical to scenes/monolayer-2d.toml)
   -h, --help  this text
 )";
@@ -83,7 +86,7 @@ bool wants_help(int argc, char** argv) {
 int scene_main(int argc, char** argv) {
   std::string path, out;
   std::vector<std::string> overrides;
-  bool print = false, keys = false, def = false;
+  bool print = false, keys = false, def = false, obs = false;
   for (int i = 1; i < argc; ++i) {
     std::string a = argv[i];
     auto need = [&]() -> std::string {
@@ -96,12 +99,14 @@ int scene_main(int argc, char** argv) {
     else if (a.rfind("--set=", 0) == 0) overrides.push_back(a.substr(6));
     else if (a == "-o" || a == "--output") out = need();
     else if (a == "--keys") keys = true;
+    else if (a == "--observables") obs = true;
     else if (a == "--default") def = true;
     else if (!a.empty() && a[0] == '-') throw lfdem::InputError("unknown option " + a);
     else if (path.empty()) path = a;
     else throw lfdem::InputError("more than one scene given");
   }
   if (keys) { std::cout << lfdem::scene_key_reference(); return 0; }
+  if (obs) { std::cout << lfdem::observables_listing(); return 0; }
   if (def) { std::cout << lfdem::default_scene_toml(); return 0; }
   lfdem::SimParams p = path.empty()
                            ? lfdem::parse_scene(lfdem::default_scene_toml(), "<embedded default scene>",

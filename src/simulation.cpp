@@ -26,6 +26,7 @@
 #include "kernels/row_reduce.hpp"
 #include "kernels/stress.hpp"
 #include "src/errors.hpp"
+#include "src/observables.hpp"
 
 namespace lfdem {
 
@@ -1293,18 +1294,9 @@ void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
   s.reals["contact_ut"] = ut;
   s.reals["contact_ur"] = ur;
   const Observables& o = obs_;
-  s.reals["observables"] = {o.strain, o.time, o.dt, o.shear_rate, o.viscosity, o.viscosity_contact,
-                            o.viscosity_hydro, o.viscosity_repulsive, o.N1, o.N2, o.Z, o.min_gap,
-                            o.max_overlap, o.cg_residual};
-  s.ints["observables"] = {o.cg_iterations, o.n_contacts, o.step};
-  {  // the observables added later (optional on import)
-    std::vector<double> e = {o.contact_number, o.frictional_contact_number, (double)o.n_interactions,
-                             o.max_velocity, o.max_angular_velocity, o.max_tangential_displacement,
-                             o.pressure, o.pressure_contact, max_wna_, o.energy};
-    for (int g = 0; g < 4; ++g)
-      for (int k = 0; k < 6; ++k) e.push_back(o.stress[g][k]);
-    s.reals["observables_ext"] = e;  // 10 + 24 entries
-  }
+  // the observables of the last evaluation by name (src/observables.hpp), obs.<name>
+  for (const auto& d : observable_registry()) s.reals["obs." + d.name] = {d.get(o)};
+  s.reals["max_wna"] = {max_wna_};
 }
 
 template <class Exec, int DIM>
@@ -1472,24 +1464,38 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
   // forces and resistance of the current state (needed by snapshot); velocities are restored
   if (pt_.npairs > 0) contact_spring_forces<Exec, DIM>(pt_, parts_, hist_, cp_, pf_);
   R_.build(parts_, pt_, hist_.state, hs_);
-  const auto& orv = getr("observables");
-  const auto& oi = geti("observables");
-  if (orv.size() != 14 || oi.size() != 3) throw InputError("restart state: wrong observables size");
   Observables& o = obs_;
-  o.strain = orv[0]; o.time = orv[1]; o.dt = orv[2]; o.shear_rate = orv[3]; o.viscosity = orv[4];
-  o.viscosity_contact = orv[5]; o.viscosity_hydro = orv[6]; o.viscosity_repulsive = orv[7];
-  o.N1 = orv[8]; o.N2 = orv[9]; o.Z = orv[10]; o.min_gap = orv[11]; o.max_overlap = orv[12];
-  o.cg_residual = orv[13];
-  o.cg_iterations = (int)oi[0]; o.n_contacts = (int)oi[1]; o.step = oi[2];
-  auto ext = s.reals.find("observables_ext");  // absent in older checkpoints
-  if (ext != s.reals.end()) {
-    const auto& e = ext->second;
-    if (e.size() != 10 + 24) throw InputError("restart state: wrong observables_ext size");
-    o.contact_number = e[0]; o.frictional_contact_number = e[1]; o.n_interactions = (int)e[2];
-    o.max_velocity = e[3]; o.max_angular_velocity = e[4]; o.max_tangential_displacement = e[5];
-    o.pressure = e[6]; o.pressure_contact = e[7]; max_wna_ = e[8]; o.energy = e[9];
-    for (int g = 0; g < 4; ++g)
-      for (int k = 0; k < 6; ++k) o.stress[g][k] = e[10 + 6 * g + k];
+  if (s.reals.count("obs.strain")) {
+    // by name; an entry the checkpoint lacks (added since it was written) keeps its default
+    o = Observables();
+    for (const auto& d : observable_registry()) {
+      auto it = s.reals.find("obs." + d.name);
+      if (it == s.reals.end()) continue;
+      if (it->second.size() != 1) throw InputError("restart state: obs." + d.name + " must hold one value");
+      d.set(o, it->second[0]);
+    }
+    auto w = s.reals.find("max_wna");
+    if (w != s.reals.end() && w->second.size() == 1) max_wna_ = w->second[0];
+  } else {
+    // checkpoints written before observables were stored by name: fixed positions
+    const auto& orv = getr("observables");
+    const auto& oi = geti("observables");
+    if (orv.size() != 14 || oi.size() != 3) throw InputError("restart state: wrong observables size");
+    o.strain = orv[0]; o.time = orv[1]; o.dt = orv[2]; o.shear_rate = orv[3]; o.viscosity = orv[4];
+    o.viscosity_contact = orv[5]; o.viscosity_hydro = orv[6]; o.viscosity_repulsive = orv[7];
+    o.N1 = orv[8]; o.N2 = orv[9]; o.Z = orv[10]; o.min_gap = orv[11]; o.max_overlap = orv[12];
+    o.cg_residual = orv[13];
+    o.cg_iterations = (int)oi[0]; o.n_contacts = (int)oi[1]; o.step = oi[2];
+    auto ext = s.reals.find("observables_ext");  // absent in still older checkpoints
+    if (ext != s.reals.end()) {
+      const auto& e = ext->second;
+      if (e.size() != 10 + 24) throw InputError("restart state: wrong observables_ext size");
+      o.contact_number = e[0]; o.frictional_contact_number = e[1]; o.n_interactions = (int)e[2];
+      o.max_velocity = e[3]; o.max_angular_velocity = e[4]; o.max_tangential_displacement = e[5];
+      o.pressure = e[6]; o.pressure_contact = e[7]; max_wna_ = e[8]; o.energy = e[9];
+      for (int g = 0; g < 4; ++g)
+        for (int k = 0; k < 6; ++k) o.stress[g][k] = e[10 + 6 * g + k];
+    }
   }
   eval_current_ = false;  // the repulsion forces and IC(0) factor are not restored
   parts_valid_ = false;

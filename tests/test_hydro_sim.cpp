@@ -97,6 +97,58 @@ TEST_CASE("export_state / import_state continue bit-identically", "[hydro][sim]"
   CHECK(a.observables().viscosity == b.observables().viscosity);
 }
 
+TEST_CASE("restart states store observables by name; the older fixed-position layout still restarts",
+          "[hydro][sim]") {
+  auto p = small_params();
+  p.integrator = Integrator::Euler;
+  auto c = small_config(p);
+  Simulation a(p, c);
+  for (int k = 0; k < 30; ++k) a.step();
+  RestartState st;
+  a.export_state(st);
+  const Observables o = a.observables();
+  CHECK(st.reals.at("obs.viscosity").at(0) == o.viscosity);
+  CHECK(st.reals.at("obs.stress_contact_xz").at(0) == o.stress[1][2]);
+  CHECK(st.reals.at("obs.step").at(0) == (double)o.step);
+  CHECK(st.reals.count("observables") == 0);
+  // the layout of checkpoints written before: "observables" (14), ints "observables" (3),
+  // "observables_ext" (10 + 24)
+  RestartState old = st;
+  for (auto it = old.reals.begin(); it != old.reals.end();)
+    it = it->first.rfind("obs.", 0) == 0 || it->first == "max_wna" ? old.reals.erase(it) : std::next(it);
+  old.reals["observables"] = {o.strain, o.time, o.dt, o.shear_rate, o.viscosity, o.viscosity_contact,
+                              o.viscosity_hydro, o.viscosity_repulsive, o.N1, o.N2, o.Z, o.min_gap,
+                              o.max_overlap, o.cg_residual};
+  old.ints["observables"] = {o.cg_iterations, o.n_contacts, o.step};
+  std::vector<double> e = {o.contact_number, o.frictional_contact_number, (double)o.n_interactions,
+                           o.max_velocity, o.max_angular_velocity, o.max_tangential_displacement,
+                           o.pressure, o.pressure_contact, st.reals.at("max_wna").at(0), o.energy};
+  for (int g = 0; g < 4; ++g)
+    for (int k = 0; k < 6; ++k) e.push_back(o.stress[g][k]);
+  old.reals["observables_ext"] = e;
+  for (int k = 0; k < 30; ++k) a.step();
+  for (const RestartState* s : {&st, &old}) {
+    Simulation b(p, c);
+    b.import_state(*s);
+    CHECK(b.observables().viscosity == o.viscosity);
+    CHECK(b.observables().n_interactions == o.n_interactions);
+    CHECK(b.observables().stress[3][0] == o.stress[3][0]);
+    for (int k = 0; k < 30; ++k) b.step();
+    HostFrame fa, fb;
+    a.snapshot(fa);
+    b.snapshot(fb);
+    CHECK(fa.pos == fb.pos);
+    CHECK(a.observables().viscosity == b.observables().viscosity);
+  }
+  // an entry a checkpoint lacks (an observable added after it was written) keeps its default
+  RestartState missing = st;
+  missing.reals.erase("obs.energy");
+  Simulation m(p, c);
+  m.import_state(missing);
+  CHECK(m.observables().energy == 0);
+  CHECK(m.observables().viscosity == o.viscosity);
+}
+
 TEST_CASE("particles are kept in a spatial order inside; I/O is in the input order", "[hydro][sim]") {
   auto p = small_params();
   p.N = 200;

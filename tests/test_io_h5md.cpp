@@ -16,6 +16,7 @@
 
 #include "src/errors.hpp"
 #include "src/h5md.hpp"
+#include "src/observables.hpp"
 
 using Catch::Matchers::ContainsSubstring;
 using lfdem::HostFrame;
@@ -192,6 +193,17 @@ TEST_CASE("h5md: every path, type and shape of the layout", "[io][h5md]") {
     CHECK(dims(f, (b + "/step").c_str()) == std::vector<hsize_t>{4});
     CHECK(dims(f, (b + "/time").c_str()) == std::vector<hsize_t>{4});
     CHECK(dims(f, (b + "/value").c_str()) == std::vector<hsize_t>{4});
+    // what it is, from the registry (src/observables.hpp)
+    const lfdem::ObservableDef* d = lfdem::find_observable(n);
+    REQUIRE(d != nullptr);
+    CHECK(!d->unit.empty());
+    CHECK(!d->description.empty());
+    hid_t g = H5Gopen2(f, b.c_str(), H5P_DEFAULT);
+    REQUIRE(g >= 0);
+    CHECK(lfdem::h5::read_string_attr(g, "description") == d->description);
+    CHECK(lfdem::h5::read_string_attr(g, "reduced_unit") == d->unit);
+    H5Gclose(g);
+    CHECK_THAT(lfdem::observables_listing(), Catch::Matchers::ContainsSubstring("  " + n + " "));
   }
   // 13 original + 10 LF_DEM data_ quantities + 30 stress tensor components (5 groups x 6)
   CHECK(lfdem::observable_names().size() == 13 + 10 + 30);

@@ -21,7 +21,7 @@ namespace lfdem {
       const Vec3View<E::memory_space>&, const Vec3View<E::memory_space>&, bool);
 LFDEM_CONTACT_INST(Kokkos::DefaultExecutionSpace, 2)
 LFDEM_CONTACT_INST(Kokkos::DefaultExecutionSpace, 3)
-#ifdef LFDEM_GEOM_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
 LFDEM_CONTACT_INST(Kokkos::Serial, 2)
 LFDEM_CONTACT_INST(Kokkos::Serial, 3)
 #endif

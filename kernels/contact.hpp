@@ -3,7 +3,7 @@
 // of the resistance operator (hydrodynamics), not here.
 //
 // PUBLIC API (issue 3, stable). Mem = typename Exec::memory_space.
-//   ContactParams cp = ContactParams::from(SimParams)        kn, kt, kr, mu_s, mu_d, mu_r, model
+//   ContactParams cp (src/term_params.hpp: contact_params(SimParams))  kn, kt, kr, mu_s, mu_d, mu_r, model
 //   ContactHistory<Mem> make_contact_history<Exec>(npairs, rolling)           zeroed, state 0
 //   ContactHistory<Mem> reattach_contact_history<Exec>(old_pt, old_hist, new_pt, n, rolling)
 //       history of every pair of new_pt found by pair key (p0*n + p1) in old_pt (binary search
@@ -36,7 +36,7 @@
 
 #include "kernels/neighbor_list.hpp"
 #include "kernels/types.hpp"
-#include "src/params.hpp"
+#include "kernels/friction_model.hpp"
 
 namespace lfdem {
 
@@ -66,17 +66,6 @@ struct ContactParams {
   bool rolling() const { return kr > 0; }
   bool frictional() const {
     return friction == FrictionModel::Infinite || (friction == FrictionModel::Coulomb && mu_s > 0);
-  }
-  static ContactParams from(const SimParams& p) {
-    ContactParams c;
-    c.kn = p.kn;
-    c.kt = p.kt;
-    c.kr = p.kr;
-    c.mu_s = p.mu;
-    c.mu_d = p.mu_dynamic < 0 ? p.mu : p.mu_dynamic;
-    c.mu_r = p.mu_rolling;
-    c.friction = p.friction;
-    return c;
   }
 };
 
@@ -443,7 +432,7 @@ ContactCounts count_contacts(const ContactHistory<typename Exec::memory_space>& 
       const Vec3View<E::memory_space>&, const Vec3View<E::memory_space>&, bool);
 LFDEM_CONTACT_EXTERN(Kokkos::DefaultExecutionSpace, 2)
 LFDEM_CONTACT_EXTERN(Kokkos::DefaultExecutionSpace, 3)
-#ifdef LFDEM_GEOM_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
 LFDEM_CONTACT_EXTERN(Kokkos::Serial, 2)
 LFDEM_CONTACT_EXTERN(Kokkos::Serial, 3)
 #endif

@@ -303,7 +303,7 @@ void BlockIC0<Exec, DIM>::sweeps(const MultiVec<Mem>& r, const ZV& z, int ncols,
 
 template class BlockIC0<Kokkos::DefaultExecutionSpace, 2>;
 template class BlockIC0<Kokkos::DefaultExecutionSpace, 3>;
-#ifdef LFDEM_IC0_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
 template class BlockIC0<Kokkos::Serial, 2>;
 template class BlockIC0<Kokkos::Serial, 3>;
 #endif

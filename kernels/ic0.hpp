@@ -100,12 +100,9 @@ struct IC0PreconditionedOperator {
   }
 };
 
-#if defined(KOKKOS_ENABLE_SERIAL) && !defined(KOKKOS_ENABLE_DEFAULT_DEVICE_TYPE_SERIAL)
-#define LFDEM_IC0_SERIAL_DIFFERENT 1
-#endif
 extern template class BlockIC0<Kokkos::DefaultExecutionSpace, 2>;
 extern template class BlockIC0<Kokkos::DefaultExecutionSpace, 3>;
-#ifdef LFDEM_IC0_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
 extern template class BlockIC0<Kokkos::Serial, 2>;
 extern template class BlockIC0<Kokkos::Serial, 3>;
 #endif

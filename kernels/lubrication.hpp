@@ -9,6 +9,7 @@
 // has four entries F[k], k = 0..3 for the 11, 12, 21, 22 blocks; alpha = 1 is p0. Values are
 // in units of 6 pi eta0 (the c[] coefficients of spec §3.5, to be multiplied by c_X or c_Y).
 #include "kernels/compat.hpp"
+#include "kernels/pair_range.hpp"
 
 namespace lfdem {
 namespace lub {
@@ -101,12 +102,9 @@ KOKKOS_INLINE_FUNCTION void strain_coeffs(double a0, double a1, StrainCoeffs& c)
 }
 
 // ---- range and regularisation (spec §3.4, §2.3) ---------------------------------------------
-// Centre distance below which lubrication acts (LF_DEM calcLubricationRange).
+// Centre distance below which lubrication acts: the pair's interaction range.
 KOKKOS_INLINE_FUNCTION double lubrication_range(double a0, double a1, double lub_max_gap) {
-  const double ratio = a0 / a1;
-  if (ratio < 2 && ratio > 0.5) return (2 + lub_max_gap) * 0.5 * (a0 + a1);
-  const double amin = a0 < a1 ? a0 : a1;
-  return a0 + a1 + lub_max_gap * amin;
+  return interaction_range(a0, a1, lub_max_gap);
 }
 
 // c_X = 1/(xi + delta), c_Y = ln c_X if c_X > 1 else 0. Valid for xi > 0.

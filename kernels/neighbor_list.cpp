@@ -8,7 +8,7 @@ namespace lfdem {
                                            const PairTable<E::memory_space>&);
 LFDEM_NL_INST(Kokkos::DefaultExecutionSpace, 2)
 LFDEM_NL_INST(Kokkos::DefaultExecutionSpace, 3)
-#ifdef LFDEM_GEOM_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
 LFDEM_NL_INST(Kokkos::Serial, 2)
 LFDEM_NL_INST(Kokkos::Serial, 3)
 #endif

@@ -2,7 +2,7 @@
 // Neighbour list (Verlet list over a Lees-Edwards-aware cell list) and per-step pair geometry.
 //
 // PUBLIC API (issue 3, stable):
-//   double interaction_range(a0, a1, lub_max_gap)            spec §2.3 r_c of a pair
+//   double interaction_range(a0, a1, lub_max_gap)            r_c of a pair (kernels/pair_range.hpp)
 //   bool   pair_in_range(dist, a0, a1, lub_max_gap)          dist < r_c: the pair interacts
 //   NeighborList<Exec, DIM> nl(lub_max_gap, skin = 0.3);
 //     nl.build(particles, box, strain, pt)                   unconditional rebuild
@@ -46,20 +46,11 @@
 #include <string>
 #include <type_traits>
 
+#include "kernels/pair_range.hpp"
 #include "kernels/types.hpp"
 
 namespace lfdem {
 
-// spec §2.3 interaction range r_c of a pair of radii a0, a1.
-KOKKOS_INLINE_FUNCTION double interaction_range(double a0, double a1, double lub_max_gap) {
-  const double ratio = a0 / a1;
-  if (ratio > 0.5 && ratio < 2.0) return (2.0 + lub_max_gap) * 0.5 * (a0 + a1);
-  return a0 + a1 + lub_max_gap * (a0 < a1 ? a0 : a1);
-}
-// A listed pair interacts (any term) only when its current distance is below r_c.
-KOKKOS_INLINE_FUNCTION bool pair_in_range(double dist, double a0, double a1, double lub_max_gap) {
-  return dist < interaction_range(a0, a1, lub_max_gap);
-}
 
 namespace nl_detail {
 KOKKOS_INLINE_FUNCTION int floor_div(double q, double w) { return (int)kx::floor(q / w); }
@@ -460,16 +451,13 @@ class NeighborList {
 };
 
 // Explicit instantiations live in kernels/neighbor_list.cpp.
-#if defined(KOKKOS_ENABLE_SERIAL) && !defined(KOKKOS_ENABLE_DEFAULT_DEVICE_TYPE_SERIAL)
-#define LFDEM_GEOM_SERIAL_DIFFERENT 1
-#endif
 #define LFDEM_NL_EXTERN(E, D)                                                              \
   extern template class NeighborList<E, D>;                                                \
   extern template void update_pair_geometry<E, D>(const Particles<E::memory_space>&, const Box&, \
                                                   const PairTable<E::memory_space>&);
 LFDEM_NL_EXTERN(Kokkos::DefaultExecutionSpace, 2)
 LFDEM_NL_EXTERN(Kokkos::DefaultExecutionSpace, 3)
-#ifdef LFDEM_GEOM_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
 LFDEM_NL_EXTERN(Kokkos::Serial, 2)
 LFDEM_NL_EXTERN(Kokkos::Serial, 3)
 #endif

@@ -9,7 +9,7 @@ namespace lfdem {
                                             const Vec3View<E::memory_space>&, bool);
 LFDEM_REP_INST(Kokkos::DefaultExecutionSpace, 2)
 LFDEM_REP_INST(Kokkos::DefaultExecutionSpace, 3)
-#ifdef LFDEM_GEOM_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
 LFDEM_REP_INST(Kokkos::Serial, 2)
 LFDEM_REP_INST(Kokkos::Serial, 3)
 #endif

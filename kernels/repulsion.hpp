@@ -2,7 +2,7 @@
 // Exponential electrostatic-like repulsion (spec §5.1).
 //
 // PUBLIC API (issue 3, stable). Mem = typename Exec::memory_space.
-//   RepulsionParams rp = RepulsionParams::from(SimParams)    amplitude, length, lub_max_gap, prefactor
+//   RepulsionParams rp (src/term_params.hpp: repulsion_params(SimParams))  amplitude, length, lub_max_gap, prefactor
 //   double repulsion_prefactor(a0, a1, lfdem)                 G_ij: seed D* = 2 a0 a1/(a_s (a0+a1))
 //                                                             (a_s = 1), or LF_DEM a0 a1/(a0+a1)
 //   double repulsive_force_magnitude(h, a0, a1, rp)           A G exp(-h/lambda) (h > 0), A G (h <= 0)
@@ -13,7 +13,6 @@
 //       passing empty torque views; no torque.
 #include "kernels/neighbor_list.hpp"
 #include "kernels/types.hpp"
-#include "src/params.hpp"
 
 namespace lfdem {
 
@@ -23,14 +22,6 @@ struct RepulsionParams {
   double lub_max_gap = 0.5;  // sets the cut-off r_c
   bool lfdem_prefactor = false;
   bool active() const { return amplitude != 0.0; }
-  static RepulsionParams from(const SimParams& p) {
-    RepulsionParams r;
-    r.amplitude = p.repulsion;
-    r.length = p.repulsive_length;
-    r.lub_max_gap = p.lub_max_gap;
-    r.lfdem_prefactor = p.repulsion_prefactor_lfdem;
-    return r;
-  }
 };
 
 KOKKOS_INLINE_FUNCTION double repulsion_prefactor(double a0, double a1, bool lfdem) {
@@ -84,7 +75,7 @@ bool repulsive_pair_forces(const PairTable<typename Exec::memory_space>& pt,
                                                    const Vec3View<E::memory_space>&, bool);
 LFDEM_REP_EXTERN(Kokkos::DefaultExecutionSpace, 2)
 LFDEM_REP_EXTERN(Kokkos::DefaultExecutionSpace, 3)
-#ifdef LFDEM_GEOM_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
 LFDEM_REP_EXTERN(Kokkos::Serial, 2)
 LFDEM_REP_EXTERN(Kokkos::Serial, 3)
 #endif

@@ -497,7 +497,7 @@ typename ResistanceOperator<Exec, DIM>::Crs ResistanceOperator<Exec, DIM>::assem
 
 template class ResistanceOperator<Kokkos::DefaultExecutionSpace, 2>;
 template class ResistanceOperator<Kokkos::DefaultExecutionSpace, 3>;
-#ifdef LFDEM_HYDRO_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
 template class ResistanceOperator<Kokkos::Serial, 2>;
 template class ResistanceOperator<Kokkos::Serial, 3>;
 #endif

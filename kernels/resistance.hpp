@@ -219,12 +219,9 @@ class ResistanceOperator {
   int n_ = 0, npairs_ = 0, n_active_ = 0, n_lub_ = 0, n_dash_ = 0, n_bad_diag_ = 0;
 };
 
-#if defined(KOKKOS_ENABLE_SERIAL) && !defined(KOKKOS_ENABLE_DEFAULT_DEVICE_TYPE_SERIAL)
-#define LFDEM_HYDRO_SERIAL_DIFFERENT 1
-#endif
 extern template class ResistanceOperator<Kokkos::DefaultExecutionSpace, 2>;
 extern template class ResistanceOperator<Kokkos::DefaultExecutionSpace, 3>;
-#ifdef LFDEM_HYDRO_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
 extern template class ResistanceOperator<Kokkos::Serial, 2>;
 extern template class ResistanceOperator<Kokkos::Serial, 3>;
 #endif

@@ -214,7 +214,7 @@ StressSums stress_sums(const ResistanceOperator<Exec, DIM>& R,
       const StressColumn[2], const Vec3View<E::memory_space>&, const Vec3View<E::memory_space>&);
 LFDEM_STRESS_EXTERN(Kokkos::DefaultExecutionSpace, 2)
 LFDEM_STRESS_EXTERN(Kokkos::DefaultExecutionSpace, 3)
-#ifdef LFDEM_HYDRO_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
 LFDEM_STRESS_EXTERN(Kokkos::Serial, 2)
 LFDEM_STRESS_EXTERN(Kokkos::Serial, 3)
 #endif

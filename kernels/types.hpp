@@ -6,6 +6,12 @@
 // per particle (U_x, U_z, Omega_y); in 3D it has 6 (U_x, U_y, U_z, Omega_x, Omega_y, Omega_z).
 #include "kernels/compat.hpp"
 
+// Kernels are instantiated for the default execution space and, where it is a different one,
+// for Kokkos::Serial (the "serial" backend and the Serial-vs-default tests): the one switch.
+#if defined(KOKKOS_ENABLE_SERIAL) && !defined(KOKKOS_ENABLE_DEFAULT_DEVICE_TYPE_SERIAL)
+#define LFDEM_SERIAL_DIFFERENT 1
+#endif
+
 namespace lfdem {
 
 template <int DIM> struct DimTraits;

@@ -174,7 +174,7 @@ int main(int argc, char* argv[]) {
         std::vector<Row> rr;
         if (dim == 2) rr.push_back(bench<Kokkos::DefaultExecutionSpace, 2>(c, Kokkos::DefaultExecutionSpace::name()));
         else rr.push_back(bench<Kokkos::DefaultExecutionSpace, 3>(c, Kokkos::DefaultExecutionSpace::name()));
-#ifdef LFDEM_GEOM_SERIAL_DIFFERENT
+#ifdef LFDEM_SERIAL_DIFFERENT
         if (N <= serial_max) {
           if (dim == 2) rr.push_back(bench<Kokkos::Serial, 2>(c, "Serial"));
           else rr.push_back(bench<Kokkos::Serial, 3>(c, "Serial"));

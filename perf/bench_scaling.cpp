@@ -61,6 +61,7 @@
 #include "src/errors.hpp"
 #include "src/initial_config.hpp"
 #include "src/simulation.hpp"
+#include "src/term_params.hpp"
 
 using namespace lfdem;
 
@@ -168,7 +169,7 @@ void pieces(const InitialConfig& c, const SimParams& q, int reps, const Triad& t
   row.t_nl = mean_seconds(std::max(1, reps / 4), [&] { nl.build(p, box, 0.0, pt); });
   double t0 = 0;
   row.npairs = pt.npairs;
-  ContactParams cp = ContactParams::from(q);
+  ContactParams cp = contact_params(q);
   auto hist = make_contact_history<Exec>(pt.npairs, false);
   coulomb_update<Exec, DIM>(pt, p, hist, cp);
   HydroSettings hs;

@@ -6,6 +6,8 @@
 #include <cstdint>
 #include <string>
 
+#include "kernels/friction_model.hpp"  // FrictionModel (plain enum)
+
 namespace lfdem {
 
 enum class Control { Stress, Rate };
@@ -13,8 +15,7 @@ enum class LubModel { None, Normal, Tangential };
 enum class Integrator { Euler, PredictorCorrector };
 // CG preconditioner: Auto = block IC(0) on host backends (OpenMP, Serial), block Jacobi on GPUs
 enum class Preconditioner { Auto, BlockJacobi, IC0 };
-// friction_model as LF_DEM: 0 frictionless, 1 Coulomb (mu finite), 3 infinite friction (always static)
-enum class FrictionModel { None = 0, Coulomb = 1, Infinite = 3 };
+
 // How the stress is split into groups (docs/interfaces.md, "Stress groups"). PerForce (LF_DEM's
 // booking, the default): each force's group holds its x.F part and the lubrication stresslet of
 // the velocity that force alone induces; "hydro" only the flow-driven part. TotalVelocity: the

@@ -27,6 +27,7 @@
 #include "kernels/stress.hpp"
 #include "src/errors.hpp"
 #include "src/observables.hpp"
+#include "src/term_params.hpp"
 
 namespace lfdem {
 
@@ -147,8 +148,8 @@ class SimImpl final : public SimulationBase {
     use_ic0_ = p_.preconditioner == Preconditioner::IC0 ||
                (p_.preconditioner == Preconditioner::Auto &&
                 Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible);
-    cp_ = ContactParams::from(q_);
-    rp_ = RepulsionParams::from(q_);
+    cp_ = contact_params(q_);
+    rp_ = repulsion_params(q_);
     rolling_ = cp_.rolling();
 
     n_ = c.n();

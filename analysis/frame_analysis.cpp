@@ -44,15 +44,14 @@ Network frame_network(const HostFrame& f) {
         else for (int d = 0; d < 3; ++d) net.shift[3 * m + d] = f.c_image[3 * m + d];
       }
     } else {
-      // no stored images: minimum image of the stored positions (same rule as Box::min_image)
+      // no stored images: the minimum image of the stored positions (the engine's geometry)
+      const LEBox box{f.lx, twod ? 0.0 : f.ly, f.lz, f.shear_disp, twod};
       for (size_t m = 0; m < M; ++m) {
         int i = f.c_p0[m], j = f.c_p1[m];
-        double dz = f.pos[3 * j + 2] - f.pos[3 * i + 2];
-        int nz = dz > 0.5 * f.lz ? -1 : (dz < -0.5 * f.lz ? 1 : 0);
-        double dx = f.pos[3 * j] - f.pos[3 * i] + nz * f.shear_disp;
-        int nx = (int)-std::lround(dx / f.lx);
-        int ny = 0;
-        if (!twod) ny = (int)-std::lround((f.pos[3 * j + 1] - f.pos[3 * i + 1]) / f.ly);
+        double dx = f.pos[3 * j] - f.pos[3 * i], dy = f.pos[3 * j + 1] - f.pos[3 * i + 1],
+               dz = f.pos[3 * j + 2] - f.pos[3 * i + 2];
+        int nx, ny, nz;
+        box.min_image(dx, dy, dz, nx, ny, nz);
         if (twod) { net.shift[2 * m] = nx; net.shift[2 * m + 1] = nz; }
         else { net.shift[3 * m] = nx; net.shift[3 * m + 1] = ny; net.shift[3 * m + 2] = nz; }
       }

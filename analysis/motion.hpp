@@ -7,26 +7,13 @@
 #include <cmath>
 #include <vector>
 
+#include "src/core/le_box.hpp"
+
 namespace lfdem::analysis {
 
-// Lees-Edwards box (spec §2.3). 2D: ly = 0 (y ignored).
-struct LEBox {
-  double lx = 0, ly = 0, lz = 0, D = 0;  // D = shear_disp (x offset of the image above)
-  bool twod = true;
-  // d = r1 - r0 in, minimum image out (spec §2.3 order: z first with the x shift, then x, y).
-  void min_image(double& dx, double& dy, double& dz) const {
-    if (dz > 0.5 * lz) { dz -= lz; dx -= D; }
-    else if (dz < -0.5 * lz) { dz += lz; dx += D; }
-    while (dx > 0.5 * lx) dx -= lx;
-    while (dx < -0.5 * lx) dx += lx;
-    if (!twod) {
-      while (dy > 0.5 * ly) dy -= ly;
-      while (dy < -0.5 * ly) dy += ly;
-    } else {
-      dy = 0;
-    }
-  }
-};
+// The Lees-Edwards box (src/core/le_box.hpp): the engine's geometry; min_image(dx, dy, dz)
+// sets dy = 0 in 2D.
+using lfdem::LEBox;
 
 // Calls f(i, j, dx, dy, dz, r) once for every unordered pair i < j with minimum-image
 // distance r < rmax (d = r_j - r_i). Cell list with Lees-Edwards neighbour rows (the x range
@@ -142,8 +129,8 @@ void for_each_pair(const LEBox& box, const std::vector<double>& pos, int N, doub
     for (int dzc = -1; dzc <= 1; ++dzc) {
       int rz = cz + dzc;
       double xshift = 0;  // x of the images in this row relative to their stored x
-      if (rz >= ncz) { rz -= ncz; xshift = box.D; }
-      else if (rz < 0) { rz += ncz; xshift = -box.D; }
+      if (rz >= ncz) { rz -= ncz; xshift = box.shear_disp; }
+      else if (rz < 0) { rz += ncz; xshift = -box.shear_disp; }
       // images at x_j + xshift within [xi - rmax, xi + rmax]
       int xlo = (int)std::floor((xi - xshift - rmax) / wx), xhi = (int)std::floor((xi - xshift + rmax) / wx);
       for (int dyc = (box.twod ? 0 : -1); dyc <= (box.twod ? 0 : 1); ++dyc) {

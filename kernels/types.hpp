@@ -5,6 +5,7 @@
 // In 2D (monolayer) centres lie in the x-z plane (y = 0), ly = 0, and the solve has 3 unknowns
 // per particle (U_x, U_z, Omega_y); in 3D it has 6 (U_x, U_y, U_z, Omega_x, Omega_y, Omega_z).
 #include "kernels/compat.hpp"
+#include "src/core/le_box.hpp"
 
 // Kernels are instantiated for the default execution space and, where it is a different one,
 // for Kokkos::Serial (the "serial" backend and the Serial-vs-default tests): the one switch.
@@ -21,85 +22,8 @@ template <> struct DimTraits<3> { static constexpr int ndof = 6; };  // Ux, Uy, 
 // ---------------------------------------------------------------------------------------------
 // Lees-Edwards box (spec §2.3). The image lattice: a_x = (lx,0,0), a_y = (0,ly,0),
 // a_z = (D_x, 0, lz). Periodic in x (and y in 3D), sheared images in z.
-struct Box {
-  double lx = 0, ly = 0, lz = 0;
-  double shear_disp = 0;  // D_x in [0, lx)
-  bool twod = true;
-
-  // Minimum-image separation d = r1 - r0 (in/out). Returns the image offsets (nx, ny, nz) of
-  // p1 relative to p0 such that d_min = r1 + nx*a_x + ny*a_y + nz*a_z - r0. nz is LF_DEM's
-  // z_offset: the velocity of p1's image is v1 + nz * (shear_rate * lz) x_hat.
-  KOKKOS_INLINE_FUNCTION void min_image(double& dx, double& dy, double& dz, int& nx, int& ny,
-                                        int& nz) const {
-    nz = 0;
-    if (dz > 0.5 * lz) { dz -= lz; dx -= shear_disp; nz = -1; }
-    else if (dz < -0.5 * lz) { dz += lz; dx += shear_disp; nz = 1; }
-    nx = 0;
-    // x wrap into [-lx/2, lx/2]; may need more than one lx after the D_x shift. The loops are
-    // bounded: a far or non-finite separation (corrupt input) must not spin a kernel forever.
-    for (int k = 0; dx > 0.5 * lx && k < 4; ++k) { dx -= lx; --nx; }
-    for (int k = 0; dx < -0.5 * lx && k < 4; ++k) { dx += lx; ++nx; }
-    if (dx > 0.5 * lx || dx < -0.5 * lx) far_image(dx, lx, nx);
-    ny = 0;
-    if (!twod) {
-      for (int k = 0; dy > 0.5 * ly && k < 4; ++k) { dy -= ly; --ny; }
-      for (int k = 0; dy < -0.5 * ly && k < 4; ++k) { dy += ly; ++ny; }
-      if (dy > 0.5 * ly || dy < -0.5 * ly) far_image(dy, ly, ny);
-    }
-  }
-  // Slow path of min_image for |d| > 4.5 L: one rounding step (never taken in a valid run).
-  KOKKOS_INLINE_FUNCTION static void far_image(double& d, double L, int& n) {
-    if (!kx::isfinite(d) || !(L > 0) || !kx::isfinite(d / L) || kx::fabs(d / L) > 1e6) return;
-    const double m = kx::round(d / L);
-    d -= m * L;
-    n -= (int)m;
-  }
-  // Slow path of wrap: q into [0, L) by one floor step; non-finite values are left as they are
-  // (the caller's finiteness checks report them).
-  KOKKOS_INLINE_FUNCTION static double far_wrap(double q, double L, double& k) {
-    k = 0;
-    if (!kx::isfinite(q) || !(L > 0) || !kx::isfinite(q / L) || kx::fabs(q / L) > 1e6) return q;
-    k = kx::floor(q / L);
-    q -= k * L;
-    if (q >= L || q < 0) q = 0;
-    return q;
-  }
-
-  // Wrap a position into the primary cell. Returns the number of times the particle crossed
-  // the z boundary upward (+1: it left through the top, z -= lz, x -= D_x; -1: bottom), so
-  // the caller can apply the velocity jump v_x -= crossing * shear_rate * lz.
-  KOKKOS_INLINE_FUNCTION int wrap(double& x, double& y, double& z) const {
-    int cross = 0;
-    // bounded loops (at most one crossing per step in a valid run), then a slow path
-    for (int k = 0; z >= lz && k < 4; ++k) { z -= lz; x -= shear_disp; ++cross; }
-    for (int k = 0; z < 0 && k < 4; ++k) { z += lz; x += shear_disp; --cross; }
-    if (z > lz || z < 0) {  // (z == lz after rounding is left as before)
-      double m;
-      z = far_wrap(z, lz, m);
-      x -= m * shear_disp;
-      cross += (int)m;
-    }
-    for (int k = 0; x >= lx && k < 4; ++k) x -= lx;
-    for (int k = 0; x < 0 && k < 4; ++k) x += lx;
-    if (x >= lx || x < 0) { double m; x = far_wrap(x, lx, m); }
-    if (x >= lx) x = 0;  // guard against -tiny + lx rounding to lx
-    if (!twod) {
-      for (int k = 0; y >= ly && k < 4; ++k) y -= ly;
-      for (int k = 0; y < 0 && k < 4; ++k) y += ly;
-      if (y >= ly || y < 0) { double m; y = far_wrap(y, ly, m); }
-      if (y >= ly) y = 0;
-    }
-    return cross;
-  }
-
-  // Advance the Lees-Edwards offset by a strain increment (D_x += dgamma * lz, folded into [0,lx)).
-  void advance_shear(double dgamma) {
-    shear_disp += dgamma * lz;
-    shear_disp = std::fmod(shear_disp, lx);
-    if (shear_disp < 0) shear_disp += lx;
-  }
-  double area_or_volume() const { return twod ? lx * lz : lx * ly * lz; }
-};
+// The Lees-Edwards box of src/core/le_box.hpp (one geometry for kernels, analysis and I/O).
+using Box = LEBox;
 
 // Capacity for a per-step array that must hold `needed` entries and never more than `bound`:
 // 25 % headroom, so that a count creeping up from step to step (contacts forming) does not

@@ -13,6 +13,8 @@
 // Iteration cap -> InputError naming the overlap reached.
 #include "src/initial_config.hpp"
 
+#include "src/core/le_box.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cerrno>
@@ -487,6 +489,7 @@ InitialConfig read_lfdem_config(const std::string& path) {
   // fold the shift into [0, lx) and positions into the primary cell (LE-aware)
   c.shear_disp = std::fmod(c.shear_disp, lx);
   if (c.shear_disp < 0) c.shear_disp += lx;
+  const LEBox box{lx, c.dim == 3 ? ly : 0.0, lz, c.shear_disp, c.dim == 2};
   for (int i = 0; i < n; ++i) {
     double& x = c.pos[3 * i];
     double& y = c.pos[3 * i + 1];
@@ -494,14 +497,7 @@ InitialConfig read_lfdem_config(const std::string& path) {
     if (std::fabs(z) > 4 * lz || std::fabs(x) > 1e6 * lx || std::fabs(y) > 1e6 * (ly > 0 ? ly : 1))
       throw InputError("LF_DEM configuration " + path + ": particle " + std::to_string(i) + " at (" + fmt(x) + ", " + fmt(y) + ", " + fmt(z) +
                                ") is far outside the box (lx " + fmt(lx) + ", lz " + fmt(lz) + ")");
-    while (z >= lz) { z -= lz; x -= c.shear_disp; }  // (at most 4 times: checked above)
-    while (z < 0) { z += lz; x += c.shear_disp; }
-    x -= std::floor(x / lx) * lx;
-    if (x >= lx) x = 0;
-    if (c.dim == 3) {
-      y -= std::floor(y / ly) * ly;
-      if (y >= ly) y = 0;
-    }
+    box.wrap(x, y, z);  // the engine's Lees-Edwards wrap (|z| <= 4 lz: checked above)
   }
   const double amin = *std::min_element(c.radius.begin(), c.radius.end());
   c.species.resize(n);

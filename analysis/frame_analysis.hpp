@@ -1,5 +1,5 @@
 #pragma once
-// Per-frame and trajectory-averaged analysis of HostFrame snapshots (paper observables, spec §9).
+// Per-frame and trajectory-averaged analysis of HostFrame snapshots (paper observables, docs/physics.md §10).
 #include <array>
 #include <map>
 #include <string>

@@ -1,8 +1,8 @@
 #pragma once
 // Block-Jacobi preconditioned conjugate gradients over a matrix-free SPD operator, for one or
-// two right-hand sides sharing every operator pass (spec §6.3).
+// two right-hand sides sharing every operator pass (docs/physics.md §7).
 //
-// PUBLIC API (issue 4):
+// PUBLIC API:
 //   CGWorkspace<Exec> ws;   ws.resize(nrows, ncols)       (reused between solves)
 //   CGResult r = pcg_solve<Exec>(op, b, x, ncols, tol, max_iter, ws)
 //     op: any type with op.apply(x, y, ncols) (y = A x) and op.precondition(r, z, ncols)

@@ -1,8 +1,8 @@
 #pragma once
-// Contact springs, Coulomb friction and the tangential history (spec §4.1). Dashpots are part
+// Contact springs, Coulomb friction and the tangential history (docs/physics.md §5.1). Dashpots are part
 // of the resistance operator (hydrodynamics), not here.
 //
-// PUBLIC API (issue 3, stable). Mem = typename Exec::memory_space.
+// PUBLIC API (stable). Mem = typename Exec::memory_space.
 //   ContactParams cp (src/term_params.hpp: contact_params(SimParams))  kn, kt, kr, mu_s, mu_d, mu_r, model
 //   ContactHistory<Mem> make_contact_history<Exec>(npairs, rolling)           zeroed, state 0
 //   ContactHistory<Mem> reattach_contact_history<Exec>(old_pt, old_hist, new_pt, n, rolling)
@@ -12,7 +12,7 @@
 //   tangential_increment<Exec, DIM>(pt, particles, hist, base_ut, base_ur, dt, shear_rate, box, cp)
 //       for every pair with state >= 2 (and rolling with state >= 1 when cp.rolling()):
 //         u_t = base_ut + w dt,  w = (v1 + nz*shear_rate*lz x - v0) - (a0 w0 + a1 w1) x n,
-//         w <- w - (w.n) n; with the pair geometry (n, image) of the OLD positions (spec §2.3
+//         w <- w - (w.n) n; with the pair geometry (n, image) of the OLD positions (docs/physics.md §2
 //       order). State 1 pairs get u_t = base_ut, state 0 pairs u_t = 0. Euler: pass hist.ut
 //       as base (in place); predictor-corrector: pass the u_t saved at t (same pair table: no
 //       rebuild in between).
@@ -40,7 +40,7 @@
 
 namespace lfdem {
 
-// Tangential relative surface velocity of a contact (spec §4.1):
+// Tangential relative surface velocity of a contact (docs/physics.md §5.1):
 // w = (v1 + shift_vx x_hat - v0) - (a0 w0 + a1 w1) x n, projected off n. shift_vx is the
 // Lees-Edwards image velocity nz * shear_rate * lz of p1. Used by the u_t increment and by
 // the time-step's sliding-speed bound, so both see the same slip.

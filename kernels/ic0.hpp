@@ -3,7 +3,7 @@
 //
 // Why: near jamming the block-Jacobi-preconditioned R_FU needs ~100-150 CG passes per step
 // at cg_tol 1e-8 (kappa after block Jacobi ~150-200); an incomplete factorisation on the
-// particle-block pattern of R cuts that by ~3x (issue 7). The pattern is R's own: the
+// particle-block pattern of R cuts that by ~3x. The pattern is R's own: the
 // per-particle diagonal blocks plus every active pair block (lubrication or dashpot); no
 // fill-in. Particles are taken in index order.
 //

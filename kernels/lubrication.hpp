@@ -1,20 +1,20 @@
 #pragma once
 // Pairwise lubrication: the leading singular terms of the two-sphere resistance functions
-// (spec §3.3-3.5), their gap regularisation (§3.4) and the contact-dashpot coefficients (§4.2).
+// (docs/physics.md §4.3-4.5), their gap regularisation (§4.4) and the contact-dashpot coefficients (§5.2).
 // Everything here is a plain inline function usable on host and device; the per-step pair
 // blocks built from these live in kernels/resistance.hpp.
 //
 // Index convention: in every pair p0 < p1 by index, a0 = radius(p0), a1 = radius(p1),
 // lambda = a1/a0 (so lambda can be 1.4 or 1/1.4 for the same species pair). Each function F
 // has four entries F[k], k = 0..3 for the 11, 12, 21, 22 blocks; alpha = 1 is p0. Values are
-// in units of 6 pi eta0 (the c[] coefficients of spec §3.5, to be multiplied by c_X or c_Y).
+// in units of 6 pi eta0 (the c[] coefficients of docs/physics.md §4.5, to be multiplied by c_X or c_Y).
 #include "kernels/compat.hpp"
 #include "kernels/pair_range.hpp"
 
 namespace lfdem {
 namespace lub {
 
-// ---- the g(lambda) coefficients of spec §3.3 -------------------------------------------------
+// ---- the g(lambda) coefficients of docs/physics.md §4.3 -------------------------------------------------
 KOKKOS_INLINE_FUNCTION double g1_XA(double l) { const double p = 1 + l; return 2 * l * l / (p * p * p); }
 KOKKOS_INLINE_FUNCTION double g2_YA(double l) {
   const double p = 1 + l; return (4.0 / 15) * l * (2 + l + 2 * l * l) / (p * p * p);
@@ -37,7 +37,7 @@ KOKKOS_INLINE_FUNCTION double g5_YM(double l) {
   const double p = 1 + l; return (3.0 / 50) * l * l * (7 - 10 * l + 7 * l * l) / (p * p * p);
 }
 
-// ---- dimensional coefficients c[11..22] (spec §3.5) ------------------------------------------
+// ---- dimensional coefficients c[11..22] (docs/physics.md §4.5) ------------------------------------------
 // "R" holds the R_FU functions (A, B, C); the G/H/M functions are needed only for the
 // right-hand side R_FE:E and the stresslets and are computed separately (cheaper kernels).
 struct ResistanceCoeffs {
@@ -101,7 +101,7 @@ KOKKOS_INLINE_FUNCTION void strain_coeffs(double a0, double a1, StrainCoeffs& c)
   c.YM[3] = (10.0 / 9) * a1 * a1 * a1 * giYM;
 }
 
-// ---- range and regularisation (spec §3.4, §2.3) ---------------------------------------------
+// ---- range and regularisation (docs/physics.md §4.4, §3) ---------------------------------------------
 // Centre distance below which lubrication acts: the pair's interaction range.
 KOKKOS_INLINE_FUNCTION double lubrication_range(double a0, double a1, double lub_max_gap) {
   return interaction_range(a0, a1, lub_max_gap);

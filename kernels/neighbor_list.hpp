@@ -1,7 +1,7 @@
 #pragma once
 // Neighbour list (Verlet list over a Lees-Edwards-aware cell list) and per-step pair geometry.
 //
-// PUBLIC API (issue 3, stable):
+// PUBLIC API (stable):
 //   double interaction_range(a0, a1, lub_max_gap)            r_c of a pair (kernels/pair_range.hpp)
 //   bool   pair_in_range(dist, a0, a1, lub_max_gap)          dist < r_c: the pair interacts
 //   NeighborList<Exec, DIM> nl(lub_max_gap, skin = 0.3);

@@ -1,7 +1,7 @@
 #pragma once
-// Exponential electrostatic-like repulsion (spec §5.1).
+// Exponential electrostatic-like repulsion (docs/physics.md §6).
 //
-// PUBLIC API (issue 3, stable). Mem = typename Exec::memory_space.
+// PUBLIC API (stable). Mem = typename Exec::memory_space.
 //   RepulsionParams rp (src/term_params.hpp: repulsion_params(SimParams))  amplitude, length, lub_max_gap, prefactor
 //   double repulsion_prefactor(a0, a1, lfdem)                 G_ij: seed D* = 2 a0 a1/(a_s (a0+a1))
 //                                                             (a_s = 1), or LF_DEM a0 a1/(a0+a1)

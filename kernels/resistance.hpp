@@ -1,8 +1,8 @@
 #pragma once
 // The resistance operator R_FU = Stokes drag + pairwise lubrication (xi > 0, r < r_lub) +
-// contact dashpots (contacts), applied matrix-free (spec §3.2-3.6, §4.2, §6.3).
+// contact dashpots (contacts), applied matrix-free (docs/physics.md §4.2-4.6, §5.2, §7).
 //
-// PUBLIC API (issue 4). Mem = typename Exec::memory_space, ND = DimTraits<DIM>::ndof.
+// PUBLIC API. Mem = typename Exec::memory_space, ND = DimTraits<DIM>::ndof.
 //   HydroSettings hs;   lub model, delta, lub_max_gap, sd, dashpot coefficients c_n, c_t, switches
 //   ResistanceOperator<Exec, DIM> R;
 //     R.build(particles, pairs, contact_state, hs)  pair blocks (once per velocity evaluation)
@@ -20,7 +20,7 @@
 //   Small dense SPD helpers: spd_cholesky<N>, spd_inverse<N> (hand-written, tested).
 //
 // Unknown layout per particle p (rows p*ND + k of a MultiVec):
-//   3D: (U_x, U_y, U_z, W_x, W_y, W_z);   2D monolayer: (U_x, U_z, W_y)   (spec §3.6).
+//   3D: (U_x, U_y, U_z, W_x, W_y, W_z);   2D monolayer: (U_x, U_z, W_y)   (docs/physics.md §4.6).
 // Pair blocks (p0 < p1): d0 adds to p0's diagonal block, d1 to p1's, off is the block at
 // (row p1, column p0); its transpose sits at (p0, p1).
 #include "kernels/lubrication.hpp"
@@ -131,7 +131,7 @@ KOKKOS_INLINE_FUNCTION void unpack_ft(const double* in, double f[3], double t[3]
 
 // One pair block M (rows: dofs of particle alpha, columns: dofs of particle beta) from the
 // scalar functions: A = XA nn + YA (I - nn); torque on alpha from U_beta = YB_ab eps_ijk n_k;
-// force on alpha from W_beta = (B^{beta alpha})^T, i.e. YB_ba; C = YC (I - nn). (spec §3.6)
+// force on alpha from W_beta = (B^{beta alpha})^T, i.e. YB_ba; C = YC (I - nn). (docs/physics.md §4.6)
 template <int DIM, class BV>
 KOKKOS_INLINE_FUNCTION void fill_pair_block(const BV& M, int k, double XA, double YA, double YBab,
                                             double YBba, double YC, const double n[3]) {
@@ -188,7 +188,7 @@ class ResistanceOperator {
   void precondition(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const;
   // z = D^-1 r and rz[c] = r(:,c) . z(:,c) in the same pass (CG's r.z)
   void precondition_dot(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols, double rz[2]) const;
-  // b(:, col) (+)= R_FE:E^ - R_dash . U^inf(E^), unit shear rate (spec §3.7, §4.2)
+  // b(:, col) (+)= R_FE:E^ - R_dash . U^inf(E^), unit shear rate (docs/physics.md §4.7, §5.2)
   void hydro_rhs(const MultiVec<Mem>& b, int col, bool accumulate, unsigned which = RhsAll) const;
   Crs assemble() const;
 

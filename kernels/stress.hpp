@@ -1,7 +1,7 @@
 #pragma once
-// Particle stresslets and the box stress (spec §3.8, §7.3).
+// Particle stresslets and the box stress (docs/physics.md §4.8, §8.2).
 //
-// PUBLIC API (issue 4). Mem = typename Exec::memory_space.
+// PUBLIC API. Mem = typename Exec::memory_space.
 //   StressSums s = stress_sums<Exec, DIM>(R, U, ncols, cols, spring_f0, rep_f0)
 //     Sum over particles of the per-particle stresslets, per solve column and group:
 //       group 0 contact  : xF of springs (cols[c].forces) + xF of dashpots (total velocity),

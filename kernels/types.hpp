@@ -1,6 +1,6 @@
 #pragma once
 // Core device data shared by every kernel: the Lees-Edwards box, particle state Views,
-// the pair table and contact history. Conventions (spec §2): x flow, z gradient, y vorticity;
+// the pair table and contact history. Conventions (docs/physics.md §2): x flow, z gradient, y vorticity;
 // lengths in small radii a_s = 1; resistances in units of 6*pi*eta0.
 // In 2D (monolayer) centres lie in the x-z plane (y = 0), ly = 0, and the solve has 3 unknowns
 // per particle (U_x, U_z, Omega_y); in 3D it has 6 (U_x, U_y, U_z, Omega_x, Omega_y, Omega_z).
@@ -20,7 +20,7 @@ template <> struct DimTraits<2> { static constexpr int ndof = 3; };  // Ux, Uz, 
 template <> struct DimTraits<3> { static constexpr int ndof = 6; };  // Ux, Uy, Uz, Ox, Oy, Oz
 
 // ---------------------------------------------------------------------------------------------
-// Lees-Edwards box (spec §2.3). The image lattice: a_x = (lx,0,0), a_y = (0,ly,0),
+// Lees-Edwards box (docs/physics.md §2). The image lattice: a_x = (lx,0,0), a_y = (0,ly,0),
 // a_z = (D_x, 0, lz). Periodic in x (and y in 3D), sheared images in z.
 // The Lees-Edwards box of src/core/le_box.hpp (one geometry for kernels, analysis and I/O).
 using Box = LEBox;
@@ -54,7 +54,7 @@ struct Particles {
 };
 
 // Pair table: half list i < j (by index), sorted by (i, j), of every pair with
-// r < r_c = interaction range (spec §2.3), plus this step's geometry computed once and shared
+// r < r_c = interaction range (docs/physics.md §3), plus this step's geometry computed once and shared
 // by every term, and a full CSR (each particle's pairs) for deterministic gathers.
 template <class Mem>
 struct PairTable {

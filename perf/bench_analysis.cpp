@@ -1,4 +1,4 @@
-// Analysis benchmark (issue 6), host only, one core (no Kokkos calls).
+// Analysis benchmark, host only, one core (no Kokkos calls).
 //
 //   ./perf/bench_analysis [--max N] [--csv bench_analysis.csv] [--reps 3]
 //

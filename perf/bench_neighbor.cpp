@@ -1,4 +1,4 @@
-// Neighbour-list benchmark (issue 3): build time, pairs per second and pair-geometry update
+// Neighbour-list benchmark: build time, pairs per second and pair-geometry update
 // time against N, 2D and 3D, on Kokkos' default execution space with the thread count it is
 // run with (and, for reference, on Serial for N <= --serial-max).
 //

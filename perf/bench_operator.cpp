@@ -1,4 +1,4 @@
-// Resistance-operator benchmark (issue 4): matrix-free apply (gather over the full CSR, two
+// Resistance-operator benchmark: matrix-free apply (gather over the full CSR, two
 // columns) vs the assembled KokkosSparse::CrsMatrix + spmv, block build and assembly times, and
 // PCG iterations and time with each preconditioner side by side: block Jacobi and block IC(0)
 // (factorisation and sweep times too), each with the fused CG and with the Kokkos Kernels

@@ -1,4 +1,4 @@
-// Scaling benchmark (issue 7): full Simulation steps and the pieces of one velocity evaluation
+// Scaling benchmark: full Simulation steps and the pieces of one velocity evaluation
 // for 2D and 3D bidisperse suspensions over N, on the thread count given by the environment.
 //
 //   OMP_NUM_THREADS=1 OMP_PROC_BIND=false ./perf/bench_scaling [--large] [--steps 10]

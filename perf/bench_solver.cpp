@@ -1,4 +1,4 @@
-// Solver benchmark (issue 7): full Simulation steps with each CG preconditioner side by side,
+// Solver benchmark: full Simulation steps with each CG preconditioner side by side,
 // from the same state, with the per-phase breakdown of Simulation::phase_times().
 //
 //   OMP_NUM_THREADS=2 OMP_PROC_BIND=false ./perf/bench_solver [--restart CKPT | --N 2000]

@@ -1,4 +1,4 @@
-// Backend agreement of whole trajectories (issue 17): the same scene stepped side by side on the
+// Backend agreement of whole trajectories: the same scene stepped side by side on the
 // default execution space (OpenMP or CUDA) and on Serial, compared every --every steps.
 //
 //   ./perf/bench_trajectory [--dim 2] [--N 500] [--steps 100] [--every 10] [--precond auto|block_jacobi|ic0]

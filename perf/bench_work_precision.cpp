@@ -1,4 +1,4 @@
-// Work-precision benchmark (issue 7): cost against accuracy for the numerical knobs, one at a
+// Work-precision benchmark: cost against accuracy for the numerical knobs, one at a
 // time, on the seed's 2D scene (phi 0.76, sigma/sigma0 100, mu 100, kn 1e4, lambda 0.05) at
 // small N.
 //

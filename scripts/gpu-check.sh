@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The first GPU run (issue 17), as one script that runs as it is on the GPU machine, in a copy of
+# The first GPU run, as one script that runs as it is on the GPU machine, in a copy of
 # the working tree, and always finishes within its budget (default 420 s):
 #   scripts/gpu-check.sh OUTDIR            CUDA binaries of scripts/build-gpu.sh (build-gpu/carry)
 #   scripts/gpu-check.sh --cpu OUTDIR      dry run on a CPU machine with an OpenMP build (build/),

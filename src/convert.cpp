@@ -681,7 +681,7 @@ LfdemParamConversion convert_lfdem_parameters(const std::string& param_path,
   p.control = rate ? Control::Rate : Control::Stress;
   p.control_value = X;
 
-  // LF_DEM defaults (spec §11), then the file
+  // LF_DEM defaults (docs/physics.md §11), then the file
   p.lubrication = LubModel::Tangential;
   p.lub_delta = 1e-3;
   p.lub_max_gap = 0.5;

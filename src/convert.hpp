@@ -24,7 +24,7 @@ double packing_fraction(const InitialConfig& c);
 // file in messages).
 void params_from_config(SimParams& p, const InitialConfig& c, const std::string& source);
 
-// ---- LF_DEM par_ / int_ text (spec §11; LF_DEM's output with origin_zero_flow = true)
+// ---- LF_DEM par_ / int_ text (docs/physics.md §11; LF_DEM's output with origin_zero_flow = true)
 // Each frame starts with LF_DEM's keyworded header: "# cumulated strain : S", "# shear disp :
 // D", "# shear rate : R", "# target stress : T" (only when target_stress > 0, i.e. stress
 // control) and "# time : t" (ours; LF_DEM's headers hold no time, LF_DEM readers skip the key).

@@ -5,7 +5,7 @@
 
 namespace lfdem {
 
-// Observables of one velocity evaluation (spec §7.3). Viscosities are relative (eta_r);
+// Observables of one velocity evaluation (docs/physics.md §8.2). Viscosities are relative (eta_r);
 // stresses in sigma0; shear rate in gammadot0.
 struct Observables {
   double strain = 0, time = 0, dt = 0;

@@ -1,4 +1,4 @@
-// Initial configurations (issue 3): the deterministic bidisperse generator and LF_DEM's text
+// Initial configurations: the deterministic bidisperse generator and LF_DEM's text
 // configuration format.
 //
 // Generator: N_l = round(N (s/r^d) / (s/r^d + 1 - s)) large particles (radius r = size_ratio),

@@ -1,7 +1,7 @@
 #pragma once
 // The validated parameters of a run: filled by the scene parser (src/scene.*), consumed by
 // the Simulation. Plain data; nothing downstream re-parses. Defaults = the seed's 2D system.
-// Force/stress units follow LF_DEM's "r" convention (spec §1): forces in F_R (repulsion
+// Force/stress units follow LF_DEM's "r" convention (docs/physics.md §1): forces in F_R (repulsion
 // amplitude), stresses in sigma0 = F_R/(6 pi a_s^2), rates in gamma0_dot.
 #include <cstdint>
 #include <string>
@@ -61,7 +61,7 @@ struct SimParams {
   double repulsion = 1.0;          // amplitude (F_R = 1 in "r" units); 0 = off
   double repulsive_length = 0.05;  // Debye length lambda_D (a_s)
 
-  // LF_DEM conventions (spec §11): when true, every one of the switches below takes LF_DEM's
+  // LF_DEM conventions (docs/physics.md §11): when true, every one of the switches below takes LF_DEM's
   // value. They can also be set one by one.
   bool lfdem_compat = false;
   bool repulsion_prefactor_lfdem = false;  // a_i a_j/(a_i+a_j) instead of the seed's D*

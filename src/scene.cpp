@@ -251,7 +251,7 @@ const std::vector<KeyDef>& key_table() {
                   "Debye length lambda_D in a_s (LF_DEM repulsive_length), > 0"));
     // conventions
     v.push_back(B("conventions", "lfdem_compat", &P::lfdem_compat,
-                  "take LF_DEM's value for every switch below (spec §11)"));
+                  "take LF_DEM's value for every switch below (docs/physics.md §11)"));
     v.push_back(B("conventions", "repulsion_prefactor_lfdem", &P::repulsion_prefactor_lfdem,
                   "repulsion prefactor a_i a_j/(a_i+a_j) (LF_DEM) instead of the seed's D*"));
     v.push_back(B("conventions", "ym_in_su", &P::ym_in_su,

@@ -1,5 +1,5 @@
 #pragma once
-// Scenes: the TOML description of a run -> validated lfdem::SimParams (spec §1, §11).
+// Scenes: the TOML description of a run -> validated lfdem::SimParams (docs/physics.md §1, §11).
 //
 // Sections and keys (every key optional, defaults = the seed's 2D system = SimParams{}):
 //   [system]        dimension, N, size_ratio, large_share, phi, seed, init_file

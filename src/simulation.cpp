@@ -1,12 +1,12 @@
-// The simulation driver (issue 4): owns the device state and advances it.
+// The simulation driver: owns the device state and advances it.
 //
-// One velocity evaluation (spec §6, §7.1):
+// One velocity evaluation (docs/physics.md §7, §8.1):
 //   contact springs + repulsion -> F_RI;  R_FE:E^ - R_dash U^inf(E^) -> F_RP (unit rate);
 //   R_FU [U_RI, U_RP] = [F_RI, F_RP] by block-Jacobi PCG (one two-column pass), or a direct
 //   block-diagonal solve when no pair has a resistance;
 //   stress control: gamma_dot = (sigma_target - Sigma_RI,xz) / Sigma_RP,xz, U~ = U_RI + gamma_dot U_RP;
 //   rate control (internal F* = F_H, gamma_dot = 1): one right-hand side F_RI + F_RP.
-// Time integration: Euler or Heun predictor-corrector (spec §8.1) with the adaptive dt of §8.2;
+// Time integration: Euler or Heun predictor-corrector (docs/physics.md §9.1) with the adaptive dt of §9.2;
 // the Lees-Edwards offset advances with the same strain as the particles (PC: with the average
 // of the predictor and corrector rates).
 #include "src/simulation.hpp"
@@ -58,7 +58,7 @@ std::string fmtg(double v) {
   return b;
 }
 
-// Parameters in internal units (spec §1.3): under rate control F* = F_H, so forces scale by
+// Parameters in internal units (docs/physics.md §1): under rate control F* = F_H, so forces scale by
 // 1/X, times by X (X = gammadot/gammadot0); under stress control nothing changes.
 struct Units {
   double X = 1.0;  // rate control: gammadot/gammadot0; stress control: 1
@@ -203,7 +203,7 @@ class SimImpl final : public SimulationBase {
     }
     const int nrows = n_ * ND;
     // one column under rate control, two under stress control (rate-independent and
-    // rate-proportional parts, spec §6.2)
+    // rate-proportional parts, docs/physics.md §7)
     const int ncols = u_.rate ? 1 : 2;
     b_ = MultiVec<Mem>("lfdem::rhs", nrows, ncols);
     x_ = MultiVec<Mem>("lfdem::sol", nrows, ncols);

@@ -20,7 +20,7 @@ using lfdem::HostFrame;
 using Catch::Approx;
 
 namespace {
-// Spec §2.3 minimum image with image counts (as Box::min_image): d = r1 - r0 + n . (ax, ay, az).
+// docs/physics.md §2 minimum image with image counts (as Box::min_image): d = r1 - r0 + n . (ax, ay, az).
 void min_image_n(double lx, double lz, double D, double& dx, double& dz, int& nx, int& nz) {
   nz = 0;
   if (dz > 0.5 * lz) { dz -= lz; dx -= D; nz = -1; }
@@ -29,7 +29,7 @@ void min_image_n(double lx, double lz, double D, double& dx, double& dz, int& nx
   while (dx > 0.5 * lx) { dx -= lx; --nx; }
   while (dx < -0.5 * lx) { dx += lx; ++nx; }
 }
-// wrap an unwrapped 2D position into the box (spec §2.3): returns crossings through the top
+// wrap an unwrapped 2D position into the box (docs/physics.md §2): returns crossings through the top
 int wrap(double lx, double lz, double D, double& x, double& z) {
   int c = 0;
   while (z >= lz) { z -= lz; x -= D; ++c; }

@@ -1,4 +1,4 @@
-// Fault paths (issue 13, "nothing lost, nothing silent"): files named twice, bad scenes, a
+// Fault paths ("nothing lost, nothing silent"): files named twice, bad scenes, a
 // checkpoint of another run, dilute boxes, corrupt checkpoints and configurations, endless
 // runs, concurrent writers, a full disk. Every case is a few seconds at most.
 #include <catch2/catch_test_macros.hpp>

@@ -228,7 +228,7 @@ void two_body_balance(bool frictional, unsigned seed) {
 
 }  // namespace
 
-TEST_CASE("contact + repulsion forces balance, torques per spec 4.1 across the LE boundary",
+TEST_CASE("contact + repulsion forces balance, torques per physics §5.1 across the LE boundary",
           "[geom]") {
   for (unsigned seed : {1u, 2u, 3u}) {
     two_body_balance<Kokkos::DefaultExecutionSpace, 2>(true, seed);
@@ -363,7 +363,7 @@ TEST_CASE("friction models: mu = 0 frictionless, infinite friction always static
   }
 }
 
-TEST_CASE("tangential increment uses the image velocity and the spec 4.1 surface velocity",
+TEST_CASE("tangential increment uses the image velocity and the physics §5.1 surface velocity",
           "[geom]") {
   using Exec = Kokkos::DefaultExecutionSpace;
   using Mem = Exec::memory_space;
@@ -496,7 +496,7 @@ TEST_CASE("tangential history survives a forced rebuild unchanged (re-attached b
   }
 }
 
-TEST_CASE("repulsion: spec 5.1 magnitude, both prefactors, cut at r_c, off = not launched",
+TEST_CASE("repulsion: physics §6 magnitude, both prefactors, cut at r_c, off = not launched",
           "[geom]") {
   using Exec = Kokkos::DefaultExecutionSpace;
   using Mem = Exec::memory_space;

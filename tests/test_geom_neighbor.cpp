@@ -241,7 +241,7 @@ TEST_CASE("neighbour list on small boxes (fewer than 3 cells) falls back correct
   }
 }
 
-TEST_CASE("interaction range follows spec 2.3", "[geom]") {
+TEST_CASE("interaction range follows docs/physics.md §3", "[geom]") {
   CHECK(interaction_range(1.0, 1.0, 0.5) == 2.5);
   CHECK(std::fabs(interaction_range(1.0, 1.4, 0.5) - 3.0) < 1e-15);
   CHECK(std::fabs(interaction_range(1.4, 1.0, 0.5) - 3.0) < 1e-15);

@@ -1,6 +1,6 @@
-// Pair blocks of R_FU (spec §3.6, §4.2): symmetric PSD, rigid-body motions in the null space,
+// Pair blocks of R_FU (docs/physics.md §4.6, §5.2): symmetric PSD, rigid-body motions in the null space,
 // the right rank; the 2D 3x3 form is the in-plane part of the 3D operator; R_SU = R_FE^T with
-// Y^H; the right-hand side identities of §3.7 and §4.2.
+// Y^H; the right-hand side identities of docs/physics.md §4.7 and §5.2.
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 #include <cmath>
@@ -160,10 +160,10 @@ TEST_CASE("R_FE:E right-hand side identities and R_SU = R_FE^T with Y^H", "[hydr
       INFO("lambda " << l << " ym_in_su " << ym);
       if (ym == 0 || l == 1.0) {
         // Y^H: exact symmetry. Y^M for lambda = 1: the 11 and 12 entries are swapped, but the
-        // box stress only sees their column sums, which coincide (spec §3.8)
+        // box stress only sees their column sums, which coincide (docs/physics.md §4.8)
         CHECK(sE == Approx(-uf).epsilon(1e-12));
       } else {
-        // Y^M (LF_DEM) breaks the symmetry for lambda != 1 (spec §3.8 [DISC])
+        // Y^M (LF_DEM) breaks the symmetry for lambda != 1 (docs/physics.md §4.8 [DISC])
         CHECK(std::fabs(sE + uf) > 1e-6 * std::fabs(uf));
       }
     }

@@ -1,5 +1,5 @@
-// Lubrication coefficients (spec §3.3-3.5) and the truncated functions vs the exact two-sphere
-// resistance functions (spec §10.2).
+// Lubrication coefficients (docs/physics.md §4.3-4.5) and the truncated functions vs the exact two-sphere
+// resistance functions (docs/physics.md §12).
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 #include <cmath>
@@ -30,7 +30,7 @@ TEST_CASE("equal-sphere coefficients c[11..22] in units of 6 pi eta0", "[hydro][
   CHECK(s.XM[1] == Approx(1.0 / 6));
   CHECK(s.YM[0] == Approx(2.0 / 15));
   CHECK(s.YM[1] == Approx(1.0 / 30));
-  // X^A identity c[22] = c[11] = -c[12] for any lambda (spec §3.5)
+  // X^A identity c[22] = c[11] = -c[12] for any lambda (docs/physics.md §4.5)
   resistance_coeffs(1.0, 1.4, r);
   CHECK(r.XA[3] == Approx(r.XA[0]).epsilon(1e-14));
   CHECK(r.XA[1] == Approx(-r.XA[0]).epsilon(1e-14));
@@ -81,7 +81,7 @@ TEST_CASE("unequal spheres: hand values and the index-swap symmetries", "[hydro]
 }
 
 TEST_CASE("truncated lubrication functions vs the exact two-sphere values", "[hydro][coeffs]") {
-  // spec §10.2: equal spheres, a1-normalised (A / 6 pi a, B and G / 4 pi a^2, C and H / 8 pi a^3),
+  // docs/physics.md §12: equal spheres, a1-normalised (A / 6 pi a, B and G / 4 pi a^2, C and H / 8 pi a^3),
   // delta = 0. Our coefficients are in 6 pi units: B, G x 3/2, C, H x 3/4 to convert.
   ResistanceCoeffs r;
   StrainCoeffs s;

@@ -1,4 +1,4 @@
-// Acceptance: the t = 0 state of LF_DEM's 3D check configuration (spec §10.1) with
+// Acceptance: the t = 0 state of LF_DEM's 3D check configuration (docs/physics.md §12) with
 // lfdem_compat: lubrication + Stokes drag + repulsion + stress/rate control.
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>

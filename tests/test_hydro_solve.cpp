@@ -1,6 +1,6 @@
 // The linear solve: block-Jacobi PCG vs a dense Cholesky solve of the same operator, the
 // matrix-free apply vs the assembled CrsMatrix (spmv), the small dense SPD inverse, and the
-// analytic squeeze test of spec §10.2.
+// analytic squeeze test of docs/physics.md §12.
 #include <Kokkos_Core.hpp>
 // Kokkos_Core before any Kokkos Kernels header
 #include <KokkosSparse_spmv.hpp>

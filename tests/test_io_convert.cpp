@@ -1,5 +1,5 @@
 // lfdem convert: LF_DEM configuration .dat -> our HDF5 -> .dat; our HDF5 -> par_/int_ -> back;
-// LF_DEM parameter file + control -> scene (the reference check run of spec §10.1).
+// LF_DEM parameter file + control -> scene (the reference check run of docs/physics.md §12).
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 #include <catch2/matchers/catch_matchers_string.hpp>
@@ -149,7 +149,7 @@ TEST_CASE("convert: HDF5 -> par_/int_ -> HDF5 frames (centred LF_DEM frame)", "[
   for (auto& p : {h5, par, it, h5b}) std::remove(p.c_str());
 }
 
-TEST_CASE("convert: LF_DEM parameter file + -s 5r -> scene (spec §10.1 check run)", "[io][convert]") {
+TEST_CASE("convert: LF_DEM parameter file + -s 5r -> scene (docs/physics.md §12 check run)", "[io][convert]") {
   auto r = lfdem::convert_lfdem_parameters(kParams, "-s 5r", kConf);
   const auto& p = r.params;
   CHECK(p.control == lfdem::Control::Stress);

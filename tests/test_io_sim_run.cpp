@@ -166,7 +166,7 @@ TEST_CASE("run: --strain 0 evaluates the starting configuration only", "[io][sim
 
 TEST_CASE("run: an LF_DEM parameter file converted to a scene reproduces LF_DEM at t = 0",
           "[io][sim]") {
-  // spec §10.1: LF_DEM master on D3N200VF0.45Bidi1.4_0.5Cubic_1.dat with repulsive_stress.txt
+  // docs/physics.md §12: LF_DEM master on D3N200VF0.45Bidi1.4_0.5Cubic_1.dat with repulsive_stress.txt
   const std::string ref = lfdem_test::shared_dir() + "/reference/lfdem/";
   const std::string conf = ref + "D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
   std::string text;

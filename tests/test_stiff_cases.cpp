@@ -1,4 +1,4 @@
-// Stiff and extreme cases (issue 7, spec §8.3): analytic few-body checks and parameter sweeps.
+// Stiff and extreme cases (docs/physics.md §9.3): analytic few-body checks and parameter sweeps.
 //
 // Tags: "[stiff]" = the fast subset CI runs (small N, short strains, < 90 s on 2 cores);
 //       "[.long][stiff_long]" = the long set (hidden; run with  lfdem_tests "[stiff_long]").
@@ -221,7 +221,7 @@ double pair_gap(const HostFrame& f, int i, int j) {
 // squeeze lubrication (normal model: X^A, c_X = 1/(xi+delta)) plus Stokes drag only, a
 // negligible imposed stress (sigma/sigma0 = 1e-6: the affine motion is 1e-6 of the normal one).
 // Force balance on each disc: F = u (1 + 2 X^A) with X^A = 1/(4(xi+delta)), and dxi/dt = 2u:
-//   dxi/dt = 4F (xi+delta)/(1 + 2(xi+delta))                      (spec §10.2, sign reversed)
+//   dxi/dt = 4F (xi+delta)/(1 + 2(xi+delta))                      (docs/physics.md §12, sign reversed)
 //   t(xi)  = [ln((xi+delta)/(xi0+delta)) + 2(xi - xi0)] / (4F).
 namespace {
 void squeeze_case(int dim, double delta) {

@@ -43,15 +43,17 @@ add_library(lfdem_analysis STATIC ${LFDEM_ANALYSIS_SOURCES} ${PROJECT_SOURCE_DIR
 target_include_directories(lfdem_analysis PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
 target_link_libraries(lfdem_analysis PUBLIC ${HDF5_C_LIBRARIES})
 
-# src/: host side (scenes, state, driver, I/O, CLI); main.cpp is the `lfdem` command.
+# src/: host side (scenes, state, driver, I/O, the run/convert commands); src/app/: the
+# commands that also use the analyses (sweep, sweep collect) and main.cpp, the `lfdem` program.
+# Layers: lfdem_kernels <- lfdem_core (src/); lfdem_analysis (analysis/, headers of src/ only);
+# both <- lfdem_app (src/app/) <- lfdem. lfdem_core does not link the analyses.
 file(GLOB LFDEM_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM LFDEM_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/version.cpp)
-list(REMOVE_ITEM LFDEM_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/main.cpp)
 list(REMOVE_DUPLICATES LFDEM_CORE_SOURCES)
 # Host-only sources (no kernels). toml++ does not compile as CUDA, so with nvcc_wrapper these
 # are compiled by its host compiler (`--host-only`).
-set(LFDEM_HOST_ONLY_SOURCES ${PROJECT_SOURCE_DIR}/src/scene.cpp ${PROJECT_SOURCE_DIR}/src/sweep.cpp
-    ${PROJECT_SOURCE_DIR}/src/sweep_collect.cpp)
+set(LFDEM_HOST_ONLY_SOURCES ${PROJECT_SOURCE_DIR}/src/scene.cpp ${PROJECT_SOURCE_DIR}/src/app/sweep.cpp
+    ${PROJECT_SOURCE_DIR}/src/app/sweep_collect.cpp)
 if("CUDA" IN_LIST Kokkos_DEVICES AND CMAKE_CXX_COMPILER MATCHES "nvcc_wrapper")
   set_source_files_properties(${LFDEM_HOST_ONLY_SOURCES} PROPERTIES COMPILE_OPTIONS "--host-only")
 endif()
@@ -60,12 +62,13 @@ set_source_files_properties(${PROJECT_SOURCE_DIR}/src/version.cpp PROPERTIES
   COMPILE_DEFINITIONS "LFDEM_VERSION_STRING=\"${PROJECT_VERSION}\"")
 add_library(lfdem_core STATIC ${LFDEM_CORE_SOURCES} ${PROJECT_SOURCE_DIR}/src/version.cpp)
 target_include_directories(lfdem_core PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
-target_link_libraries(lfdem_core PUBLIC lfdem_kernels lfdem_analysis ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus)
+target_link_libraries(lfdem_core PUBLIC lfdem_kernels ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus)
 
-if(EXISTS ${PROJECT_SOURCE_DIR}/src/main.cpp)
-  add_executable(lfdem ${PROJECT_SOURCE_DIR}/src/main.cpp)
-  target_link_libraries(lfdem PRIVATE lfdem_core)
-endif()
+add_library(lfdem_app STATIC ${PROJECT_SOURCE_DIR}/src/app/sweep.cpp ${PROJECT_SOURCE_DIR}/src/app/sweep_collect.cpp)
+target_link_libraries(lfdem_app PUBLIC lfdem_core lfdem_analysis)
+
+add_executable(lfdem ${PROJECT_SOURCE_DIR}/src/app/main.cpp)
+target_link_libraries(lfdem PRIVATE lfdem_app)
 
 # `cmake --install build [--prefix DIR]`: bin/lfdem, the plotting scripts and the preset scenes
 include(GNUInstallDirs)

@@ -1,5 +1,5 @@
 #pragma once
-// Command-line entry points of the analysis part; src/main.cpp dispatches `lfdem analyze` and
+// Command-line entry points of the analysis part; src/app/main.cpp dispatches `lfdem analyze` and
 // `lfdem rigidity` here (argv[0] is the subcommand name). Return the process exit code.
 namespace lfdem::analysis {
 // lfdem analyze TRAJ.h5 [-o ANALYSIS.h5] [--from-strain 2] [--rmax R] [--dr DR]

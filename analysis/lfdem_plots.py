@@ -480,7 +480,7 @@ def _strs(obj, name, n):
 
 
 def read_sweep_dir(d):
-    """What `lfdem sweep collect` wrote into DIR/sweep.h5 (src/sweep_collect.hpp), nothing refitted.
+    """What `lfdem sweep collect` wrote into DIR/sweep.h5 (src/app/sweep_collect.hpp), nothing refitted.
 
     Returns dict: dir, from_strain, strain, points (list of dicts, one per state point: every
     /points column, text columns included, plus ana/traj paths of points/NAME/analysis.h5 and

@@ -344,7 +344,7 @@ READINGS = ("member", "interior", "allnbr_rigid", "isolated")
 
 
 def write_sweep_dir(d, dim=2, with_dst=True):
-    """A synthetic sweep folder in the layout of `lfdem sweep collect` (src/sweep_collect.hpp):
+    """A synthetic sweep folder in the layout of `lfdem sweep collect` (src/app/sweep_collect.hpp):
     d/points/NAME/{traj.h5, analysis.h5} and d/sweep.h5 with /points, /state_diagram, /dst.
 
     2D: phi_c found at sigma = 10 and 100 (with errors), "no peak in range" at sigma = 1; the

@@ -3,7 +3,7 @@ file(GLOB LFDEM_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/benc
 foreach(src ${LFDEM_BENCH_SOURCES})
   get_filename_component(name ${src} NAME_WE)
   add_executable(${name} ${src})
-  target_link_libraries(${name} PRIVATE lfdem_core)
+  target_link_libraries(${name} PRIVATE lfdem_core lfdem_analysis)
 endforeach()
 # Kokkos Tools library counting deep-copy bytes between memory spaces per profiling region
 # (plain C++, no Kokkos link; loaded with KOKKOS_PROFILE_LIBRARY / KOKKOS_TOOLS_LIBS).

@@ -962,28 +962,16 @@ void SimImpl<Exec, DIM>::remove_drift(const MultiVec<Mem>& X, int ncols) {
   for (int c = 0; c < ncols; ++c) {
     double m[3] = {0, 0, 0}, w = 0;
     const int cc = c;
-    if (NT == 3)
-      reduce_rows<Exec>(
-          "lfdem::drift", n_,
-          KOKKOS_LAMBDA(const int i, double& a0, double& a1, double& a2, double& aw) {
-            const double a = rad(i);
-            a0 += a * X(i * ND + 0, cc);
-            a1 += a * X(i * ND + 1, cc);
-            a2 += a * X(i * ND + 2, cc);
-            aw += a;
-          },
-          m[0], m[1], m[2], w);
-    else
-      reduce_rows<Exec>(
-          "lfdem::drift", n_,
-          KOKKOS_LAMBDA(const int i, double& a0, double& a1, double& a2, double& aw) {
-            const double a = rad(i);
-            a0 += a * X(i * ND + 0, cc);
-            a1 += a * X(i * ND + 1, cc);
-            a2 += 0;
-            aw += a;
-          },
-          m[0], m[1], m[2], w);
+    reduce_rows<Exec>(
+        "lfdem::drift", n_,
+        KOKKOS_LAMBDA(const int i, double& a0, double& a1, double& a2, double& aw) {
+          const double a = rad(i);
+          a0 += a * X(i * ND + 0, cc);
+          a1 += a * X(i * ND + 1, cc);
+          a2 += NT == 3 ? a * X(i * ND + 2, cc) : 0.0;  // 2D: (U_x, U_z, W_y), two translations
+          aw += a;
+        },
+        m[0], m[1], m[2], w);
     if (!(w > 0)) continue;
     const double d0 = m[0] / w, d1 = m[1] / w, d2 = m[2] / w;
     Kokkos::parallel_for(

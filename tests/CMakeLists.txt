@@ -2,7 +2,7 @@ find_package(Catch2 3 REQUIRED)
 include(Catch)
 file(GLOB LFDEM_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${LFDEM_TEST_GLOB})
 add_executable(lfdem_tests test_main.cpp ${LFDEM_TEST_SOURCES})
-target_link_libraries(lfdem_tests PRIVATE lfdem_core Catch2::Catch2)
+target_link_libraries(lfdem_tests PRIVATE lfdem_app Catch2::Catch2)
 target_compile_definitions(lfdem_tests PRIVATE
   LFDEM_SHARED_DIR="${LFDEM_SHARED_DIR}" LFDEM_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Tests that need the `lfdem` binary find it here.

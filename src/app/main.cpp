@@ -19,20 +19,9 @@
 #include "src/run.hpp"
 #include "src/observables.hpp"
 #include "src/scene.hpp"
-#include "src/sweep.hpp"
+#include "src/app/sweep.hpp"
 
-#if __has_include("analysis/cli.hpp")
 #include "analysis/cli.hpp"
-#define LFDEM_HAVE_ANALYSIS_CLI 1
-#else
-// analysis/cli.hpp (the analysis engineer's) is not in this tree yet: declare its two entry
-// points with their agreed signatures; weak, so that the program still links without them.
-namespace lfdem { namespace analysis {
-int analyze_main(int argc, char** argv) __attribute__((weak));
-int rigidity_main(int argc, char** argv) __attribute__((weak));
-} }
-#define LFDEM_HAVE_ANALYSIS_CLI 0
-#endif
 
 namespace lfdem {
 std::string program_version();

@@ -1,5 +1,5 @@
 // `lfdem sweep collect` (see sweep_collect.hpp).
-#include "src/sweep_collect.hpp"
+#include "src/app/sweep_collect.hpp"
 
 #include <toml++/toml.h>
 

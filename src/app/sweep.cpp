@@ -1,6 +1,6 @@
 // `lfdem sweep` (see sweep.hpp): sweep file -> state points -> child `lfdem run` / `lfdem analyze`
 // processes, Slurm job-array scripts, and `collect` into sweep.csv / sweep.h5.
-#include "src/sweep.hpp"
+#include "src/app/sweep.hpp"
 
 #include <toml++/toml.h>
 
@@ -32,7 +32,7 @@
 #include "src/errors.hpp"
 #include "src/progress.hpp"
 #include "src/scene.hpp"
-#include "src/sweep_collect.hpp"
+#include "src/app/sweep_collect.hpp"
 
 namespace lfdem {
 

@@ -243,14 +243,13 @@ class SimImpl final : public SimulationBase {
   const Observables& observables() const override { return obs_; }
   Observables output_observables() override {
     if (p_.stress_parts == StressParts::TotalVelocity) return obs_;
-    if (parts_step_ != step_ || !parts_valid_) {
+    if (!parts_valid_) {  // cleared by every evaluation, import and restore
       parts_obs_ = obs_;
       Kokkos::Timer t;
       stress_parts(parts_obs_);
       Kokkos::fence();
       pht_.stress_parts += t.seconds();
       ++pht_.stress_parts_rows;
-      parts_step_ = step_;
       parts_valid_ = true;
     }
     return parts_obs_;
@@ -619,10 +618,9 @@ class SimImpl final : public SimulationBase {
   void stress_parts(Observables& o);
   void remove_drift(const MultiVec<Mem>& X, int ncols);
   // per-force stress groups of the written rows (output_observables): the observables with
-  // the groups rebooked, for step parts_step_; eval_current_: R_, ic_, the pair forces belong
-  // to the current state (false after import/restore until the next evaluate)
+  // the groups rebooked, valid until the next evaluation; eval_current_: R_, ic_, the pair
+  // forces belong to the current state (false after import/restore until the next evaluate)
   Observables parts_obs_;
-  long parts_step_ = -1;
   bool parts_valid_ = false, eval_current_ = false, ic_current_ = false;
   MultiVec<Mem> bp_, xp_;
   CGWorkspace<Exec> wsp_;

@@ -86,8 +86,10 @@ std::string normal_lubrication_params() {
 }
 
 std::string run_strain0(const std::string& conf, const std::string& control, const std::string& name,
-                        const std::string& params = kParams) {
+                        const std::string& params = kParams,
+                        lfdem::StressParts parts = lfdem::StressParts::PerForce) {
   auto conv = lfdem::convert_lfdem_parameters(params, control, conf);
+  conv.params.stress_parts = parts;
   const std::string scene = tmp_path(name + ".toml"), out = tmp_path(name + ".h5");
   std::ofstream(scene) << lfdem::scene_to_toml(conv.params);
   lfdem::RunOptions o;
@@ -211,17 +213,7 @@ TEST_CASE("observables: LF_DEM's data_ columns at strain 0, contact-free 2D stre
 TEST_CASE("observables: stress_parts = \"total_velocity\" books the whole stresslet as hydro", "[io][lfdem_data]") {
   const std::string conf = kData + "D2N40VF0.79Bidi1.4_0.5Square_ov.dat";
   const std::string a = run_strain0(conf, "-s 100r", "pf");
-  auto conv = lfdem::convert_lfdem_parameters(kParams, "-s 100r", conf);
-  conv.params.stress_parts = lfdem::StressParts::TotalVelocity;
-  const std::string scene = tmp_path("tv.toml"), b = tmp_path("tv.h5");
-  std::ofstream(scene) << lfdem::scene_to_toml(conv.params);
-  lfdem::RunOptions o;
-  o.scene_path = scene;
-  o.output_path = b;
-  o.quiet = true;
-  o.force = true;
-  o.strain_override = 0;
-  REQUIRE(lfdem::run(o) == 0);
+  const std::string b = run_strain0(conf, "-s 100r", "tv", kParams, lfdem::StressParts::TotalVelocity);
   lfdem::TrajectoryReader ra(a), rb(b);
   auto va = [&](const char* n) { return ra.observable(n).value.at(0); };
   auto vb = [&](const char* n) { return rb.observable(n).value.at(0); };
@@ -234,7 +226,7 @@ TEST_CASE("observables: stress_parts = \"total_velocity\" books the whole stress
         Approx(va("viscosity_contact") - vb("viscosity_contact") + va("viscosity_repulsive") - vb("viscosity_repulsive") +
                va("viscosity_dashpot"))
             .epsilon(1e-9));
-  for (const auto& f : {scene, b, lfdem::default_checkpoint_for_output(b), a}) std::remove(f.c_str());
+  for (const auto& f : {a, b}) std::remove(f.c_str());
 }
 
 TEST_CASE("convert: TRAJ.h5 -> LF_DEM data_ file (LF_DEM's columns and names)", "[io][lfdem_data]") {

@@ -36,17 +36,26 @@ add_library(lfdem_kernels STATIC ${LFDEM_KERNEL_SOURCES})
 target_include_directories(lfdem_kernels PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lfdem_kernels PUBLIC Kokkos::kokkos Kokkos::kokkoskernels)
 
+# src/io/: the Kokkos-free I/O layer (one HDF5 layer, the trajectory writer and the one
+# trajectory reader, the observables registry, XDMF, file guards), used by the engine, the
+# analyses and the converter. Depends on src/core/ headers and HDF5 only.
+file(GLOB LFDEM_IO_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/io/*.cpp)
+add_library(lfdem_io STATIC ${LFDEM_IO_SOURCES})
+target_include_directories(lfdem_io PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
+target_link_libraries(lfdem_io PUBLIC ${HDF5_C_LIBRARIES})
+
 # analysis/: host-side graph and statistics analyses.
 file(GLOB LFDEM_ANALYSIS_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/analysis/*.cpp)
 list(REMOVE_ITEM LFDEM_ANALYSIS_SOURCES ${PROJECT_SOURCE_DIR}/analysis/version.cpp)
 add_library(lfdem_analysis STATIC ${LFDEM_ANALYSIS_SOURCES} ${PROJECT_SOURCE_DIR}/analysis/version.cpp)
 target_include_directories(lfdem_analysis PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
-target_link_libraries(lfdem_analysis PUBLIC ${HDF5_C_LIBRARIES})
+target_link_libraries(lfdem_analysis PUBLIC lfdem_io)
 
 # src/: host side (scenes, state, driver, I/O, the run/convert commands); src/app/: the
 # commands that also use the analyses (sweep, sweep collect) and main.cpp, the `lfdem` program.
-# Layers: lfdem_kernels <- lfdem_core (src/); lfdem_analysis (analysis/, headers of src/ only);
-# both <- lfdem_app (src/app/) <- lfdem. lfdem_core does not link the analyses.
+# Layers: src/core/ (headers) <- lfdem_io (src/io/) and lfdem_kernels <- lfdem_core (src/);
+# lfdem_io <- lfdem_analysis (analysis/); both <- lfdem_app (src/app/) <- lfdem. lfdem_core does
+# not link the analyses, and the analyses link neither Kokkos nor the engine.
 file(GLOB LFDEM_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
 list(REMOVE_ITEM LFDEM_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/version.cpp)
 list(REMOVE_DUPLICATES LFDEM_CORE_SOURCES)
@@ -62,7 +71,7 @@ set_source_files_properties(${PROJECT_SOURCE_DIR}/src/version.cpp PROPERTIES
   COMPILE_DEFINITIONS "LFDEM_VERSION_STRING=\"${PROJECT_VERSION}\"")
 add_library(lfdem_core STATIC ${LFDEM_CORE_SOURCES} ${PROJECT_SOURCE_DIR}/src/version.cpp)
 target_include_directories(lfdem_core PUBLIC ${PROJECT_SOURCE_DIR} ${HDF5_INCLUDE_DIRS})
-target_link_libraries(lfdem_core PUBLIC lfdem_kernels ${HDF5_C_LIBRARIES} tomlplusplus::tomlplusplus)
+target_link_libraries(lfdem_core PUBLIC lfdem_io lfdem_kernels tomlplusplus::tomlplusplus)
 
 add_library(lfdem_app STATIC ${PROJECT_SOURCE_DIR}/src/app/sweep.cpp ${PROJECT_SOURCE_DIR}/src/app/sweep_collect.cpp)
 target_link_libraries(lfdem_app PUBLIC lfdem_core lfdem_analysis)

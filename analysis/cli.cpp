@@ -78,22 +78,23 @@ int analyze_main(int argc, char** argv) {
   if (!from_given) opt.from_strain = trajectory_window_start(in, opt.from_strain);
   try {
     TrajectoryReader rd(in);
+    rd.warn_if_damaged();
     TrajectoryAnalysis ta(opt);
     int used = 0;
     for (int t = 0; t < rd.n_frames(); ++t) {
-      if (rd.strain(t) < opt.from_strain) continue;
+      if (rd.frame_strains()[t] < opt.from_strain) continue;
       used += ta.add(rd.frame(t));
     }
     auto s = ta.summary();
     std::printf("lfdem analyze %s: %d-D, N = %d, %d of %d frames with strain >= %g\n", in.c_str(), rd.dim(),
-                rd.N(), used, rd.n_frames(), opt.from_strain);
+                rd.n(), used, rd.n_frames(), opt.from_strain);
     if (used == 0) {
-      double last = rd.n_frames() ? rd.strain(rd.n_frames() - 1) : 0.0;
+      double last = rd.n_frames() ? rd.frame_strains().back() : 0.0;
       std::fprintf(stderr,
                    "lfdem analyze: %s: no frame with strain >= %g (%s); its frames span strain %g to %g: "
                    "analyse an earlier window with --from-strain (e.g. --from-strain %g), or run longer\n",
                    in.c_str(), opt.from_strain, from_given ? "--from-strain" : "the run's [run].sample_from",
-                   rd.n_frames() ? rd.strain(0) : 0.0, last, 0.5 * last);
+                   rd.n_frames() ? rd.frame_strains().front() : 0.0, last, 0.5 * last);
       return 1;
     }
     std::printf("  <Z> = %.4f   <Z_net> = %.4f   sliding fraction = %.4f\n", s.Z, s.Z_net, s.sliding_fraction);

@@ -7,7 +7,7 @@
 
 #include "analysis/motion.hpp"
 #include "analysis/network.hpp"
-#include "src/frame.hpp"
+#include "src/core/frame.hpp"
 
 namespace lfdem::analysis {
 

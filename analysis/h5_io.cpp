@@ -1,5 +1,5 @@
 #include "analysis/h5_io.hpp"
-#include "src/h5_diagnose.hpp"
+#include "src/io/h5md.hpp"
 
 #include <hdf5.h>
 
@@ -14,321 +14,26 @@
 
 namespace lfdem::analysis {
 
+// The writer of ANALYSIS.h5 on the one HDF5 layer (src/io/h5md.hpp).
 namespace {
-struct Quiet {  // silence the HDF5 error stack printer; our messages name the problem
-  H5E_auto2_t f = nullptr;
-  void* d = nullptr;
-  Quiet() { H5Eget_auto2(H5E_DEFAULT, &f, &d); H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr); }
-  ~Quiet() { H5Eset_auto2(H5E_DEFAULT, f, d); }
-};
-struct Id {
-  hid_t id = -1;
-  herr_t (*closer)(hid_t) = nullptr;
-  Id(hid_t i, herr_t (*c)(hid_t)) : id(i), closer(c) {}
-  ~Id() { if (id >= 0 && closer) closer(id); }
-  Id(const Id&) = delete;
-  Id& operator=(const Id&) = delete;
-  operator hid_t() const { return id; }
-};
-
-bool path_exists(hid_t f, const std::string& path) {
-  size_t pos = 1;
-  while (true) {
-    size_t nxt = path.find('/', pos);
-    std::string pre = path.substr(0, nxt);
-    if (H5Lexists(f, pre.c_str(), H5P_DEFAULT) <= 0) return false;
-    if (nxt == std::string::npos) return true;
-    pos = nxt + 1;
-  }
-}
-
-std::vector<hsize_t> dims_of(hid_t f, const std::string& file, const std::string& path) {
-  if (!path_exists(f, path)) throw std::runtime_error(file + ": missing dataset " + path);
-  Id ds(H5Dopen2(f, path.c_str(), H5P_DEFAULT), H5Dclose);
-  if (ds < 0) throw std::runtime_error(file + ": cannot open dataset " + path);
-  Id sp(H5Dget_space(ds), H5Sclose);
-  int nd = H5Sget_simple_extent_ndims(sp);
-  std::vector<hsize_t> d(nd > 0 ? nd : 0);
-  if (nd > 0) H5Sget_simple_extent_dims(sp, d.data(), nullptr);
-  return d;
-}
-
-template <class T>
-hid_t native();
-template <>
-hid_t native<double>() { return H5T_NATIVE_DOUBLE; }
-template <>
-hid_t native<int>() { return H5T_NATIVE_INT; }
-template <>
-hid_t native<long long>() { return H5T_NATIVE_LLONG; }
-
-template <class T>
-std::vector<T> read_all(hid_t f, const std::string& file, const std::string& path, std::vector<hsize_t>* dout = nullptr) {
-  auto d = dims_of(f, file, path);
-  hsize_t n = 1;
-  for (auto x : d) n *= x;
-  std::vector<T> v(n);
-  Id ds(H5Dopen2(f, path.c_str(), H5P_DEFAULT), H5Dclose);
-  if (n > 0 && H5Dread(ds, native<T>(), H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()) < 0)
-    throw std::runtime_error(file + ": cannot read dataset " + path + " as a number array");
-  if (dout) *dout = d;
-  return v;
-}
-
-// rows [t, 0.., 0..] of a [T, ...] dataset
-std::vector<double> read_frame_block(hid_t f, const std::string& file, const std::string& path, int t) {
-  auto d = dims_of(f, file, path);
-  if (d.empty()) throw std::runtime_error(file + ": " + path + " is a scalar");
-  Id ds(H5Dopen2(f, path.c_str(), H5P_DEFAULT), H5Dclose);
-  Id sp(H5Dget_space(ds), H5Sclose);
-  std::vector<hsize_t> start(d.size(), 0), count = d;
-  start[0] = (hsize_t)t;
-  count[0] = 1;
-  H5Sselect_hyperslab(sp, H5S_SELECT_SET, start.data(), nullptr, count.data(), nullptr);
-  hsize_t n = 1;
-  for (size_t k = 1; k < d.size(); ++k) n *= d[k];
-  Id mem(H5Screate_simple(1, &n, nullptr), H5Sclose);
-  std::vector<double> v(n);
-  if (n > 0 && H5Dread(ds, H5T_NATIVE_DOUBLE, mem, sp, H5P_DEFAULT, v.data()) < 0)
-    throw std::runtime_error(file + ": cannot read frame " + std::to_string(t) + " of " + path);
-  return v;
-}
-
-bool read_int_attr(hid_t f, const std::string& obj, const char* name, long long& out) {
-  if (!path_exists(f, obj)) return false;
-  Id o(H5Oopen(f, obj.c_str(), H5P_DEFAULT), H5Oclose);
-  if (o < 0 || H5Aexists(o, name) <= 0) return false;
-  Id a(H5Aopen(o, name, H5P_DEFAULT), H5Aclose);
-  Id sp(H5Aget_space(a), H5Sclose);
-  hssize_t n = H5Sget_simple_extent_npoints(sp);
-  if (n < 1) return false;
-  std::vector<long long> v(n);
-  if (H5Aread(a, H5T_NATIVE_LLONG, v.data()) < 0) return false;
-  out = v[0];
-  return true;
-}
-}  // namespace
-
-struct TrajectoryReader::Impl {
-  std::string file;
-  hid_t f = -1;
-  int T = 0, N = 0, dim = 3;
-  std::vector<long long> step;
-  std::vector<double> time, radius, edges, strain;
-  std::vector<int> species;
-  std::vector<long long> cstart, ccount;
-  std::vector<int> pairs, state, image;
-  std::vector<double> fn, ft;
-  std::map<long long, double> rate_by_step;
-  std::vector<long long> rate_steps;
-  std::vector<double> rate_vals;
-  ~Impl() { if (f >= 0) H5Fclose(f); }
-};
-
-TrajectoryReader::TrajectoryReader(const std::string& path) : p_(new Impl) {
-  Quiet q;
-  auto& P = *p_;
-  P.file = path;
-  if (!std::ifstream(path).good()) throw std::runtime_error(path + ": no such file (or not readable)");
-  if (H5Fis_hdf5(path.c_str()) <= 0) throw std::runtime_error(path + ": not an HDF5 file");
-  P.f = H5Fopen(path.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (P.f < 0) throw std::runtime_error(path + ": cannot open: " + lfdem::h5::open_failure_reason(path));
-  const std::string base = "/particles/all/";
-  auto dpos = dims_of(P.f, path, base + "position/value");
-  if (dpos.size() != 3 || dpos[2] != 3)
-    throw std::runtime_error(path + ": " + base + "position/value must be [T,N,3]");
-  P.T = (int)dpos[0];
-  P.N = (int)dpos[1];
-  // A run killed between records may leave per-frame datasets of different lengths: use the
-  // frames present in all of them.
-  for (const char* q2 : {"velocity/value", "angular_velocity/value"}) {
-    auto d = dims_of(P.f, path, base + q2);
-    if (d.size() != 3 || d[1] != dpos[1] || d[2] != 3)
-      throw std::runtime_error(path + ": " + base + q2 + " must be [T,N,3] with the N of position/value");
-    P.T = std::min(P.T, (int)d[0]);
-  }
-  P.step = read_all<long long>(P.f, path, base + "position/step");
-  P.time = read_all<double>(P.f, path, base + "position/time");
-  P.T = std::min(P.T, (int)P.step.size());
-  P.radius = read_all<double>(P.f, path, base + "radius");
-  if ((int)P.radius.size() != P.N) throw std::runtime_error(path + ": radius length != N");
-  if (path_exists(P.f, base + "species")) P.species = read_all<int>(P.f, path, base + "species");
-  std::vector<hsize_t> de;
-  P.edges = read_all<double>(P.f, path, base + "box/edges/value", &de);
-  if (de.size() != 3 || de[1] != 3 || de[2] != 3)
-    throw std::runtime_error(path + ": " + base + "box/edges/value must be [T,3,3]");
-  P.T = std::min(P.T, (int)de[0]);
-  long long dim = 0;
-  if (read_int_attr(P.f, "/parameters", "dim", dim)) P.dim = (int)dim;
-  else P.dim = (P.edges.size() >= 9 && P.edges[4] == 0) ? 2 : 3;  // ly == 0 -> monolayer
-  if (P.dim != 2 && P.dim != 3) throw std::runtime_error(path + ": /parameters@dim must be 2 or 3");
-  // contacts
-  if (!path_exists(P.f, "/contacts")) throw std::runtime_error(path + ": missing group /contacts (contact network)");
-  P.strain = read_all<double>(P.f, path, "/contacts/strain");
-  P.cstart = read_all<long long>(P.f, path, "/contacts/start");
-  P.ccount = read_all<long long>(P.f, path, "/contacts/count");
-  P.T = std::min({P.T, (int)P.strain.size(), (int)P.cstart.size(), (int)P.ccount.size()});
-  std::vector<hsize_t> dp;
-  P.pairs = read_all<int>(P.f, path, "/contacts/pairs", &dp);
-  const long long K = dp.empty() ? 0 : (long long)dp[0];
-  if (K > 0 && (dp.size() != 2 || dp[1] != 2)) throw std::runtime_error(path + ": /contacts/pairs must be [K,2]");
-  P.state = read_all<int>(P.f, path, "/contacts/state");
-  if ((long long)P.state.size() != K) throw std::runtime_error(path + ": /contacts/state length != K");
-  if (path_exists(P.f, "/contacts/image")) {
-    P.image = read_all<int>(P.f, path, "/contacts/image");
-    if ((long long)P.image.size() != 3 * K) throw std::runtime_error(path + ": /contacts/image must be [K,3]");
-  }
-  if (path_exists(P.f, "/contacts/normal_force")) P.fn = read_all<double>(P.f, path, "/contacts/normal_force");
-  if (path_exists(P.f, "/contacts/tangential_force")) P.ft = read_all<double>(P.f, path, "/contacts/tangential_force");
-  // A damaged file (a full disk, a crash): use the readable prefix, with a warning. The
-  // writer marks how many frames were written completely (/parameters@frames_complete).
-  std::string damage;
-  long long fc = -1;
-  if (read_int_attr(P.f, "/parameters", "frames_complete", fc) && fc >= 0 && fc < P.T) {
-    damage = std::to_string(P.T - fc) + " frame(s) not completely written";
-    P.T = (int)fc;
-  }
-  for (int t = 0; t < P.T; ++t)
-    if (P.cstart[t] < 0 || P.ccount[t] < 0 || P.cstart[t] + P.ccount[t] > K) {
-      if (t == 0)
-        throw std::runtime_error(path + ": /contacts/start/count of frame 0 out of range");
-      damage += std::string(damage.empty() ? "" : "; ") + "contact rows of frame " + std::to_string(t) +
-                " and later missing";
-      P.T = t;
-      break;
-    }
-  for (int tries = 0; P.T > 0 && tries < 4; ++tries) {
-    try {
-      (void)read_frame_block(P.f, path, base + "position/value", P.T - 1);
-      break;
-    } catch (const std::exception&) {
-      --P.T;
-      damage += std::string(damage.empty() ? "" : "; ") + "frame " + std::to_string(P.T) + " unreadable";
-    }
-  }
-  if (!damage.empty())
-    std::fprintf(stderr, "warning: %s: damaged trajectory (%s); using its first %d frames\n", path.c_str(),
-                 damage.c_str(), P.T);
-  for (long long k = 0; k < 2 * K; ++k)
-    if (P.pairs[k] < 0 || P.pairs[k] >= P.N) throw std::runtime_error(path + ": /contacts/pairs index out of range");
-  // shear rate of each frame
-  if (path_exists(P.f, "/observables/shear_rate/value")) {
-    P.rate_vals = read_all<double>(P.f, path, "/observables/shear_rate/value");
-    P.rate_steps = read_all<long long>(P.f, path, "/observables/shear_rate/step");
-    if (P.rate_steps.size() != P.rate_vals.size()) throw std::runtime_error(path + ": /observables/shear_rate step/value lengths differ");
-    for (size_t k = 0; k < P.rate_vals.size(); ++k) P.rate_by_step[P.rate_steps[k]] = P.rate_vals[k];
-  } else {
-    throw std::runtime_error(path + ": missing /observables/shear_rate (needed for non-affine velocities)");
-  }
-}
-
-TrajectoryReader::~TrajectoryReader() = default;
-int TrajectoryReader::n_frames() const { return p_->T; }
-int TrajectoryReader::N() const { return p_->N; }
-int TrajectoryReader::dim() const { return p_->dim; }
-double TrajectoryReader::strain(int t) const { return p_->strain.at(t); }
-
-HostFrame TrajectoryReader::frame(int t) const {
-  Quiet q;
-  const auto& P = *p_;
-  if (t < 0 || t >= P.T) throw std::out_of_range("frame index out of range");
-  HostFrame f;
-  f.dim = P.dim;
-  f.N = P.N;
-  const double* e = &P.edges[9 * (size_t)t];
-  f.lx = e[0];
-  f.ly = P.dim == 2 ? 0.0 : e[4];  // 2D files store a nominal y edge (2 a_max) for viewers
-  f.lz = e[8];
-  f.shear_disp = e[6];
-  f.strain = P.strain[t];
-  f.time = P.time.size() > (size_t)t ? P.time[t] : 0;
-  f.step = (long)P.step[t];
-  const std::string base = "/particles/all/";
-  f.pos = read_frame_block(P.f, P.file, base + "position/value", t);
-  f.vel = read_frame_block(P.f, P.file, base + "velocity/value", t);
-  f.omega = read_frame_block(P.f, P.file, base + "angular_velocity/value", t);
-  f.radius = P.radius;
-  f.species = P.species;
-  auto it = P.rate_by_step.find(P.step[t]);
-  if (it != P.rate_by_step.end()) {
-    f.shear_rate = it->second;
-  } else if (!P.rate_steps.empty()) {
-    // nearest recorded step
-    size_t best = 0;
-    for (size_t k = 1; k < P.rate_steps.size(); ++k)
-      if (std::llabs(P.rate_steps[k] - P.step[t]) < std::llabs(P.rate_steps[best] - P.step[t])) best = k;
-    f.shear_rate = P.rate_vals[best];
-  }
-  const long long s = P.cstart[t], c = P.ccount[t];
-  f.c_p0.resize(c);
-  f.c_p1.resize(c);
-  f.c_state.resize(c);
-  for (long long k = 0; k < c; ++k) {
-    f.c_p0[k] = P.pairs[2 * (s + k)];
-    f.c_p1[k] = P.pairs[2 * (s + k) + 1];
-    f.c_state[k] = P.state[s + k];
-  }
-  if (!P.image.empty()) f.c_image.assign(P.image.begin() + 3 * s, P.image.begin() + 3 * (s + c));
-  if (P.fn.size() == P.state.size()) f.c_fn.assign(P.fn.begin() + s, P.fn.begin() + s + c);
-  if (P.ft.size() == 3 * P.state.size()) f.c_ft.assign(P.ft.begin() + 3 * s, P.ft.begin() + 3 * (s + c));
-  return f;
-}
-
-// ---------------------------------------------------------------- writer
-namespace {
+using h5::Id;
 void put(hid_t loc, const std::string& name, const std::vector<double>& v, std::vector<hsize_t> dims = {}) {
   if (dims.empty()) dims = {(hsize_t)v.size()};
-  Id sp(H5Screate_simple((int)dims.size(), dims.data(), nullptr), H5Sclose);
-  Id ds(H5Dcreate2(loc, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
-  if (ds < 0) throw std::runtime_error("cannot create dataset " + name);
-  if (!v.empty()) H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
+  h5::write_array(loc, name, v, dims);
 }
-void put_i(hid_t loc, const std::string& name, const std::vector<long long>& v) {
-  hsize_t n = v.size();
-  Id sp(H5Screate_simple(1, &n, nullptr), H5Sclose);
-  Id ds(H5Dcreate2(loc, name.c_str(), H5T_NATIVE_LLONG, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
-  if (ds < 0) throw std::runtime_error("cannot create dataset " + name);
-  if (n) H5Dwrite(ds, H5T_NATIVE_LLONG, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data());
-}
-void attr(hid_t loc, const std::string& name, double v) {
-  Id sp(H5Screate(H5S_SCALAR), H5Sclose);
-  Id a(H5Acreate2(loc, name.c_str(), H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
-}
-void attr_s(hid_t loc, const std::string& name, const std::string& v) {
-  Id t(H5Tcopy(H5T_C_S1), H5Tclose);
-  H5Tset_size(t, v.size() + 1);
-  Id sp(H5Screate(H5S_SCALAR), H5Sclose);
-  Id a(H5Acreate2(loc, name.c_str(), t, sp, H5P_DEFAULT, H5P_DEFAULT), H5Aclose);
-  H5Awrite(a, t, v.c_str());
-}
-Id group(hid_t loc, const std::string& name) { return Id(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Gclose); }
+void put_i(hid_t loc, const std::string& name, const std::vector<long long>& v) { h5::write_vector(loc, name, v); }
+void attr(hid_t loc, const std::string& name, double v) { h5::write_double_attr(loc, name, v); }
+void attr_s(hid_t loc, const std::string& name, const std::string& v) { h5::write_string_attr(loc, name, v); }
+Id group(hid_t loc, const std::string& name) { return h5::create_group(loc, name); }
 }  // namespace
 
 double trajectory_window_start(const std::string& traj, double fallback) {
-  Quiet q;
-  hid_t f = H5Fopen(traj.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (f < 0) return fallback;
   std::string text;
-  hid_t g = H5Oopen(f, "/parameters", H5P_DEFAULT);
-  if (g >= 0) {
-    if (H5Aexists(g, "scene_toml") > 0) {
-      hid_t a = H5Aopen(g, "scene_toml", H5P_DEFAULT);
-      hid_t t = H5Aget_type(a);
-      if (H5Tis_variable_str(t) > 0) {
-        char* s = nullptr;  // read with the file's own type (its character set)
-        if (H5Aread(a, t, &s) >= 0 && s) { text = s; H5free_memory(s); }
-      } else {
-        size_t n = H5Tget_size(t);
-        std::string buf(n, '\0');
-        if (H5Aread(a, t, &buf[0]) >= 0) text = buf.c_str();
-      }
-      H5Tclose(t);
-      H5Aclose(a);
-    }
-    H5Oclose(g);
+  try {
+    text = TrajectoryReader(traj).scene_toml();
+  } catch (const std::exception&) {
+    return fallback;  // the reader of the trajectory itself reports what is wrong with it
   }
-  H5Fclose(f);
   // the resolved scene: "[run]" section, line "sample_from = X"
   std::istringstream in(text);
   std::string line, sec;
@@ -347,8 +52,8 @@ double trajectory_window_start(const std::string& traj, double fallback) {
 }
 
 void write_analysis_h5(const std::string& path, const TrajectoryAnalysis& ta, const std::string& source) {
-  Quiet q;
-  Id f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT), H5Fclose);
+  h5::quiet_errors();
+  Id f(H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT));
   if (f < 0) throw std::runtime_error(path + ": cannot create output file");
   const auto& fr = ta.frames();
   const auto s = ta.summary();
@@ -384,17 +89,14 @@ void write_analysis_h5(const std::string& path, const TrajectoryAnalysis& ta, co
         col(std::string("m_rig_") + reading_name((RigidReading)qq), [qq](const FrameResult& x) { return x.m_rig[qq]; });
       // per-frame, per-particle rigid cluster labels [frames, N] (-1 = not in a cluster)
       if (!fr.empty()) {
-        hsize_t dims[2] = {(hsize_t)fr.size(), (hsize_t)fr.front().N};
+        const std::vector<hsize_t> dims = {(hsize_t)fr.size(), (hsize_t)fr.front().N};
         std::vector<int> lab;
         lab.reserve(dims[0] * dims[1]);
         for (const auto& x : fr) {
           for (int i = 0; i < (int)dims[1]; ++i)
             lab.push_back(i < (int)x.rigid_label.size() ? x.rigid_label[i] : -1);
         }
-        Id sp(H5Screate_simple(2, dims, nullptr), H5Sclose);
-        Id ds(H5Dcreate2(g, "rigid_label", H5T_NATIVE_INT, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), H5Dclose);
-        if (ds < 0) throw std::runtime_error("cannot create dataset rigid_label");
-        if (!lab.empty()) H5Dwrite(ds, H5T_NATIVE_INT, H5S_ALL, H5S_ALL, H5P_DEFAULT, lab.data());
+        h5::write_array(g, "rigid_label", lab, dims);
       }
     }
     for (size_t k = 0; k < s.ks.size(); ++k) {

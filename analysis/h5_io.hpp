@@ -1,32 +1,14 @@
 #pragma once
-// Minimal HDF5 (C API) reader of our trajectory layout (docs/interfaces.md) and writer of the
-// analysis results. Host only; no Kokkos.
-#include <memory>
+// The analysis results file (ANALYSIS.h5), written on the one HDF5 layer of src/io/h5md.hpp,
+// and the run's steady-state window. Trajectories are read with lfdem::TrajectoryReader
+// (src/io/h5md.hpp), the one reader of the engine, the analyses and the converter. Host only.
 #include <string>
 
 #include "analysis/frame_analysis.hpp"
-#include "src/frame.hpp"
+#include "src/io/h5md.hpp"
+#include "src/core/frame.hpp"
 
 namespace lfdem::analysis {
-
-// Opens TRAJ.h5 and checks the layout. Errors throw std::runtime_error naming the file and the
-// missing/ill-shaped object.
-class TrajectoryReader {
- public:
-  explicit TrajectoryReader(const std::string& path);
-  ~TrajectoryReader();
-  TrajectoryReader(const TrajectoryReader&) = delete;
-  TrajectoryReader& operator=(const TrajectoryReader&) = delete;
-  int n_frames() const;
-  int N() const;
-  int dim() const;
-  double strain(int t) const;
-  HostFrame frame(int t) const;
-
- private:
-  struct Impl;
-  std::unique_ptr<Impl> p_;
-};
 
 // The steady-state window start of the run that wrote TRAJ.h5: [run].sample_from of its
 // /parameters@scene_toml; `fallback` when the file has no scene (e.g. converted LF_DEM output).

@@ -54,6 +54,36 @@ KOKKOS_INLINE_FUNCTION void cross3(const double a[3], const double b[3], double 
   c[2] = a[0] * b[1] - a[1] * b[0];
 }
 
+}  // namespace stress_detail
+
+// The dashpot force and torque on p0 of dashpot pair k, F0 = -(D0 x0 + OF^T x1), for the
+// non-affine velocities u, w of its two particles plus the affine part of the pair's relative
+// motion: dw added to both w_y (the vorticity, rate/2) and du1x to p1's u_x (rate times the
+// z separation). The one formula of the stresslet sums and of the contact forces of snapshots.
+template <int DIM, class BlockView>
+KOKKOS_INLINE_FUNCTION void dashpot_force_p0(const BlockView& D0, const BlockView& OF, const int k,
+                                             double u0[3], double w0[3], double u1[3], double w1[3],
+                                             const bool affine, const double dw, const double du1x,
+                                             double f0[3], double t0[3]) {
+  constexpr int ND = DimTraits<DIM>::ndof;
+  if (affine) {
+    w0[1] += dw;
+    w1[1] += dw;
+    u1[0] += du1x;
+  }
+  double x0[ND], x1[ND];
+  pack_ft<DIM>(u0, w0, x0);
+  pack_ft<DIM>(u1, w1, x1);
+  double rr[ND];
+  for (int a = 0; a < ND; ++a) {
+    double s = 0;
+    for (int b = 0; b < ND; ++b) s += D0(k, a, b) * x0[b] + OF(k, b, a) * x1[b];
+    rr[a] = -s;
+  }
+  unpack_ft<DIM>(rr, f0, t0);
+}
+
+namespace stress_detail {
 template <class Exec, int DIM>
 struct StressFunctor {
   using Mem = typename Exec::memory_space;
@@ -107,22 +137,8 @@ struct StressFunctor {
         load_uw<DIM>(U, j0, c, u0, w0);
         load_uw<DIM>(U, j1, c, u1, w1);
         if (kk == PairDashpot) {
-          if (aff[c]) {
-            w0[1] += 0.5;
-            w1[1] += 0.5;
-            u1[0] += dr[2];
-          }
-          double x0[ND], x1[ND];
-          pack_ft<DIM>(u0, w0, x0);
-          pack_ft<DIM>(u1, w1, x1);
-          double rr[ND];
-          for (int a = 0; a < ND; ++a) {
-            double s = 0;
-            for (int b = 0; b < ND; ++b) s += D0(k, a, b) * x0[b] + OF(k, b, a) * x1[b];
-            rr[a] = -s;
-          }
           double f0[3], t0[3];
-          unpack_ft<DIM>(rr, f0, t0);
+          dashpot_force_p0<DIM>(D0, OF, k, u0, w0, u1, w1, aff[c] != 0, 0.5, dr[2], f0, t0);
           add_sym(sc + 6 * GroupContact, share, dr, f0);
           continue;
         }

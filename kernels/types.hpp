@@ -53,6 +53,32 @@ struct Particles {
   IView1D<Mem> species;  // 0 small, 1 large
 };
 
+// The one way to make device particles from host arrays: n particles with positions `pos`
+// (3 per particle, x y z; y = 0 in 2D), radii `radius` and, where `species` is not null, species
+// (else all 0), uploaded; velocities and angular velocities zero.
+template <class Mem>
+Particles<Mem> upload_particles(int n, const double* pos, const double* radius, const int* species = nullptr) {
+  Particles<Mem> p;
+  p.n = n;
+  p.pos = Vec3View<Mem>("lfdem::pos", n);
+  p.vel = Vec3View<Mem>("lfdem::vel", n);
+  p.omega = Vec3View<Mem>("lfdem::omega", n);
+  p.radius = View1D<Mem>("lfdem::radius", n);
+  p.species = IView1D<Mem>("lfdem::species", n);
+  auto hp = Kokkos::create_mirror_view(p.pos);
+  auto hr = Kokkos::create_mirror_view(p.radius);
+  auto hs = Kokkos::create_mirror_view(p.species);
+  for (int i = 0; i < n; ++i) {
+    for (int a = 0; a < 3; ++a) hp(i, a) = pos[3 * i + a];
+    hr(i) = radius[i];
+    hs(i) = species ? species[i] : 0;
+  }
+  Kokkos::deep_copy(p.pos, hp);
+  Kokkos::deep_copy(p.radius, hr);
+  Kokkos::deep_copy(p.species, hs);
+  return p;
+}
+
 // Pair table: half list i < j (by index), sorted by (i, j), of every pair with
 // r < r_c = interaction range (docs/physics.md §3), plus this step's geometry computed once and shared
 // by every term, and a full CSR (each particle's pairs) for deterministic gathers.

@@ -94,21 +94,7 @@ template <class Exec, int DIM>
 Row bench(const InitialConfig& c, const char* name) {
   using Mem = typename Exec::memory_space;
   const int n = c.n();
-  Particles<Mem> p;
-  p.n = n;
-  p.pos = Vec3View<Mem>("pos", n);
-  p.vel = Vec3View<Mem>("vel", n);
-  p.omega = Vec3View<Mem>("omega", n);
-  p.radius = View1D<Mem>("radius", n);
-  p.species = IView1D<Mem>("species", n);
-  auto hp = Kokkos::create_mirror_view(p.pos);
-  auto hr = Kokkos::create_mirror_view(p.radius);
-  for (int i = 0; i < n; ++i) {
-    for (int k = 0; k < 3; ++k) hp(i, k) = c.pos[3 * i + k];
-    hr(i) = c.radius[i];
-  }
-  Kokkos::deep_copy(p.pos, hp);
-  Kokkos::deep_copy(p.radius, hr);
+  Particles<Mem> p = upload_particles<Mem>(n, c.pos.data(), c.radius.data());
   Box b;
   b.lx = c.lx;
   b.ly = c.ly;

@@ -58,7 +58,7 @@
 #include "kernels/neighbor_list.hpp"
 #include "kernels/ic0.hpp"
 #include "kernels/resistance.hpp"
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 #include "src/initial_config.hpp"
 #include "src/simulation.hpp"
 #include "src/term_params.hpp"

@@ -24,7 +24,7 @@
 
 #include "perf/bench_util.hpp"
 #include "src/checkpoint.hpp"
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 #include "src/initial_config.hpp"
 #include "src/scene.hpp"
 #include "src/simulation.hpp"

@@ -24,7 +24,7 @@
 #include <string>
 #include <vector>
 
-#include "src/frame.hpp"
+#include "src/core/frame.hpp"
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 #include "src/simulation.hpp"

@@ -39,22 +39,7 @@ inline std::vector<std::string> split(const std::string& s) {
 // configuration, for the benchmarks that drive kernels without a Simulation.
 template <class Mem>
 lfdem::Particles<Mem> particles_from_config(const lfdem::InitialConfig& c) {
-  lfdem::Particles<Mem> p;
-  p.n = c.n();
-  p.pos = lfdem::Vec3View<Mem>("pos", p.n);
-  p.vel = lfdem::Vec3View<Mem>("vel", p.n);
-  p.omega = lfdem::Vec3View<Mem>("om", p.n);
-  p.radius = lfdem::View1D<Mem>("rad", p.n);
-  p.species = lfdem::IView1D<Mem>("sp", p.n);
-  auto hp = Kokkos::create_mirror_view(p.pos);
-  auto hr = Kokkos::create_mirror_view(p.radius);
-  for (int i = 0; i < p.n; ++i) {
-    for (int a = 0; a < 3; ++a) hp(i, a) = c.pos[3 * i + a];
-    hr(i) = c.radius[i];
-  }
-  Kokkos::deep_copy(p.pos, hp);
-  Kokkos::deep_copy(p.radius, hr);
-  return p;
+  return lfdem::upload_particles<Mem>(c.n(), c.pos.data(), c.radius.data());
 }
 inline lfdem::Box box_from_config(const lfdem::InitialConfig& c) {
   lfdem::Box box;

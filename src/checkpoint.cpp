@@ -12,10 +12,10 @@
 #include <vector>
 #include <stdexcept>
 
-#include "src/errors.hpp"
-#include "src/file_guard.hpp"
-#include "src/h5_diagnose.hpp"
-#include "src/h5md.hpp"
+#include "src/core/errors.hpp"
+#include "src/io/file_guard.hpp"
+#include "src/io/h5_diagnose.hpp"
+#include "src/io/h5md.hpp"
 
 namespace lfdem {
 
@@ -100,10 +100,14 @@ std::string num(double x) {
 void validate_checkpoint(const Checkpoint& c, const std::string& path) {
   const std::string bad = path + ": invalid checkpoint: ";
   const InitialConfig& k = c.config;
+  // the configuration (radii, species, positions near the box) by the one configuration check:
+  // version 3 the state's own, 1-2 the /config copy; the state's structure (sizes, perm) by
+  // restart_configuration
+  validate_config(k, path + (c.format_version >= 3 ? " /state" : " /config"));
   try {
-    validate_config(k, path + " /config");
+    (void)restart_configuration(c.state);
   } catch (const InputError& e) {
-    throw InputError(std::string(e.what()));
+    throw InputError(bad + e.what());
   }
   if (!std::isfinite(c.strain) || c.strain < 0)
     throw InputError(bad + "/checkpoint@strain = " + num(c.strain) + " (must be finite and >= 0)");
@@ -195,20 +199,12 @@ void validate_checkpoint(const Checkpoint& c, const std::string& path) {
                          std::to_string((*cs)[q]) + " is not a contact state (0..3)");
     }
   }
-  if (auto* pm = ints("perm")) {
-    if (pm->size() != n) throw InputError(bad + "/state/ints/perm must hold N entries");
-    std::vector<char> seen(n, 0);
-    for (long long v : *pm) {
-      if (v < 0 || v >= (long long)n || seen[(size_t)v])
-        throw InputError(bad + "/state/ints/perm is not a permutation of 0..N-1");
-      seen[(size_t)v] = 1;
-    }
-  }
 }
 
 std::uint64_t checkpoint_digest(const Checkpoint& c) {
   std::uint64_t h = kFnvOffset;
-  dg(h, std::string("lfdem-checkpoint-2"));
+  const bool v2 = c.format_version < 3;  // the configuration copy of versions 1-2 is checksummed
+  dg(h, std::string(v2 ? "lfdem-checkpoint-2" : "lfdem-checkpoint-3"));
   dg(h, c.program_version);
   dg(h, c.scene_toml);
   dg(h, c.trajectory);
@@ -220,6 +216,7 @@ std::uint64_t checkpoint_digest(const Checkpoint& c) {
   for (auto& [k, v] : c.state.ints) { dg(h, k); dg(h, v); }
   for (auto& [k, v] : c.run_reals) { dg(h, k); dgd(h, v); }
   for (auto& [k, v] : c.run_ints) { dg(h, k); dgi(h, v); }
+  if (!v2) return h;
   dgi(h, c.config.dim);
   dgd(h, c.config.lx);
   dgd(h, c.config.ly);
@@ -291,14 +288,18 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
       h5::Id file(f);
       h5::Id g = group(file, "checkpoint");
       h5::write_string_attr(g, "format", "lfdem-checkpoint");
-      h5::write_int_attr(g, "format_version", {2});
+      h5::write_int_attr(g, "format_version", {3});
       h5::write_string_attr(g, "program_version", c.program_version);
       h5::write_string_attr(g, "scene_toml", c.scene_toml);
       h5::write_string_attr(g, "trajectory", c.trajectory);
       h5::write_double_attr(g, "strain", c.strain);
       h5::write_string_attr(g, "run_id", c.run_id);
       h5::write_string_attr(g, "scene_hash", c.scene_hash);
-      h5::write_string_attr(g, "checksum", hex64(checkpoint_digest(c)));
+      {
+        Checkpoint v3 = c;  // the digest of what is written: version 3
+        v3.format_version = 3;
+        h5::write_string_attr(g, "checksum", hex64(checkpoint_digest(v3)));
+      }
       {
         hsize_t one = 1;
         h5::Id sp(H5Screate_simple(1, &one, nullptr));
@@ -314,17 +315,6 @@ void write_checkpoint(const std::string& path, const Checkpoint& c) {
       h5::Id rr = group(rn, "reals"), ri = group(rn, "ints");
       for (auto& [k, v] : c.run_reals) h5::write_vector(rr, escape(k), std::vector<double>{v});
       for (auto& [k, v] : c.run_ints) h5::write_vector(ri, escape(k), std::vector<long long>{v});
-      h5::Id cg = group(file, "config");
-      h5::write_int_attr(cg, "dim", {c.config.dim});
-      h5::write_double_attr(cg, "lx", c.config.lx);
-      h5::write_double_attr(cg, "ly", c.config.ly);
-      h5::write_double_attr(cg, "lz", c.config.lz);
-      h5::write_double_attr(cg, "shear_disp", c.config.shear_disp);
-      h5::write_double_attr(cg, "strain", c.config.strain);
-      h5::write_vector(cg, "pos", c.config.pos);
-      h5::write_vector(cg, "radius", c.config.radius);
-      h5::write_vector(cg, "species",
-                       std::vector<long long>(c.config.species.begin(), c.config.species.end()));
       if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) throw std::runtime_error(h5::last_error("flush"));
     }
     seal_file(tmp);
@@ -392,6 +382,31 @@ Checkpoint read_checkpoint(const std::string& path) {
         }
       }
     }
+    c.format_version = 1;
+    if (H5Aexists(g, "format_version") > 0) {
+      auto fv = h5::read_int_attr(g, "format_version");
+      if (fv.size() != 1 || fv[0] < 1) throw InputError(bad + "/checkpoint@format_version is not a version number");
+      c.format_version = (int)fv[0];
+    }
+    // the payload checksum (of every value as read back; version 1-2: with the /config copy)
+    auto verify_digest = [&] {
+      if (stored_sum.empty()) return;
+      const std::string sum = hex64(checkpoint_digest(c));
+      if (sum != stored_sum)
+        throw InputError(path + ": checkpoint is corrupt: its checksum does not match its contents "
+                                "(stored " + stored_sum + ", computed " + sum +
+                         "); restart from an earlier checkpoint or start the run again");
+      c.has_checksum = true;
+    };
+    if (c.format_version >= 3) {
+      verify_digest();
+      try {
+        c.config = restart_configuration(c.state);
+      } catch (const InputError& e) {
+        throw InputError(path + ": invalid checkpoint: " + e.what());
+      }
+      return c;
+    }
     if (!h5::exists(file, "/config")) throw InputError(bad + "missing group /config");
     h5::Id cg(H5Gopen2(file, "/config", H5P_DEFAULT));
     auto d = h5::read_int_attr(cg, "dim");
@@ -409,13 +424,18 @@ Checkpoint read_checkpoint(const std::string& path) {
     if (c.config.pos.size() != 3 * c.config.radius.size() ||
         c.config.species.size() != c.config.radius.size())
       throw InputError(bad + "/config arrays have inconsistent sizes");
-    if (!stored_sum.empty()) {
-      const std::string sum = hex64(checkpoint_digest(c));
-      if (sum != stored_sum)
-        throw InputError(path + ": checkpoint is corrupt: its checksum does not match its contents "
-                                "(stored " + stored_sum + ", computed " + sum +
-                         "); restart from an earlier checkpoint or start the run again");
-      c.has_checksum = true;
+    verify_digest();
+    // versions 1-2 did not store species in the state: from /config (input order) by perm
+    if (!c.state.ints.count("species")) {
+      const size_t n = c.config.radius.size();
+      std::vector<long long> sp(n);
+      auto pm = c.state.ints.find("perm");
+      for (size_t i = 0; i < n; ++i) {
+        const long long o = pm != c.state.ints.end() && pm->second.size() == n ? pm->second[i] : (long long)i;
+        if (o < 0 || o >= (long long)n) throw InputError(path + ": invalid checkpoint: /state/ints/perm out of range");
+        sp[i] = c.config.species[(size_t)o];
+      }
+      c.state.ints["species"] = sp;
     }
   } catch (const InputError&) {
     throw;

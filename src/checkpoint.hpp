@@ -6,11 +6,14 @@
 // Layout: /checkpoint attrs format = "lfdem-checkpoint", format_version, program_version,
 //   scene_toml, trajectory, strain, step; /state/reals/<name> (double [n]),
 //   /state/ints/<name> (int64 [n]); /run/reals/<name>, /run/ints/<name> (run-loop state).
-//   /config/{pos, radius, species} with attrs dim, lx, ly, lz, shear_disp, strain.
 //   Names are escaped ('/' -> "%2F", '%' -> "%25").
 //   Since format_version 2 also /checkpoint attrs run_id, scene_hash (16 hex digits each: the
 //   run identity shared with the trajectory's /parameters) and checksum: FNV-1a 64 (hex) of
 //   checkpoint_digest(), i.e. of every value above as read back; read_checkpoint() verifies it.
+//   Since format_version 3 the configuration is stored once, in /state (pos, radius, species,
+//   perm, box, clock); versions 1 and 2 also held a copy in input order, /config/{pos, radius,
+//   species} with attrs dim, lx, ly, lz, shear_disp, strain, which is read (and checksummed)
+//   where present: such checkpoints still restart.
 //
 // read_checkpoint() verifies the checksum (a mismatch is an InputError); a checkpoint without
 // one (written before format_version 2) is accepted with has_checksum = false (the caller
@@ -32,9 +35,11 @@ struct Checkpoint {
   long step = 0;
   std::map<std::string, double> run_reals;     // run-loop state (output counters, sums)
   std::map<std::string, long long> run_ints;
-  // The configuration at the checkpoint (positions, radii, species, box, strain): what the
-  // Simulation is constructed from before import_state() restores the rest exactly.
+  // The configuration at the checkpoint in input order (positions, radii, species, box,
+  // strain), filled by read_checkpoint from the state (restart_configuration) or, in a version
+  // 1-2 file, from its /config; write_checkpoint does not use it. The run restarts from state.
   InitialConfig config;
+  int format_version = 3;  // of the file read; written files are version 3
   // Run identity (format_version >= 2; "" in older checkpoints).
   std::string run_id, scene_hash;
   bool has_checksum = false;  // set by read_checkpoint

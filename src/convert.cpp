@@ -20,10 +20,10 @@
 #include <sstream>
 
 #include "kernels/types.hpp"
-#include "src/errors.hpp"
-#include "src/h5md.hpp"
+#include "src/core/errors.hpp"
+#include "src/io/h5md.hpp"
 #include "src/scene.hpp"
-#include "src/xdmf.hpp"
+#include "src/io/xdmf.hpp"
 
 namespace lfdem {
 std::string program_version();

@@ -6,9 +6,9 @@
 #include <vector>
 
 #include "src/convert.hpp"
-#include "src/errors.hpp"
-#include "src/h5md.hpp"
-#include "src/observables.hpp"
+#include "src/core/errors.hpp"
+#include "src/io/h5md.hpp"
+#include "src/io/observables.hpp"
 #include "src/scene.hpp"
 
 namespace lfdem {

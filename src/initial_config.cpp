@@ -28,7 +28,7 @@
 #include <string>
 #include <vector>
 
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 
 namespace lfdem {
 

@@ -7,7 +7,7 @@
 #include <sstream>
 #include <string>
 
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 
 namespace lfdem {
 

@@ -9,7 +9,7 @@
 #include <utility>
 #include <string>
 
-#include "src/frame.hpp"
+#include "src/core/frame.hpp"
 
 namespace lfdem {
 

@@ -17,14 +17,14 @@
 
 #include "src/checkpoint.hpp"
 #include "src/convert.hpp"
-#include "src/errors.hpp"
-#include "src/file_guard.hpp"
-#include "src/h5md.hpp"
+#include "src/core/errors.hpp"
+#include "src/io/file_guard.hpp"
+#include "src/io/h5md.hpp"
 #include "src/memory_estimate.hpp"
 #include "src/progress.hpp"
 #include "src/scene.hpp"
 #include "src/simulation.hpp"
-#include "src/xdmf.hpp"
+#include "src/io/xdmf.hpp"
 
 namespace lfdem {
 std::string program_version();
@@ -305,14 +305,13 @@ int run(const RunOptions& opt) {
   }
 
   SignalGuard guard;  // from here on SIGINT/SIGTERM end the run with a checkpoint
-  Simulation sim(p, cfg);
+  // a restart is built from the checkpoint's state directly (no evaluation of its own)
+  Simulation sim = restart ? Simulation(p, ck.state) : Simulation(p, cfg);
   sim.reset_phase_times();  // the summary reports the steps of this invocation
   Cadence data{p.data_every}, frames{p.frame_every}, ckpts{p.checkpoint_every};
   double sum_eta = 0, sum_w = 0;
   long long total_steps_before = 0;
   if (restart) {
-    RestartState rs = ck.state;
-    sim.import_state(rs);
     auto gi = [&](const char* k) -> long long {
       auto it = ck.run_ints.find(k);
       if (it == ck.run_ints.end())
@@ -436,10 +435,6 @@ int run(const RunOptions& opt) {
     c.run_reals["eta_sum"] = sum_eta;
     c.run_reals["eta_weight"] = sum_w;
     c.run_reals["last_frame_strain"] = last_frame_strain;
-    HostFrame f;
-    sim.snapshot(f);
-    c.config = frame_to_config(f);
-    c.config.strain = sim.strain();
     write_checkpoint(ckpt, c);
   };
 

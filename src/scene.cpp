@@ -18,7 +18,7 @@
 #include <sstream>
 #include <sys/stat.h>
 
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 #include "src/initial_config.hpp"
 
 namespace lfdem {
@@ -486,7 +486,8 @@ void set_key(SimParams& p, const KeyDef& d, const toml::node& n, const std::stri
 namespace {
 // "[sec].key" -> the message prefix of where it was set ("FILE:LINE:COL: " or "--set ...: ")
 using KeyLines = std::map<std::string, std::string>;
-void validate_impl(const SimParams& p, const std::string& source, const KeyLines& lines) {
+void validate_impl(const SimParams& p, const std::string& source, const KeyLines& lines,
+                   bool with_configuration = false) {
   auto at = [&](const std::string& key) {
     auto it = lines.find(key);
     if (it == lines.end()) return source + ": ";
@@ -520,7 +521,7 @@ void validate_impl(const SimParams& p, const std::string& source, const KeyLines
                      " exceeds mu = " + format_real(p.mu));
   if (p.backend != "default" && p.backend != "serial")
     throw InputError(pre + "[run].backend = \"" + p.backend + "\" is not one of \"default\", \"serial\"");
-  if (p.init_file.empty() && p.phi > generator_phi_max(p.dim))
+  if (!with_configuration && p.init_file.empty() && p.phi > generator_phi_max(p.dim))
     throw InputError(at("[system].phi") + "[system].phi = " + format_real(p.phi) +
                      " is above what the generator can pack without overlaps in " +
                      std::to_string(p.dim) + "D (max " + format_real(generator_phi_max(p.dim)) +
@@ -532,6 +533,9 @@ void validate_impl(const SimParams& p, const std::string& source, const KeyLines
                      "[hydrodynamics].lubrication = \"" + lubrication_name(p.lubrication) +
                      "\" (the tangential dashpot then takes the lubrication value ln(1/delta)); "
                      "set it to 0, or lubrication = \"none\"");
+  if (p.lubrication == LubModel::Tangential && !(p.lub_max_gap < 1))
+    throw InputError(at("[hydrodynamics].max_gap") + "[hydrodynamics].max_gap = " + format_real(p.lub_max_gap) +
+                     " must be < 1 with lubrication = \"tangential\" (its resistance functions)");
   if (p.lfdem_compat && (!p.repulsion_prefactor_lfdem || !p.ym_in_su || !p.approx_dashpot_torque ||
                          p.einstein_term))
     throw InputError(pre + "[conventions].lfdem_compat = true but a convention switch has a "
@@ -539,8 +543,8 @@ void validate_impl(const SimParams& p, const std::string& source, const KeyLines
 }
 }  // namespace
 
-void validate_params(const SimParams& p, const std::string& source) {
-  validate_impl(p, source, KeyLines{});
+void validate_params(const SimParams& p, const std::string& source, bool with_configuration) {
+  validate_impl(p, source, KeyLines{}, with_configuration);
 }
 
 namespace {

@@ -54,7 +54,9 @@ const std::string& default_scene_toml();
 
 // Cross-key checks that do not belong to one key (also run by parse_scene). `source` prefixes
 // the messages.
-void validate_params(const SimParams& p, const std::string& source);
+// with_configuration: the configuration is given to the engine directly (not generated from
+// [system] and not read from [system].init_file), so the generator's packing limit does not apply.
+void validate_params(const SimParams& p, const std::string& source, bool with_configuration = false);
 
 // One line per key: "[section].key  (type)  description", for `lfdem scene --keys`.
 std::string scene_key_reference();

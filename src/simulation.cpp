@@ -25,8 +25,9 @@
 #include "kernels/resistance.hpp"
 #include "kernels/row_reduce.hpp"
 #include "kernels/stress.hpp"
-#include "src/errors.hpp"
-#include "src/observables.hpp"
+#include "src/core/errors.hpp"
+#include "src/scene.hpp"
+#include "src/io/observables.hpp"
 #include "src/term_params.hpp"
 
 namespace lfdem {
@@ -101,10 +102,7 @@ HydroSettings make_hydro(const SimParams& q) {
   // tangential dashpot
   if (q.friction == FrictionModel::None && h.lub_model != 2) {
     h.dash_ct = 0;
-  } else if (q.contact_relaxation_time_tan > 0) {
-    if (lub)
-      throw InputError("contact_relaxation_time_tan > 0 is not allowed with lubrication "
-                       "(the tangential dashpot then takes the lubrication value ln(1/delta))");
+  } else if (q.contact_relaxation_time_tan > 0 && !lub) {  // (with lubrication: validate_params refuses it)
     h.dash_ct = 6 * q.kt * q.contact_relaxation_time_tan;
   } else {
     h.dash_ct = (lub && q.lub_delta < 1) ? std::log(1.0 / q.lub_delta) : 0.0;
@@ -123,7 +121,41 @@ class SimImpl final : public SimulationBase {
   using Mem = typename Exec::memory_space;
   static constexpr int ND = DimTraits<DIM>::ndof;
 
+  // A new run from a configuration: the state at t = 0, evaluated once.
   SimImpl(const SimParams& p, const InitialConfig& c) : p_(p) {
+    setup(c);
+    init_particles(c);
+    allocate_buffers();
+    nl_ = NeighborList<Exec, DIM>(q_.lub_max_gap);
+    nl_.build(parts_, box_, strain_, pt_);
+    hist_ = make_contact_history<Exec>(pt_.npairs, rolling_);
+    resize_pair_buffers();
+    coulomb_update<Exec, DIM>(pt_, parts_, hist_, cp_);  // contacts present at t = 0
+    evaluate();
+  }
+
+  // A continued run, built directly from a restart state (Simulation::export_state): the
+  // particles in the stored internal order, then import_state() restores the rest; nothing is
+  // evaluated (the next step's evaluation is the first). A state without "perm" (written before
+  // the spatial order existed) holds input order: the particles are ordered as a new run's.
+  SimImpl(const SimParams& p, const RestartState& s) : p_(p) {
+    const InitialConfig c = restart_configuration(s);
+    setup(c);
+    const auto pm = s.ints.find("perm");
+    if (pm == s.ints.end()) {
+      init_particles(c);
+    } else {
+      perm_.assign(pm->second.begin(), pm->second.end());
+      std::vector<int> sp(n_);
+      for (int i = 0; i < n_; ++i) sp[i] = c.species[perm_[i]];
+      parts_ = upload_particles<Mem>(n_, s.reals.at("pos").data(), s.reals.at("radius").data(), sp.data());
+    }
+    allocate_buffers();
+    import_state(s);
+  }
+
+  // Parameters in internal units, the box, strain and packing fraction of c (input order).
+  void setup(const InitialConfig& c) {
     p_.apply_lfdem_compat();
     validate(c);
     q_ = p_;
@@ -168,39 +200,34 @@ class SimImpl final : public SimulationBase {
       s += DIM == 2 ? M_PI * a * a : 4.0 / 3 * M_PI * a * a * a;
     }
     phi_ = s / volume_;
+  }
 
-    parts_.n = n_;
-    parts_.pos = Vec3View<Mem>("lfdem::pos", n_);
-    parts_.vel = Vec3View<Mem>("lfdem::vel", n_);
-    parts_.omega = Vec3View<Mem>("lfdem::omega", n_);
-    parts_.radius = View1D<Mem>("lfdem::radius", n_);
-    parts_.species = IView1D<Mem>("lfdem::species", n_);
-    {
-      auto hp = Kokkos::create_mirror_view(parts_.pos);
-      auto hr = Kokkos::create_mirror_view(parts_.radius);
-      auto hs = Kokkos::create_mirror_view(parts_.species);
-      double amin = 1e300, amax = 0;
-      for (int i = 0; i < n_; ++i) {
-        amin = std::min(amin, c.radius[i]);
-        amax = std::max(amax, c.radius[i]);
-      }
-      // internal order: spatial (src/initial_config.hpp), so that the operator gather, the IC(0)
-      // sweeps and the neighbour list read neighbours' data from nearby memory
-      perm_ = spatial_order(c, 2 * amax);
-      for (int i = 0; i < n_; ++i) {
-        const int o = perm_[i];
-        double x = c.pos[3 * o], y = DIM == 3 ? c.pos[3 * o + 1] : 0.0, z = c.pos[3 * o + 2];
-        box_.wrap(x, y, z);
-        hp(i, 0) = x;
-        hp(i, 1) = y;
-        hp(i, 2) = z;
-        hr(i) = c.radius[o];
-        hs(i) = (int)c.species.size() == n_ ? c.species[o] : (c.radius[o] > amin * (1 + 1e-9) ? 1 : 0);
-      }
-      Kokkos::deep_copy(parts_.pos, hp);
-      Kokkos::deep_copy(parts_.radius, hr);
-      Kokkos::deep_copy(parts_.species, hs);
+  // Particles of c in the internal order: spatial (src/initial_config.hpp), so that the
+  // operator gather, the IC(0) sweeps and the neighbour list read neighbours' data from nearby
+  // memory; positions wrapped into the box; species from c or, where c has none, by radius.
+  void init_particles(const InitialConfig& c) {
+    double amin = 1e300, amax = 0;
+    for (int i = 0; i < n_; ++i) {
+      amin = std::min(amin, c.radius[i]);
+      amax = std::max(amax, c.radius[i]);
     }
+    perm_ = spatial_order(c, 2 * amax);
+    std::vector<double> pos(3 * (size_t)n_), rad(n_);
+    std::vector<int> sp(n_);
+    for (int i = 0; i < n_; ++i) {
+      const int o = perm_[i];
+      double x = c.pos[3 * o], y = DIM == 3 ? c.pos[3 * o + 1] : 0.0, z = c.pos[3 * o + 2];
+      box_.wrap(x, y, z);
+      pos[3 * i] = x;
+      pos[3 * i + 1] = y;
+      pos[3 * i + 2] = z;
+      rad[i] = c.radius[o];
+      sp[i] = (int)c.species.size() == n_ ? c.species[o] : (c.radius[o] > amin * (1 + 1e-9) ? 1 : 0);
+    }
+    parts_ = upload_particles<Mem>(n_, pos.data(), rad.data(), sp.data());
+  }
+
+  void allocate_buffers() {
     const int nrows = n_ * ND;
     // one column under rate control, two under stress control (rate-independent and
     // rate-proportional parts, docs/physics.md §7)
@@ -214,13 +241,6 @@ class SimImpl final : public SimulationBase {
     wpred_ = Vec3View<Mem>("lfdem::wpred", n_);
     cross_ = IView1D<Mem>("lfdem::cross", n_);
     ws_.resize(nrows, ncols);
-
-    nl_ = NeighborList<Exec, DIM>(q_.lub_max_gap);
-    nl_.build(parts_, box_, strain_, pt_);
-    hist_ = make_contact_history<Exec>(pt_.npairs, rolling_);
-    resize_pair_buffers();
-    coulomb_update<Exec, DIM>(pt_, parts_, hist_, cp_);  // contacts present at t = 0
-    evaluate();
   }
 
   // ---------------------------------------------------------------------------------------
@@ -305,23 +325,15 @@ class SimImpl final : public SimulationBase {
     int rebuilds;
   };
 
+  // Each kind of input is validated in one place: parameters by validate_params (the scene's
+  // key table and rules, src/scene.cpp), configurations by validate_config
+  // (src/initial_config.cpp); here only whether the two belong together.
   void validate(const InitialConfig& c) const {
-    if (p_.dim != 2 && p_.dim != 3) throw InputError("dim must be 2 or 3");
+    validate_params(p_, "simulation parameters", /*with_configuration=*/true);
+    validate_config(c, "initial configuration");
     if (c.dim != p_.dim)
       throw InputError("the initial configuration is " + std::to_string(c.dim) + "D but dim = " +
                        std::to_string(p_.dim));
-    if (c.n() == 0) throw InputError("the initial configuration has no particles");
-    if ((int)c.pos.size() != 3 * c.n()) throw InputError("initial configuration: pos must have 3N entries");
-    if (!(c.lx > 0) || !(c.lz > 0) || (DIM == 3 && !(c.ly > 0)))
-      throw InputError("initial configuration: box lengths must be > 0");
-    if (!(p_.control_value > 0)) throw InputError("control value (stress or rate) must be > 0");
-    if (!(p_.sd_coeff > 0)) throw InputError("sd_coeff must be > 0 (R_FU must be positive definite)");
-    if (!(p_.disp_max > 0)) throw InputError("disp_max must be > 0");
-    if (!(p_.cg_tol > 0) || p_.cg_max_iter < 1) throw InputError("cg_tol must be > 0 and cg_max_iter >= 1");
-    if (p_.lubrication != LubModel::None && !(p_.lub_delta > 0))
-      throw InputError("lub_delta must be > 0 with lubrication");
-    if (p_.lubrication == LubModel::Tangential && !(p_.lub_max_gap < 1))
-      throw InputError("lub_max_gap must be < 1 for the tangential lubrication model");
   }
 
   void resize_pair_buffers() {
@@ -1149,8 +1161,6 @@ void SimImpl<Exec, DIM>::snapshot(HostFrame& f) const {
           if (!have || st(k) < 1 || kd(k) != PairDashpot) return;
           const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
           double u0[3], w0[3], u1[3], w1[3];
-          // total velocity up to a rigid motion: U~ + rate (0, W^) at p0, U~ + rate (dz x^, W^) at p1
-          double x0[ND], x1[ND];
           {
             const int r0 = p0(k) * ND, r1 = p1(k) * ND;
             double a0v[ND], a1v[ND];
@@ -1158,19 +1168,9 @@ void SimImpl<Exec, DIM>::snapshot(HostFrame& f) const {
             unpack_ft<DIM>(a0v, u0, w0);
             unpack_ft<DIM>(a1v, u1, w1);
           }
-          w0[1] += 0.5 * g;
-          w1[1] += 0.5 * g;
-          u1[0] += g * dist(k) * n[2];
-          pack_ft<DIM>(u0, w0, x0);
-          pack_ft<DIM>(u1, w1, x1);
-          double rr[ND];
-          for (int a = 0; a < ND; ++a) {
-            double s = 0;
-            for (int b = 0; b < ND; ++b) s += D0(k, a, b) * x0[b] + OF(k, b, a) * x1[b];
-            rr[a] = -s;
-          }
+          // total velocity up to a rigid motion: U~ + rate (0, W^) at p0, U~ + rate (dz x^, W^) at p1
           double F[3], T[3];
-          unpack_ft<DIM>(rr, F, T);
+          dashpot_force_p0<DIM>(D0, OF, k, u0, w0, u1, w1, true, 0.5 * g, g * dist(k) * n[2], F, T);
           const double fn = -(F[0] * n[0] + F[1] * n[1] + F[2] * n[2]);
           dash(k, 0) = fn;
           for (int a = 0; a < 3; ++a) dash(k, 1 + a) = F[a] + fn * n[a];
@@ -1240,9 +1240,14 @@ void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
   s.reals["vel"] = to_host_vec(parts_.vel);
   s.reals["omega"] = to_host_vec(parts_.omega);
   s.reals["radius"].resize(n_);
+  s.ints["species"].resize(n_);
   {
     auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.radius);
-    for (int i = 0; i < n_; ++i) s.reals["radius"][i] = hr(i);
+    auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), parts_.species);
+    for (int i = 0; i < n_; ++i) {
+      s.reals["radius"][i] = hr(i);
+      s.ints["species"][i] = hs(i);
+    }
   }
   s.reals["box"] = {box_.lx, box_.ly, box_.lz, box_.shear_disp};
   s.reals["clock"] = {strain_, time_, dt_, shear_rate_, max_vna_, max_slide_, stop_strain_};
@@ -1490,10 +1495,67 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
 
 }  // namespace detail
 
+InitialConfig restart_configuration(const RestartState& s) {
+  auto ints = [&](const char* k) -> const std::vector<long long>& {
+    auto it = s.ints.find(k);
+    if (it == s.ints.end()) throw InputError(std::string("restart state: missing integer entry ") + k);
+    return it->second;
+  };
+  auto reals = [&](const char* k) -> const std::vector<double>& {
+    auto it = s.reals.find(k);
+    if (it == s.reals.end()) throw InputError(std::string("restart state: missing real entry ") + k);
+    return it->second;
+  };
+  InitialConfig c;
+  if (ints("dim").size() != 1 || ints("N").size() != 1) throw InputError("restart state: dim and N must hold one value");
+  c.dim = (int)ints("dim")[0];
+  const long long n = ints("N")[0];
+  const auto& pos = reals("pos");
+  const auto& rad = reals("radius");
+  const auto& box = reals("box");
+  const auto& clock = reals("clock");
+  if (n < 1 || pos.size() != 3 * (size_t)n || rad.size() != (size_t)n)
+    throw InputError("restart state: pos and radius must hold 3N and N values");
+  if (box.size() != 4) throw InputError("restart state: box must have 4 entries");
+  if (clock.empty()) throw InputError("restart state: clock is empty");
+  c.lx = box[0];
+  c.ly = box[1];
+  c.lz = box[2];
+  c.shear_disp = box[3];
+  c.strain = clock[0];
+  // stored (internal) index i is input index perm[i]; without perm the arrays are in input order
+  std::vector<long long> perm(n);
+  for (long long i = 0; i < n; ++i) perm[i] = i;
+  if (auto it = s.ints.find("perm"); it != s.ints.end()) {
+    if (it->second.size() != (size_t)n) throw InputError("restart state: perm must have N entries");
+    std::vector<char> seen(n, 0);
+    for (long long v : it->second)
+      if (v < 0 || v >= n || seen[v]++) throw InputError("restart state: perm is not a permutation of 0..N-1");
+    perm = it->second;
+  }
+  const auto sp = s.ints.find("species");  // absent before it was stored: left to the radii
+  if (sp != s.ints.end() && sp->second.size() != (size_t)n) throw InputError("restart state: species must have N entries");
+  c.pos.resize(3 * n);
+  c.radius.resize(n);
+  if (sp != s.ints.end()) c.species.resize(n);
+  for (long long i = 0; i < n; ++i) {
+    const long long o = perm[i];
+    for (int a = 0; a < 3; ++a) c.pos[3 * o + a] = pos[3 * i + a];
+    c.radius[o] = rad[i];
+    if (sp != s.ints.end()) c.species[o] = (int)sp->second[i];
+  }
+  if (c.species.empty()) {  // the rule of a new run's particles: larger than the smallest -> 1
+    const double amin = *std::min_element(c.radius.begin(), c.radius.end());
+    c.species.resize(n);
+    for (long long i = 0; i < n; ++i) c.species[i] = c.radius[i] > amin * (1 + 1e-9) ? 1 : 0;
+  }
+  return c;
+}
+
 namespace {
 using detail::SimImpl;
-template <int DIM>
-std::unique_ptr<SimulationBase> make_dim(const SimParams& p, const InitialConfig& c) {
+template <int DIM, class Source>
+std::unique_ptr<SimulationBase> make_dim(const SimParams& p, const Source& c) {
   if (p.backend == "serial") {
 #if defined(KOKKOS_ENABLE_SERIAL)
     return std::unique_ptr<SimulationBase>(new SimImpl<Kokkos::Serial, DIM>(p, c));
@@ -1511,6 +1573,11 @@ std::unique_ptr<SimulationBase> make_dim(const SimParams& p, const InitialConfig
 Simulation::Simulation(const SimParams& p, const InitialConfig& c) {
   if (p.dim == 2) impl_ = make_dim<2>(p, c);
   else if (p.dim == 3) impl_ = make_dim<3>(p, c);
+  else throw InputError("dim must be 2 or 3, got " + std::to_string(p.dim));
+}
+Simulation::Simulation(const SimParams& p, const RestartState& s) {
+  if (p.dim == 2) impl_ = make_dim<2>(p, s);
+  else if (p.dim == 3) impl_ = make_dim<3>(p, s);
   else throw InputError("dim must be 2 or 3, got " + std::to_string(p.dim));
 }
 Simulation::~Simulation() = default;

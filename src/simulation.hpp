@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "src/frame.hpp"
+#include "src/core/frame.hpp"
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 
@@ -19,11 +19,19 @@ struct RestartState {
   std::map<std::string, std::vector<long long>> ints;
 };
 
+// The configuration a restart state holds, in input order: positions, radii, species, box,
+// shear offset and strain. InputError for a state that lacks them or sizes them wrongly.
+InitialConfig restart_configuration(const RestartState& s);
+
 class SimulationBase;
 
 class Simulation {
  public:
+  // A new run from configuration c (evaluated once: observables() are those of t = 0).
   Simulation(const SimParams& p, const InitialConfig& c);
+  // A continued run from a restart state (export_state of a run with the same parameters):
+  // nothing is evaluated, observables() are the stored ones, and steps continue bit-identically.
+  Simulation(const SimParams& p, const RestartState& s);
   ~Simulation();
   Simulation(Simulation&&) noexcept;
   Simulation& operator=(Simulation&&) noexcept;
@@ -44,6 +52,7 @@ class Simulation {
   Observables output_observables();
   void snapshot(HostFrame& f) const;       // copy the state to the host
   void export_state(RestartState& s) const;
+  // Replace the whole state by s (same N, dim and control mode), as the restart constructor does.
   void import_state(const RestartState& s);
   std::string active_terms() const;        // human-readable list for the log
   const SimParams& params() const;

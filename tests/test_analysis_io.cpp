@@ -17,24 +17,14 @@
 
 #include "analysis/cli.hpp"
 #include "analysis/h5_io.hpp"
-#include "src/h5md.hpp"  // the project's trajectory writer (compatibility check)
+#include "src/io/h5md.hpp"  // the project's trajectory writer (compatibility check)
 
 using namespace lfdem::analysis;
+using lfdem::TrajectoryReader;
 using Catch::Approx;
 namespace fs = std::filesystem;
 
 namespace {
-void ds(hid_t f, const std::string& path, hid_t type, const std::vector<hsize_t>& dims, const void* data) {
-  hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
-  H5Pset_create_intermediate_group(lcpl, 1);
-  hid_t sp = H5Screate_simple((int)dims.size(), dims.data(), nullptr);
-  hid_t d = H5Dcreate2(f, path.c_str(), type, sp, lcpl, H5P_DEFAULT, H5P_DEFAULT);
-  H5Dwrite(d, type, H5S_ALL, H5S_ALL, H5P_DEFAULT, data);
-  H5Dclose(d);
-  H5Sclose(sp);
-  H5Pclose(lcpl);
-}
-
 // 2D trajectory of T frames: a triangular patch of 7 disks in contact (non-sliding) that
 // straddles the LE boundary plus free disks, random velocities.
 struct Traj {
@@ -42,7 +32,6 @@ struct Traj {
   double lx = 24, lz = 24, rate = 0.5;
   bool with_contacts = true;
   void write(const std::string& path) const {
-    hid_t f = H5Fcreate(path.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
     std::mt19937 rng(1);
     std::uniform_real_distribution<double> U(0, 1);
     std::vector<double> pos(T * N * 3, 0), vel(T * N * 3, 0), om(T * N * 3, 0), edges(T * 9, 0), time(T), strain(T), rad(N, 1.0);
@@ -94,41 +83,49 @@ struct Traj {
       }
       count[t] = (long long)state.size() - start[t];
     }
-    hsize_t T_ = T, N_ = N, K = state.size();
-    for (const char* q : {"position", "velocity", "angular_velocity"}) {
-      std::string b = std::string("/particles/all/") + q;
-      const auto& src = std::string(q) == "position" ? pos : (std::string(q) == "velocity" ? vel : om);
-      ds(f, b + "/value", H5T_NATIVE_DOUBLE, {T_, N_, 3}, src.data());
-      ds(f, b + "/step", H5T_NATIVE_LLONG, {T_}, step.data());
-      ds(f, b + "/time", H5T_NATIVE_DOUBLE, {T_}, time.data());
+    // through the project's writer (the one layout, read by the one reader)
+    lfdem::TrajectoryWriter w;
+    lfdem::HostFrame f;
+    f.dim = 2;
+    f.N = N;
+    f.radius = rad;
+    f.species.assign(N, 0);
+    w.create(path, f, "", "test", true);
+    for (int t = 0; t < T; ++t) {
+      f.step = step[t];
+      f.time = time[t];
+      f.strain = strain[t];
+      f.lx = lx;
+      f.lz = lz;
+      f.shear_disp = edges[9 * t + 6];
+      f.pos.assign(pos.begin() + 3 * N * t, pos.begin() + 3 * N * (t + 1));
+      f.vel.assign(vel.begin() + 3 * N * t, vel.begin() + 3 * N * (t + 1));
+      f.omega.assign(om.begin() + 3 * N * t, om.begin() + 3 * N * (t + 1));
+      f.c_p0.clear(); f.c_p1.clear(); f.c_state.clear(); f.c_image.clear(); f.c_fn.clear(); f.c_ft.clear();
+      for (long long k = start[t]; k < start[t] + count[t]; ++k) {
+        f.c_p0.push_back(pairs[2 * k]);
+        f.c_p1.push_back(pairs[2 * k + 1]);
+        f.c_state.push_back(state[k]);
+        f.c_fn.push_back(1.0);
+        for (int a = 0; a < 3; ++a) {
+          f.c_image.push_back(image[3 * k + a]);
+          f.c_ft.push_back(0.0);
+        }
+      }
+      f.obs = lfdem::Observables();
+      f.obs.step = f.step;
+      f.obs.time = f.time;
+      f.obs.strain = f.strain;
+      f.obs.shear_rate = rate;
+      w.write_observables(f.obs);
+      w.write_frame(f);
     }
-    ds(f, "/particles/all/radius", H5T_NATIVE_DOUBLE, {N_}, rad.data());
-    ds(f, "/particles/all/box/edges/value", H5T_NATIVE_DOUBLE, {T_, 3, 3}, edges.data());
-    if (with_contacts) {
-      ds(f, "/contacts/step", H5T_NATIVE_LLONG, {T_}, step.data());
-      ds(f, "/contacts/strain", H5T_NATIVE_DOUBLE, {T_}, strain.data());
-      ds(f, "/contacts/start", H5T_NATIVE_LLONG, {T_}, start.data());
-      ds(f, "/contacts/count", H5T_NATIVE_LLONG, {T_}, count.data());
-      ds(f, "/contacts/pairs", H5T_NATIVE_INT, {K, 2}, pairs.data());
-      ds(f, "/contacts/state", H5T_NATIVE_INT, {K}, state.data());
-      ds(f, "/contacts/image", H5T_NATIVE_INT, {K, 3}, image.data());
+    w.close();
+    if (!with_contacts) {  // a file without its contact network
+      hid_t h = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+      H5Ldelete(h, "/contacts", H5P_DEFAULT);
+      H5Fclose(h);
     }
-    std::vector<double> rates(T, rate);
-    ds(f, "/observables/shear_rate/value", H5T_NATIVE_DOUBLE, {T_}, rates.data());
-    ds(f, "/observables/shear_rate/step", H5T_NATIVE_LLONG, {T_}, step.data());
-    hid_t g = H5Gopen2(f, "/", H5P_DEFAULT);
-    hid_t lcpl = H5Pcreate(H5P_LINK_CREATE);
-    hid_t pg = H5Gcreate2(f, "/parameters", lcpl, H5P_DEFAULT, H5P_DEFAULT);
-    int dim = 2;
-    hid_t sp = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(pg, "dim", H5T_NATIVE_INT, sp, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, H5T_NATIVE_INT, &dim);
-    H5Aclose(a);
-    H5Sclose(sp);
-    H5Gclose(pg);
-    H5Pclose(lcpl);
-    H5Gclose(g);
-    H5Fclose(f);
   }
 };
 
@@ -155,7 +152,7 @@ TEST_CASE("trajectory reader round trip and lfdem analyze output", "[analysis]")
   tr.write(traj);
   TrajectoryReader rd(traj);
   REQUIRE(rd.n_frames() == 4);
-  REQUIRE(rd.N() == 30);
+  REQUIRE(rd.n() == 30);
   REQUIRE(rd.dim() == 2);
   auto f = rd.frame(3);
   CHECK(f.strain == Approx(2.5));
@@ -256,7 +253,7 @@ TEST_CASE("lfdem analyze: errors name the problem and exit nonzero", "[analysis]
   fs::remove_all(dir);
 }
 
-TEST_CASE("files of the project's TrajectoryWriter are read by the analysis reader", "[analysis]") {
+TEST_CASE("files of the project's TrajectoryWriter: the reader and the analyses", "[analysis]") {
   const fs::path dir = fs::temp_directory_path() / ("lfdem_ana_w_" + std::to_string(::getpid()));
   fs::create_directories(dir);
   const std::string traj = (dir / "w.h5").string();

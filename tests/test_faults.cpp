@@ -25,9 +25,9 @@
 #include "analysis/h5_io.hpp"
 #include "kernels/types.hpp"
 #include "src/checkpoint.hpp"
-#include "src/errors.hpp"
-#include "src/file_guard.hpp"
-#include "src/h5md.hpp"
+#include "src/core/errors.hpp"
+#include "src/io/file_guard.hpp"
+#include "src/io/h5md.hpp"
 #include "tests/test_paths.hpp"
 #include "tests/test_run_util.hpp"
 #include "src/initial_config.hpp"
@@ -199,8 +199,6 @@ TEST_CASE("faults: a truncated trajectory says that it is truncated", "[faults]"
     o.write(all.data(), (std::streamsize)(all.size() / 2));
   }
   std::string e = error_of([&] { lfdem::TrajectoryReader r(cut); });
-  CHECK_THAT(e, ContainsSubstring("truncated: the file holds"));
-  e = error_of([&] { lfdem::analysis::TrajectoryReader r(cut); });
   CHECK_THAT(e, ContainsSubstring("truncated: the file holds"));
 }
 
@@ -392,10 +390,9 @@ TEST_CASE("faults: checkpoints are checksummed and validated", "[faults]") {
              ContainsSubstring("/state/reals/pos[4]"));
   CHECK_THAT(bad_with([](lfdem::Checkpoint& c) { c.state.reals["pos"][2] = 1e6; }),
              ContainsSubstring("outside the box"));
-  CHECK_THAT(bad_with([](lfdem::Checkpoint& c) { c.config.lz = -3; }), ContainsSubstring("box length lz"));
   CHECK_THAT(bad_with([](lfdem::Checkpoint& c) { c.state.reals["box"][2] = -3; }),
-             ContainsSubstring("box lengths must be > 0"));
-  CHECK_THAT(bad_with([](lfdem::Checkpoint& c) { c.config.radius[1] = 0; }), ContainsSubstring("radius"));
+             ContainsSubstring("/state") && ContainsSubstring("lz = -3"));
+  CHECK_THAT(bad_with([](lfdem::Checkpoint& c) { c.state.reals["radius"][1] = 0; }), ContainsSubstring("radius"));
   CHECK_THAT(bad_with([](lfdem::Checkpoint& c) {
                c.state.ints["contact_pairs"] = {0, 999};
                c.state.ints["contact_state"] = {1};
@@ -665,9 +662,6 @@ TEST_CASE("faults: a full disk stops the run cleanly; every complete frame stays
         for (double q : f.pos) s += std::fabs(q);
         CHECK(s > 0);
       }
-      lfdem::analysis::TrajectoryReader ar(out);
-      CHECK(ar.n_frames() == T);
-      CHECK_NOTHROW(ar.frame(ar.n_frames() - 1));
     }
     // more space, then the restart completes the run: all 61 frames
     if (exists(ckp)) {

@@ -9,7 +9,7 @@
 
 #include <Kokkos_Core.hpp>
 
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 #include "src/initial_config.hpp"
 #include "tests/test_paths.hpp"
 

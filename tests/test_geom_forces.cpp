@@ -16,15 +16,9 @@ using namespace lfdem;
 namespace {
 
 template <class Mem>
-Particles<Mem> make_particles(int n) {
-  Particles<Mem> p;
-  p.n = n;
-  p.pos = Vec3View<Mem>("pos", n);
-  p.vel = Vec3View<Mem>("vel", n);
-  p.omega = Vec3View<Mem>("omega", n);
-  p.radius = View1D<Mem>("radius", n);
-  p.species = IView1D<Mem>("species", n);
-  return p;
+Particles<Mem> make_particles(int n) {  // zero positions and radii: the caller fills them
+  const std::vector<double> zero(3 * (size_t)n, 0.0);
+  return upload_particles<Mem>(n, zero.data(), zero.data());
 }
 
 template <class V>

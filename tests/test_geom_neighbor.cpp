@@ -64,22 +64,7 @@ HostSys make_system(int dim, double L, double shear_frac, int nrand, unsigned se
 template <class Exec>
 Particles<typename Exec::memory_space> to_device(const HostSys& s) {
   using Mem = typename Exec::memory_space;
-  Particles<Mem> p;
-  p.n = s.n();
-  p.pos = Vec3View<Mem>("pos", p.n);
-  p.vel = Vec3View<Mem>("vel", p.n);
-  p.omega = Vec3View<Mem>("omega", p.n);
-  p.radius = View1D<Mem>("radius", p.n);
-  p.species = IView1D<Mem>("species", p.n);
-  auto hp = Kokkos::create_mirror_view(p.pos);
-  auto hr = Kokkos::create_mirror_view(p.radius);
-  for (int i = 0; i < p.n; ++i) {
-    for (int c = 0; c < 3; ++c) hp(i, c) = s.pos[3 * i + c];
-    hr(i) = s.rad[i];
-  }
-  Kokkos::deep_copy(p.pos, hp);
-  Kokkos::deep_copy(p.radius, hr);
-  return p;
+  return upload_particles<Mem>(s.n(), s.pos.data(), s.rad.data());
 }
 
 struct RefPair {

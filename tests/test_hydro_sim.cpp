@@ -6,7 +6,7 @@
 #include <string>
 
 #include "src/convert.hpp"
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 #include "src/simulation.hpp"
@@ -95,6 +95,46 @@ TEST_CASE("export_state / import_state continue bit-identically", "[hydro][sim]"
   CHECK(a.strain() == b.strain());
   CHECK(a.time() == b.time());
   CHECK(a.observables().viscosity == b.observables().viscosity);
+}
+
+TEST_CASE("a simulation built from a restart state evaluates nothing and continues bit-identically",
+          "[hydro][sim]") {
+  for (auto integ : {Integrator::Euler, Integrator::PredictorCorrector}) {
+    auto p = small_params();
+    p.integrator = integ;
+    auto c = small_config(p);
+    Simulation a(p, c);
+    CHECK(a.phase_times().evaluations == 1);  // a new run: the state at t = 0, once
+    for (int k = 0; k < 30; ++k) a.step();
+    RestartState st;
+    a.export_state(st);
+    const Observables at30 = a.observables();
+    for (int k = 0; k < 30; ++k) a.step();
+    Simulation b(p, st);
+    CHECK(b.phase_times().evaluations == 0);
+    CHECK(b.steps() == 30);
+    CHECK(b.observables().viscosity == at30.viscosity);
+    CHECK(b.observables().n_contacts == at30.n_contacts);
+    // the configuration the state holds, in input order, is the run's at step 30
+    const InitialConfig k = restart_configuration(st);
+    HostFrame fb0;
+    b.snapshot(fb0);
+    CHECK(k.pos == fb0.pos);
+    CHECK(k.radius == fb0.radius);
+    CHECK(k.species == fb0.species);
+    for (int q = 0; q < 30; ++q) b.step();
+    HostFrame fa, fb;
+    a.snapshot(fa);
+    b.snapshot(fb);
+    CHECK(fa.pos == fb.pos);
+    CHECK(fa.vel == fb.vel);
+    CHECK(fa.c_p0 == fb.c_p0);
+    CHECK(fa.c_ft == fb.c_ft);
+    CHECK(a.strain() == b.strain());
+    CHECK(a.observables().viscosity == b.observables().viscosity);
+  }
+  RestartState broken;
+  CHECK_THROWS_AS(restart_configuration(broken), InputError);
 }
 
 TEST_CASE("restart states store observables by name; the older fixed-position layout still restarts",

@@ -30,21 +30,10 @@ Scene<Exec> make_scene(int dim, const std::vector<double>& pos, const std::vecto
   s.box.lz = lz;
   s.box.twod = dim == 2;
   s.box.shear_disp = shear_disp;
-  s.parts.n = n;
-  s.parts.pos = lfdem::Vec3View<Mem>("pos", n);
-  s.parts.vel = lfdem::Vec3View<Mem>("vel", n);
-  s.parts.omega = lfdem::Vec3View<Mem>("omega", n);
-  s.parts.radius = lfdem::View1D<Mem>("radius", n);
-  s.parts.species = lfdem::IView1D<Mem>("species", n);
-  auto hp = Kokkos::create_mirror_view(s.parts.pos);
-  auto hr = Kokkos::create_mirror_view(s.parts.radius);
-  for (int i = 0; i < n; ++i) {
-    for (int a = 0; a < 3; ++a) hp(i, a) = pos[3 * i + a];
-    if (dim == 2) hp(i, 1) = 0;
-    hr(i) = rad[i];
-  }
-  Kokkos::deep_copy(s.parts.pos, hp);
-  Kokkos::deep_copy(s.parts.radius, hr);
+  std::vector<double> p3(pos.begin(), pos.begin() + 3 * n);
+  if (dim == 2)
+    for (int i = 0; i < n; ++i) p3[3 * i + 1] = 0;
+  s.parts = lfdem::upload_particles<Mem>(n, p3.data(), rad.data());
   std::vector<int> P0, P1, IM;
   std::vector<double> NV, D, XI;
   for (int i = 0; i < n; ++i)

@@ -12,10 +12,14 @@
 #include <dirent.h>
 #include <fstream>
 #include <limits>
+#include <map>
+#include <sstream>
 
 #include "src/checkpoint.hpp"
-#include "src/errors.hpp"
-#include "src/h5md.hpp"
+#include "src/core/errors.hpp"
+#include "src/io/h5md.hpp"
+#include "src/run.hpp"
+#include "src/simulation.hpp"
 
 using Catch::Matchers::ContainsSubstring;
 
@@ -28,7 +32,16 @@ bool same_bits(const std::vector<double>& a, const std::vector<double>& b) {
 }
 lfdem::Checkpoint sample() {
   lfdem::Checkpoint c;
-  c.state.reals["pos"] = {0.1, 1.0 / 3.0, -0.0, 1e-300, std::nextafter(1.0, 2.0)};
+  // a configuration of 3 discs, stored once, in internal order (perm: internal -> input index)
+  c.state.ints["dim"] = {2};
+  c.state.ints["N"] = {3};
+  c.state.ints["perm"] = {2, 0, 1};
+  c.state.reals["pos"] = {5, 0, 6, 1.0 / 3.0, -0.0, 2, 3, 0, std::nextafter(4.0, 5.0)};
+  c.state.reals["radius"] = {1, 1, 1.4};
+  c.state.ints["species"] = {0, 0, 1};
+  c.state.reals["box"] = {10, 0, 9, 1.25};
+  c.state.reals["clock"] = {0.123456789, 1, 1e-3, 0.5, 0, 0, -1};
+  c.state.reals["odd"] = {0.1, 1e-300};
   c.state.reals["contact/ut"] = {std::numeric_limits<double>::quiet_NaN(), 2.5};
   c.state.reals["empty"] = {};
   c.state.ints["keys"] = {0, -1, 123456789012345LL};
@@ -40,14 +53,6 @@ lfdem::Checkpoint sample() {
   c.step = 4242;
   c.run_ints["data_k"] = 13;
   c.run_reals["eta_sum"] = 0.1 + 0.2;
-  c.config.dim = 2;
-  c.config.lx = 10;
-  c.config.lz = 9;
-  c.config.shear_disp = 1.25;
-  c.config.strain = 0.123456789;
-  c.config.pos = {1, 0, 2, 3, 0, 4, 5, 0, 6};
-  c.config.radius = {1, 1.4, 1};
-  c.config.species = {0, 1, 0};
   return c;
 }
 }  // namespace
@@ -71,10 +76,14 @@ TEST_CASE("checkpoint: round trip bit for bit", "[io][checkpoint]") {
   CHECK(d.step == c.step);
   CHECK(d.run_ints == c.run_ints);
   CHECK(d.run_reals == c.run_reals);
-  CHECK(d.config.pos == c.config.pos);
-  CHECK(d.config.radius == c.config.radius);
-  CHECK(d.config.species == c.config.species);
-  CHECK(d.config.shear_disp == c.config.shear_disp);
+  // the configuration in input order, derived from the state (stored once)
+  CHECK(d.format_version == 3);
+  CHECK(same_bits(d.config.pos, {1.0 / 3.0, -0.0, 2, 3, 0, std::nextafter(4.0, 5.0), 5, 0, 6}));
+  CHECK(d.config.radius == std::vector<double>{1, 1.4, 1});
+  CHECK(d.config.species == std::vector<int>{0, 1, 0});
+  CHECK(d.config.shear_disp == 1.25);
+  CHECK(d.config.lx == 10);
+  CHECK(d.config.strain == 0.123456789);
   CHECK(d.config.dim == 2);
   std::remove(p.c_str());
 }
@@ -123,4 +132,59 @@ TEST_CASE("checkpoint: foreign and corrupt files", "[io][checkpoint]") {
   CHECK_THAT(msg(traj), ContainsSubstring(traj + ": not an lfdem checkpoint: missing group /checkpoint"));
   std::remove(junk.c_str());
   std::remove(traj.c_str());
+}
+
+// A checkpoint of format 2 (positions also in /config; no species in the state), written by an
+// earlier lfdem (tests/data/checkpoint-v2/README.md), restarts and continues bit for bit as
+// that lfdem continued it.
+TEST_CASE("checkpoint: a format-2 checkpoint restarts bit-identically", "[io][checkpoint]") {
+  const std::string dir = std::string(LFDEM_SOURCE_DIR) + "/tests/data/checkpoint-v2";
+  const std::string ck = tmp_path("v2.ckpt.h5"), out = tmp_path("v2cont.h5");
+  {
+    std::ifstream in(dir + "/tiny-v2.ckpt.h5", std::ios::binary);
+    REQUIRE(in.good());
+    std::ofstream(ck, std::ios::binary) << in.rdbuf();
+  }
+  std::remove(out.c_str());
+  const lfdem::Checkpoint old = lfdem::read_checkpoint(ck);
+  CHECK(old.format_version == 2);
+  CHECK(old.has_checksum);
+  REQUIRE(old.state.ints.count("species"));  // derived from /config through perm
+  CHECK_NOTHROW(lfdem::validate_checkpoint(old, ck));
+  // the configuration derived from the state equals the stored copy
+  CHECK(lfdem::restart_configuration(old.state).pos == old.config.pos);
+  CHECK(lfdem::restart_configuration(old.state).species == old.config.species);
+  lfdem::RunOptions o;
+  o.restart_path = ck;
+  o.output_path = out;
+  o.quiet = true;
+  o.strain_override = 0.02;
+  REQUIRE(lfdem::run(o) == 0);
+  // the reference: step, strain, viscosity, shear_rate, Z, pos ... (%.17g)
+  std::ifstream rf(dir + "/reference.txt");
+  std::map<std::string, std::vector<double>> ref;
+  for (std::string line; std::getline(rf, line);) {
+    if (line.empty() || line[0] == '#') continue;
+    std::istringstream ls(line);
+    std::string key;
+    ls >> key;
+    for (double v; ls >> v;) ref[key].push_back(v);
+  }
+  REQUIRE(ref["pos"].size() == 120);
+  lfdem::TrajectoryReader r(out);
+  lfdem::HostFrame f;
+  r.read_frame(r.n_frames() - 1, f);
+  CHECK(f.step == (long)ref["step"].at(0));
+  CHECK(f.strain == ref["strain"].at(0));
+  CHECK(f.pos == ref["pos"]);
+  for (const char* k : {"viscosity", "shear_rate", "Z"}) {
+    INFO(k);
+    CHECK(r.observable(k).value.back() == ref[k].at(0));
+  }
+  // and the checkpoint it wrote is format 3, without the configuration copy
+  const lfdem::Checkpoint now = lfdem::read_checkpoint(ck);
+  CHECK(now.format_version == 3);
+  CHECK(now.strain == 0.02);
+  std::remove(ck.c_str());
+  std::remove(out.c_str());
 }

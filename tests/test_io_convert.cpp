@@ -16,8 +16,8 @@
 #include <vector>
 
 #include "src/convert.hpp"
-#include "src/errors.hpp"
-#include "src/h5md.hpp"
+#include "src/core/errors.hpp"
+#include "src/io/h5md.hpp"
 #include "src/scene.hpp"
 #include "analysis/cli.hpp"
 #include "tests/test_paths.hpp"

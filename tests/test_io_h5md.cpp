@@ -14,9 +14,9 @@
 #include <fstream>
 #include <string>
 
-#include "src/errors.hpp"
-#include "src/h5md.hpp"
-#include "src/observables.hpp"
+#include "src/core/errors.hpp"
+#include "src/io/h5md.hpp"
+#include "src/io/observables.hpp"
 
 using Catch::Matchers::ContainsSubstring;
 using lfdem::HostFrame;

@@ -16,7 +16,7 @@
 #include <vector>
 
 #include "src/convert.hpp"
-#include "src/h5md.hpp"
+#include "src/io/h5md.hpp"
 #include "src/run.hpp"
 #include "src/scene.hpp"
 #include "tests/test_paths.hpp"

@@ -19,7 +19,7 @@
 
 #include "analysis/state_diagram.hpp"
 #include "analysis/statistics.hpp"
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 #include "src/scene.hpp"
 #include "tests/test_paths.hpp"
 #include "tests/test_run_util.hpp"

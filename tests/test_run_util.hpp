@@ -10,7 +10,7 @@
 #include <string>
 #include <vector>
 
-#include "src/h5md.hpp"
+#include "src/io/h5md.hpp"
 #include "tests/test_paths.hpp"
 
 namespace lfdem_test {

@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 #include "src/simulation.hpp"

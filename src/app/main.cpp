@@ -13,11 +13,11 @@
 #include <vector>
 
 #include "src/convert.hpp"
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 #include "src/memory_estimate.hpp"
 #include "src/omp_env.hpp"
 #include "src/run.hpp"
-#include "src/observables.hpp"
+#include "src/io/observables.hpp"
 #include "src/scene.hpp"
 #include "src/app/sweep.hpp"
 

@@ -29,7 +29,7 @@
 #include <sstream>
 #include <vector>
 
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 #include "src/progress.hpp"
 #include "src/scene.hpp"
 #include "src/app/sweep_collect.hpp"

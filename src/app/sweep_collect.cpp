@@ -21,8 +21,8 @@
 #include "analysis/h5_io.hpp"
 #include "analysis/state_diagram.hpp"
 #include "analysis/statistics.hpp"
-#include "src/errors.hpp"
-#include "src/h5md.hpp"
+#include "src/core/errors.hpp"
+#include "src/io/h5md.hpp"
 #include "src/scene.hpp"
 
 namespace lfdem {
@@ -79,11 +79,12 @@ void point_analysis(const std::string& dir, double W, Row& r) {
   if (!fresh) {
     analysis::AnalysisOptions opt;
     opt.from_strain = W;
-    analysis::TrajectoryReader rd(traj);
+    TrajectoryReader rd(traj);
+    rd.warn_if_damaged();
     analysis::TrajectoryAnalysis ta(opt);
     int used = 0;
     for (int t = 0; t < rd.n_frames(); ++t)
-      if (rd.strain(t) >= W - 1e-12) used += ta.add(rd.frame(t));
+      if (rd.frame_strains()[t] >= W - 1e-12) used += ta.add(rd.frame(t));
     if (used == 0) {
       r.note += (r.note.empty() ? "" : "; ") + std::string("no frame in the window");
       return;

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "src/frame.hpp"
+#include "src/core/frame.hpp"
 
 namespace lfdem {
 
@@ -63,6 +63,11 @@ std::vector<double> read_doubles(hid_t loc, const std::string& path);
 std::vector<long long> read_int64s(hid_t loc, const std::string& path);
 std::vector<int> read_int32s(hid_t loc, const std::string& path);
 std::vector<hsize_t> dims_of(hid_t loc, const std::string& path);
+// A dataset of shape dims (row-major; the product of dims must be v.size()).
+void write_array(hid_t loc, const std::string& name, const std::vector<double>& v, const std::vector<hsize_t>& dims);
+void write_array(hid_t loc, const std::string& name, const std::vector<int>& v, const std::vector<hsize_t>& dims);
+// A new group (std::runtime_error naming it when it cannot be created).
+Id create_group(hid_t loc, const std::string& name);
 }  // namespace h5
 
 // Writes a trajectory. Usage: open (create or append), then write_observables()/write_frame()
@@ -137,11 +142,20 @@ class TrajectoryReader {
   // Frames cut off because they were not completely written (frames_complete, damaged
   // contact rows or an unreadable last frame); a note for a warning, "" when none.
   const std::string& damage() const { return damage_; }
+  // "warning: <path>: damaged trajectory (<damage>); using its first <T> frames" on stderr
+  // when damage() is not empty (for the commands that read whole trajectories).
+  void warn_if_damaged() const;
   const std::vector<long long>& frame_steps() const { return steps_; }
   const std::vector<double>& frame_strains() const { return strains_; }
   // Frame t (negative: from the end, -1 = last). Observables of the same step (if written) go
-  // into f.obs, shear_rate from them. 2D: f.ly = 0 (the stored y edge is nominal).
+  // into f.obs; f.shear_rate is the shear_rate row of the same step or, where the file has none
+  // at that step, of the nearest recorded step. 2D: f.ly = 0 (the stored y edge is nominal).
   void read_frame(int t, HostFrame& f) const;
+  HostFrame frame(int t) const {
+    HostFrame f;
+    read_frame(t, f);
+    return f;
+  }
 
   struct Series {
     std::vector<long long> step;

@@ -1,5 +1,5 @@
 // H5MD-compatible trajectory writer and reader (HDF5 C API), layout of docs/interfaces.md.
-#include "src/h5md.hpp"
+#include "src/io/h5md.hpp"
 
 #include <sys/stat.h>
 
@@ -10,9 +10,9 @@
 #include <cstring>
 #include <stdexcept>
 
-#include "src/errors.hpp"
-#include "src/h5_diagnose.hpp"
-#include "src/observables.hpp"
+#include "src/core/errors.hpp"
+#include "src/io/h5_diagnose.hpp"
+#include "src/io/observables.hpp"
 
 namespace lfdem {
 
@@ -210,6 +210,27 @@ void write_vector(hid_t loc, const std::string& name, const std::vector<double>&
 }
 void write_vector(hid_t loc, const std::string& name, const std::vector<long long>& v) {
   write_vec_impl(loc, name, v, H5T_STD_I64LE, H5T_NATIVE_LLONG);
+}
+
+template <class T>
+static void write_array_impl(hid_t loc, const std::string& name, const std::vector<T>& v,
+                             const std::vector<hsize_t>& dims, hid_t ftype, hid_t mtype) {
+  hsize_t n = 1;
+  for (auto d : dims) n *= d;
+  if (n != v.size()) throw std::runtime_error("dataset " + name + ": shape does not match its data");
+  Id sp(H5Screate_simple((int)dims.size(), dims.data(), nullptr));
+  Id d(checked(H5Dcreate2(loc, name.c_str(), ftype, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT),
+               "create dataset " + name));
+  if (n > 0) check(H5Dwrite(d, mtype, H5S_ALL, H5S_ALL, H5P_DEFAULT, v.data()), "write " + name);
+}
+void write_array(hid_t loc, const std::string& name, const std::vector<double>& v, const std::vector<hsize_t>& dims) {
+  write_array_impl(loc, name, v, dims, H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE);
+}
+void write_array(hid_t loc, const std::string& name, const std::vector<int>& v, const std::vector<hsize_t>& dims) {
+  write_array_impl(loc, name, v, dims, H5T_STD_I32LE, H5T_NATIVE_INT);
+}
+Id create_group(hid_t loc, const std::string& name) {
+  return Id(checked(H5Gcreate2(loc, name.c_str(), H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT), "create group " + name));
 }
 
 std::vector<hsize_t> dims_of(hid_t loc, const std::string& path) {
@@ -770,11 +791,15 @@ TrajectoryReader::TrajectoryReader(const std::string& path) : path_(path) {
     auto cc = h5::read_int64s(file_, "/contacts/count");
     hsize_t K = ~(hsize_t)0;
     for (auto s : kContactRowSets) K = std::min(K, h5::dims_of(file_, s)[0]);
-    if (frames_complete >= 0 && (hsize_t)frames_complete < T) T = (hsize_t)frames_complete;
+    if (frames_complete >= 0 && (hsize_t)frames_complete < T) {
+      damage_ = std::to_string(T - (hsize_t)frames_complete) + " frame(s) not completely written";
+      T = (hsize_t)frames_complete;
+    }
     hsize_t t_ok = 0;
     while (t_ok < T && cs[t_ok] >= 0 && cc[t_ok] >= 0 && (hsize_t)(cs[t_ok] + cc[t_ok]) <= K) ++t_ok;
     if (t_ok < T)
-      damage_ = std::to_string(T - t_ok) + " last frame(s) with missing contact rows dropped";
+      damage_ += std::string(damage_.empty() ? "" : "; ") + std::to_string(T - t_ok) +
+                 " last frame(s) with missing contact rows dropped";
     T = t_ok;
     // the last frames must be readable (a write cut short by a full disk): drop those that are not
     for (int tries = 0; T > 0 && tries < 4; ++tries) {
@@ -821,6 +846,12 @@ const TrajectoryReader::Series& TrajectoryReader::observable(const std::string& 
   auto it = obs_.find(name);
   if (it == obs_.end()) throw InputError(path_ + ": no observable named '" + name + "'");
   return it->second;
+}
+
+void TrajectoryReader::warn_if_damaged() const {
+  if (!damage_.empty())
+    std::fprintf(stderr, "warning: %s: damaged trajectory (%s); using its first %d frames\n", path_.c_str(),
+                 damage_.c_str(), n_frames());
 }
 
 void TrajectoryReader::read_frame(int t, HostFrame& f) const {
@@ -882,6 +913,16 @@ void TrajectoryReader::read_frame(int t, HostFrame& f) const {
       set_observable_value(f.obs, name, s.value[(size_t)(it - s.step.begin())]);
   }
   f.shear_rate = f.obs.shear_rate;
+  auto sr = obs_.find("shear_rate");
+  if (sr != obs_.end() && !sr->second.step.empty() &&
+      !std::binary_search(sr->second.step.begin(), sr->second.step.end(), (long long)f.step)) {
+    // no row at the frame's step: the nearest recorded one (the analyses need a rate)
+    const auto& st = sr->second.step;
+    auto it = std::lower_bound(st.begin(), st.end(), (long long)f.step);
+    size_t k = it == st.end() ? st.size() - 1 : (size_t)(it - st.begin());
+    if (k > 0 && std::llabs(st[k - 1] - f.step) <= std::llabs(st[k] - f.step)) --k;
+    f.shear_rate = sr->second.value[k];
+  }
 }
 
 }  // namespace lfdem

@@ -1,5 +1,5 @@
 // The table of observables (see observables.hpp).
-#include "src/observables.hpp"
+#include "src/io/observables.hpp"
 
 #include <sstream>
 

@@ -1,5 +1,5 @@
 // File-system guards of `lfdem run` (see file_guard.hpp).
-#include "src/file_guard.hpp"
+#include "src/io/file_guard.hpp"
 
 #include <fcntl.h>
 #include <sys/file.h>
@@ -16,7 +16,7 @@
 #include <cstring>
 #include <fstream>
 
-#include "src/errors.hpp"
+#include "src/core/errors.hpp"
 
 namespace lfdem {
 

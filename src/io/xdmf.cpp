@@ -1,5 +1,5 @@
 // XDMF description of a trajectory (contract in src/xdmf.hpp).
-#include "src/xdmf.hpp"
+#include "src/io/xdmf.hpp"
 
 #include <hdf5.h>
 #include <limits.h>
@@ -13,8 +13,8 @@
 #include <sstream>
 #include <vector>
 
-#include "src/errors.hpp"
-#include "src/h5md.hpp"
+#include "src/core/errors.hpp"
+#include "src/io/h5md.hpp"
 
 namespace lfdem {
 

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "src/frame.hpp"
+#include "src/core/frame.hpp"
 
 namespace lfdem {
 

@@ -37,6 +37,7 @@
 #include "kernels/neighbor_list.hpp"
 #include "kernels/types.hpp"
 #include "kernels/friction_model.hpp"
+#include "kernels/instantiate.hpp"
 
 namespace lfdem {
 
@@ -413,29 +414,24 @@ ContactCounts count_contacts(const ContactHistory<typename Exec::memory_space>& 
   return r;
 }
 
-#define LFDEM_CONTACT_EXTERN(E, D)                                                             \
-  extern template void tangential_increment<E, D>(                                             \
+// Explicit instantiations (kernels/instantiate.hpp): declared here, defined in contact.cpp.
+#define LFDEM_CONTACT_SIGNATURES(X, E, D)                                                      \
+  X template void tangential_increment<E, D>(                                                  \
       const PairTable<E::memory_space>&, const Particles<E::memory_space>&,                    \
       const ContactHistory<E::memory_space>&, const Vec3View<E::memory_space>&,                \
       const Vec3View<E::memory_space>&, double, double, const Box&, const ContactParams&);     \
-  extern template void coulomb_update<E, D>(const PairTable<E::memory_space>&,                 \
-                                            const Particles<E::memory_space>&,                 \
-                                            const ContactHistory<E::memory_space>&,            \
-                                            const ContactParams&);                             \
-  extern template void contact_spring_forces<E, D>(                                            \
+  X template void coulomb_update<E, D>(const PairTable<E::memory_space>&,                      \
+                                       const Particles<E::memory_space>&,                      \
+                                       const ContactHistory<E::memory_space>&,                 \
+                                       const ContactParams&);                                  \
+  X template void contact_spring_forces<E, D>(                                                 \
       const PairTable<E::memory_space>&, const Particles<E::memory_space>&,                    \
       const ContactHistory<E::memory_space>&, const ContactParams&,                            \
       const PairForces<E::memory_space>&);                                                     \
-  extern template void gather_pair_forces<E, D>(                                               \
+  X template void gather_pair_forces<E, D>(                                                    \
       const PairTable<E::memory_space>&, const Vec3View<E::memory_space>&,                     \
       const Vec3View<E::memory_space>&, const Vec3View<E::memory_space>&,                      \
       const Vec3View<E::memory_space>&, const Vec3View<E::memory_space>&, bool);
-LFDEM_CONTACT_EXTERN(Kokkos::DefaultExecutionSpace, 2)
-LFDEM_CONTACT_EXTERN(Kokkos::DefaultExecutionSpace, 3)
-#ifdef LFDEM_SERIAL_DIFFERENT
-LFDEM_CONTACT_EXTERN(Kokkos::Serial, 2)
-LFDEM_CONTACT_EXTERN(Kokkos::Serial, 3)
-#endif
-#undef LFDEM_CONTACT_EXTERN
+LFDEM_INSTANTIATE(LFDEM_CONTACT_SIGNATURES, extern)
 
 }  // namespace lfdem

@@ -301,11 +301,6 @@ void BlockIC0<Exec, DIM>::sweeps(const MultiVec<Mem>& r, const ZV& z, int ncols,
       });
 }
 
-template class BlockIC0<Kokkos::DefaultExecutionSpace, 2>;
-template class BlockIC0<Kokkos::DefaultExecutionSpace, 3>;
-#ifdef LFDEM_SERIAL_DIFFERENT
-template class BlockIC0<Kokkos::Serial, 2>;
-template class BlockIC0<Kokkos::Serial, 3>;
-#endif
+LFDEM_INSTANTIATE(LFDEM_IC0_SIGNATURES, )
 
 }  // namespace lfdem

@@ -35,6 +35,7 @@
 //   M.apply(r, z, ncols);                  // z = M^-1 r, first ncols columns
 //   M.shift(); M.lower_blocks(); M.set_chunk_rows(r); M.chunks();
 #include "kernels/resistance.hpp"
+#include "kernels/instantiate.hpp"
 
 namespace lfdem {
 
@@ -100,11 +101,7 @@ struct IC0PreconditionedOperator {
   }
 };
 
-extern template class BlockIC0<Kokkos::DefaultExecutionSpace, 2>;
-extern template class BlockIC0<Kokkos::DefaultExecutionSpace, 3>;
-#ifdef LFDEM_SERIAL_DIFFERENT
-extern template class BlockIC0<Kokkos::Serial, 2>;
-extern template class BlockIC0<Kokkos::Serial, 3>;
-#endif
+#define LFDEM_IC0_SIGNATURES(X, E, D) X template class BlockIC0<E, D>;
+LFDEM_INSTANTIATE(LFDEM_IC0_SIGNATURES, extern)
 
 }  // namespace lfdem

@@ -48,6 +48,7 @@
 
 #include "kernels/pair_range.hpp"
 #include "kernels/types.hpp"
+#include "kernels/instantiate.hpp"
 
 namespace lfdem {
 
@@ -451,16 +452,10 @@ class NeighborList {
 };
 
 // Explicit instantiations live in kernels/neighbor_list.cpp.
-#define LFDEM_NL_EXTERN(E, D)                                                              \
-  extern template class NeighborList<E, D>;                                                \
-  extern template void update_pair_geometry<E, D>(const Particles<E::memory_space>&, const Box&, \
-                                                  const PairTable<E::memory_space>&);
-LFDEM_NL_EXTERN(Kokkos::DefaultExecutionSpace, 2)
-LFDEM_NL_EXTERN(Kokkos::DefaultExecutionSpace, 3)
-#ifdef LFDEM_SERIAL_DIFFERENT
-LFDEM_NL_EXTERN(Kokkos::Serial, 2)
-LFDEM_NL_EXTERN(Kokkos::Serial, 3)
-#endif
-#undef LFDEM_NL_EXTERN
+#define LFDEM_NL_SIGNATURES(X, E, D)                                                           \
+  X template class NeighborList<E, D>;                                                     \
+  X template void update_pair_geometry<E, D>(const Particles<E::memory_space>&, const Box&, \
+                                             const PairTable<E::memory_space>&);
+LFDEM_INSTANTIATE(LFDEM_NL_SIGNATURES, extern)
 
 }  // namespace lfdem

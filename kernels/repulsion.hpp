@@ -13,6 +13,7 @@
 //       passing empty torque views; no torque.
 #include "kernels/neighbor_list.hpp"
 #include "kernels/types.hpp"
+#include "kernels/instantiate.hpp"
 
 namespace lfdem {
 
@@ -68,17 +69,12 @@ bool repulsive_pair_forces(const PairTable<typename Exec::memory_space>& pt,
   return true;
 }
 
-#define LFDEM_REP_EXTERN(E, D)                                                                   \
-  extern template bool repulsive_pair_forces<E, D>(const PairTable<E::memory_space>&,            \
-                                                   const Particles<E::memory_space>&,            \
-                                                   const RepulsionParams&,                       \
-                                                   const Vec3View<E::memory_space>&, bool);
-LFDEM_REP_EXTERN(Kokkos::DefaultExecutionSpace, 2)
-LFDEM_REP_EXTERN(Kokkos::DefaultExecutionSpace, 3)
-#ifdef LFDEM_SERIAL_DIFFERENT
-LFDEM_REP_EXTERN(Kokkos::Serial, 2)
-LFDEM_REP_EXTERN(Kokkos::Serial, 3)
-#endif
-#undef LFDEM_REP_EXTERN
+// Explicit instantiations (kernels/instantiate.hpp): declared here, defined in repulsion.cpp.
+#define LFDEM_REP_SIGNATURES(X, E, D)                                                        \
+  X template bool repulsive_pair_forces<E, D>(const PairTable<E::memory_space>&,           \
+                                              const Particles<E::memory_space>&,           \
+                                              const RepulsionParams&,                      \
+                                              const Vec3View<E::memory_space>&, bool);
+LFDEM_INSTANTIATE(LFDEM_REP_SIGNATURES, extern)
 
 }  // namespace lfdem

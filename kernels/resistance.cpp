@@ -495,11 +495,6 @@ typename ResistanceOperator<Exec, DIM>::Crs ResistanceOperator<Exec, DIM>::assem
   return Crs("lfdem::R_assembled", nrows, nrows, nnz, vals, row_map, cols);
 }
 
-template class ResistanceOperator<Kokkos::DefaultExecutionSpace, 2>;
-template class ResistanceOperator<Kokkos::DefaultExecutionSpace, 3>;
-#ifdef LFDEM_SERIAL_DIFFERENT
-template class ResistanceOperator<Kokkos::Serial, 2>;
-template class ResistanceOperator<Kokkos::Serial, 3>;
-#endif
+LFDEM_INSTANTIATE(LFDEM_RESISTANCE_SIGNATURES, )
 
 }  // namespace lfdem

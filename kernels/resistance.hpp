@@ -25,6 +25,7 @@
 // (row p1, column p0); its transpose sits at (p0, p1).
 #include "kernels/lubrication.hpp"
 #include "kernels/types.hpp"  // Kokkos_Core before any Kokkos Kernels header
+#include "kernels/instantiate.hpp"
 
 #include <KokkosSparse_CrsMatrix.hpp>
 #include <string>
@@ -219,11 +220,7 @@ class ResistanceOperator {
   int n_ = 0, npairs_ = 0, n_active_ = 0, n_lub_ = 0, n_dash_ = 0, n_bad_diag_ = 0;
 };
 
-extern template class ResistanceOperator<Kokkos::DefaultExecutionSpace, 2>;
-extern template class ResistanceOperator<Kokkos::DefaultExecutionSpace, 3>;
-#ifdef LFDEM_SERIAL_DIFFERENT
-extern template class ResistanceOperator<Kokkos::Serial, 2>;
-extern template class ResistanceOperator<Kokkos::Serial, 3>;
-#endif
+#define LFDEM_RESISTANCE_SIGNATURES(X, E, D) X template class ResistanceOperator<E, D>;
+LFDEM_INSTANTIATE(LFDEM_RESISTANCE_SIGNATURES, extern)
 
 }  // namespace lfdem

@@ -17,6 +17,7 @@
 //     empty views). Deterministic: a gather per particle, then a reduction over particles.
 //   R_SU uses Y^H (default) or Y^M (HydroSettings::ym_in_su, LF_DEM) in the rotation part.
 #include "kernels/resistance.hpp"
+#include "kernels/instantiate.hpp"
 
 namespace lfdem {
 
@@ -224,16 +225,11 @@ StressSums stress_sums(const ResistanceOperator<Exec, DIM>& R,
   return out;
 }
 
-#define LFDEM_STRESS_EXTERN(E, D)                                                            \
-  extern template StressSums stress_sums<E, D>(                                              \
+// Explicit instantiations (kernels/instantiate.hpp): declared here, defined in stress.cpp.
+#define LFDEM_STRESS_SIGNATURES(X, E, D)                                                     \
+  X template StressSums stress_sums<E, D>(                                                   \
       const ResistanceOperator<E, D>&, const MultiVec<E::memory_space>&, int,                \
       const StressColumn[2], const Vec3View<E::memory_space>&, const Vec3View<E::memory_space>&);
-LFDEM_STRESS_EXTERN(Kokkos::DefaultExecutionSpace, 2)
-LFDEM_STRESS_EXTERN(Kokkos::DefaultExecutionSpace, 3)
-#ifdef LFDEM_SERIAL_DIFFERENT
-LFDEM_STRESS_EXTERN(Kokkos::Serial, 2)
-LFDEM_STRESS_EXTERN(Kokkos::Serial, 3)
-#endif
-#undef LFDEM_STRESS_EXTERN
+LFDEM_INSTANTIATE(LFDEM_STRESS_SIGNATURES, extern)
 
 }  // namespace lfdem

@@ -89,6 +89,18 @@ std::vector<MappedPair> map_pairs(const std::vector<long long>& ks, I i_of, J j_
   return out;
 }
 
+// An entry of a restart state; InputError naming it when the state lacks it.
+const std::vector<long long>& state_ints(const RestartState& s, const char* k) {
+  auto it = s.ints.find(k);
+  if (it == s.ints.end()) throw InputError(std::string("restart state: missing integer entry ") + k);
+  return it->second;
+}
+const std::vector<double>& state_reals(const RestartState& s, const char* k) {
+  auto it = s.reals.find(k);
+  if (it == s.reals.end()) throw InputError(std::string("restart state: missing real entry ") + k);
+  return it->second;
+}
+
 HydroSettings make_hydro(const SimParams& q) {
   HydroSettings h;
   h.lub_model = q.lubrication == LubModel::None ? 0 : (q.lubrication == LubModel::Normal ? 1 : 2);
@@ -1293,16 +1305,8 @@ void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
 
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
-  auto geti = [&](const char* k) -> const std::vector<long long>& {
-    auto it = s.ints.find(k);
-    if (it == s.ints.end()) throw InputError(std::string("restart state: missing integer entry ") + k);
-    return it->second;
-  };
-  auto getr = [&](const char* k) -> const std::vector<double>& {
-    auto it = s.reals.find(k);
-    if (it == s.reals.end()) throw InputError(std::string("restart state: missing real entry ") + k);
-    return it->second;
-  };
+  auto geti = [&](const char* k) -> const std::vector<long long>& { return state_ints(s, k); };
+  auto getr = [&](const char* k) -> const std::vector<double>& { return state_reals(s, k); };
   if (geti("dim").at(0) != DIM || geti("N").at(0) != n_)
     throw InputError("restart state: dimension or particle number differs from the simulation");
   if (geti("control_rate").at(0) != (u_.rate ? 1 : 0))
@@ -1496,16 +1500,8 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
 }  // namespace detail
 
 InitialConfig restart_configuration(const RestartState& s) {
-  auto ints = [&](const char* k) -> const std::vector<long long>& {
-    auto it = s.ints.find(k);
-    if (it == s.ints.end()) throw InputError(std::string("restart state: missing integer entry ") + k);
-    return it->second;
-  };
-  auto reals = [&](const char* k) -> const std::vector<double>& {
-    auto it = s.reals.find(k);
-    if (it == s.reals.end()) throw InputError(std::string("restart state: missing real entry ") + k);
-    return it->second;
-  };
+  auto ints = [&](const char* k) -> const std::vector<long long>& { return state_ints(s, k); };
+  auto reals = [&](const char* k) -> const std::vector<double>& { return state_reals(s, k); };
   InitialConfig c;
   if (ints("dim").size() != 1 || ints("N").size() != 1) throw InputError("restart state: dim and N must hold one value");
   c.dim = (int)ints("dim")[0];

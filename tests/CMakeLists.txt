@@ -18,9 +18,92 @@ if(LFDEM_BUILD_PERF)
     COMPILE_DEFINITIONS "LFDEM_KP_COPY_COUNTER=\"$<TARGET_FILE:kp_copy_counter>\"")
   target_link_libraries(lfdem_tests PRIVATE ${CMAKE_DL_LIBS})
 endif()
-catch_discover_tests(lfdem_tests
-  PROPERTIES ENVIRONMENT "OMP_NUM_THREADS=2;OMP_PROC_BIND=false;KOKKOS_NUM_THREADS=2"
-  DISCOVERY_MODE PRE_TEST)
+
+# ---------------------------------------------------------------------------------------------
+# Backend configurations (as Cabana_add_tests does): every test is written once; ctest runs the
+# engine tests once per backend configuration of this build and the others once.
+#   serial                      Kokkos::Serial (SimParams::backend "serial"; the OpenMP pool on 1 thread)
+#   openmp1 openmp2 openmp4     the default execution space where it is OpenMP, on 1, 2, 4 threads
+#   cuda (hip, sycl)            the default execution space where it is a device (2 host threads)
+# Which tests run where, by Catch2 tag:
+#   [per_backend]   a BACKEND_TEST_CASE (tests/test_backend.hpp), written against the backend under
+#                   test: kernels and Simulation runs. In every configuration.
+#   [heavy]         a [per_backend] test too slow for four configurations within CI's budget (the
+#                   [stiff] parameter sweeps; measured times in tests/test_stiff_cases.cpp): only
+#                   in HEAVY_IN, serial and the ONCE configuration. The other thread counts run
+#                   the same kernels in the light tests.
+#   anything else   once, in the ONCE configuration (openmp2, or the device one), labelled `once`
+#                   as well: what does not depend on the backend (I/O, scenes, CLI, analysis,
+#                   sweeps, faults, host-only geometry and coefficients, the Kokkos Tools
+#                   library) and the [backend] tests, which compare Kokkos::Serial with the
+#                   default space inside one test. The add_test tests further down (Slurm, CLI
+#                   stdout, plots, viz, docs) run once too (label `once`).
+# A ctest name starts with its configuration ("openmp4: ..."), which is also a label, beside
+# `per_backend` or `once`: ctest -L serial, ctest -L openmp4, ctest -L once.
+# The test gets its configuration in LFDEM_TEST_BACKEND, and OMP_NUM_THREADS = KOKKOS_NUM_THREADS
+# = the thread count (environment variables that Kokkos 3.4 to 5 honour); the test "the backend
+# under test runs with the requested thread count" checks Kokkos' concurrency against it.
+# The properties are set by an include file per configuration (tests/backend_properties.cmake.in):
+# catch_discover_tests' PROPERTIES flattens lists (of several ENVIRONMENT entries only the first
+# would arrive, the others would become property names). EXTRA_ARGS --name CONFIG (Catch2's name
+# of the run, shown in its reports) keeps the configurations' discovery files apart:
+# catch_discover_tests names them by a hash of TEST_SPEC and EXTRA_ARGS.
+function(lfdem_add_backend_tests TARGET)
+  cmake_parse_arguments(A "" "ONCE" "CONFIGS;HEAVY_IN" ${ARGN})
+  foreach(c IN LISTS A_CONFIGS)
+    set(threads 2)
+    if(c STREQUAL "serial")
+      set(threads 1)
+    elseif(c MATCHES "^openmp([0-9]+)$")
+      set(threads ${CMAKE_MATCH_1})
+    endif()
+    # hidden tests ([.long]) only when named; [heavy] only where HEAVY_IN says
+    set(spec_per_backend "[per_backend]~[.]")
+    if(NOT c IN_LIST A_HEAVY_IN)
+      set(spec_per_backend "[per_backend]~[heavy]~[.]")
+    endif()
+    set(spec_once "~[per_backend]")
+    set(env "LFDEM_TEST_BACKEND=${c};OMP_NUM_THREADS=${threads};KOKKOS_NUM_THREADS=${threads};OMP_PROC_BIND=false")
+    set(kinds per_backend)
+    if(c STREQUAL A_ONCE)
+      list(APPEND kinds once)
+    endif()
+    foreach(kind IN LISTS kinds)
+      set(PREFIX "${c}: ")
+      set(LIST_VAR ${TARGET}_${c}_${kind})
+      set(ENV "${env}")
+      set(LABELS "${c};${kind}")
+      catch_discover_tests(${TARGET} TEST_SPEC "${spec_${kind}}" EXTRA_ARGS --name "${c}" TEST_PREFIX "${PREFIX}"
+        TEST_LIST ${LIST_VAR} DISCOVERY_MODE PRE_TEST)
+      set(props "${CMAKE_CURRENT_BINARY_DIR}/${LIST_VAR}_properties.cmake")
+      configure_file(${CMAKE_CURRENT_SOURCE_DIR}/backend_properties.cmake.in "${props}" @ONLY)
+      set_property(DIRECTORY APPEND PROPERTY TEST_INCLUDE_FILES "${props}")
+    endforeach()
+  endforeach()
+endfunction()
+
+# This build's configurations: serial where Kokkos has Serial; openmp1, 2, 4 where the default
+# space is OpenMP, else the device (Kokkos' default: a device backend before OpenMP).
+set(LFDEM_TEST_CONFIGS)
+if("SERIAL" IN_LIST Kokkos_DEVICES)
+  list(APPEND LFDEM_TEST_CONFIGS serial)
+endif()
+set(LFDEM_TEST_ONCE "")
+foreach(dev CUDA HIP SYCL)
+  if(NOT LFDEM_TEST_ONCE AND dev IN_LIST Kokkos_DEVICES)
+    string(TOLOWER ${dev} LFDEM_TEST_ONCE)
+  endif()
+endforeach()
+if(LFDEM_TEST_ONCE)
+  list(APPEND LFDEM_TEST_CONFIGS ${LFDEM_TEST_ONCE})
+elseif("OPENMP" IN_LIST Kokkos_DEVICES)
+  list(APPEND LFDEM_TEST_CONFIGS openmp1 openmp2 openmp4)
+  set(LFDEM_TEST_ONCE openmp2)
+else()
+  set(LFDEM_TEST_ONCE serial)
+endif()
+lfdem_add_backend_tests(lfdem_tests CONFIGS ${LFDEM_TEST_CONFIGS} ONCE ${LFDEM_TEST_ONCE}
+                        HEAVY_IN serial ${LFDEM_TEST_ONCE})
 
 # End to end on a real single-node Slurm cluster on localhost (scripts/slurm-local.sh): a 4-point
 # `lfdem sweep --slurm --submit` must equal the same sweep run locally. Skipped (77) only where
@@ -29,7 +112,7 @@ if(TARGET lfdem)
   add_test(NAME sweep_slurm
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/sweep_slurm.sh $<TARGET_FILE:lfdem> ${PROJECT_SOURCE_DIR}
             ${CMAKE_CURRENT_BINARY_DIR}/sweep_slurm)
-  set_tests_properties(sweep_slurm PROPERTIES LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
+  set_tests_properties(sweep_slurm PROPERTIES LABELS "slurm;once" SKIP_RETURN_CODE 77 TIMEOUT 900 RUN_SERIAL TRUE)
 endif()
 
 # The binary as users run it (env -i: no OMP_* / KOKKOS_* variables): stdout holds only the
@@ -41,6 +124,7 @@ if(TARGET lfdem)
             ${CMAKE_CURRENT_BINARY_DIR}/clean_stdout_scratch
             ${LFDEM_SHARED_DIR}/cases/rigidity/packLE200_a.txt
             ${CMAKE_CURRENT_SOURCE_DIR}/data/rigidity/square_braced_box.txt)
+  set_tests_properties(cli_clean_stdout PROPERTIES LABELS once)
 endif()
 
 # The plotting scripts (analysis/plot_*.py) on synthetic trajectories, ANALYSIS.h5 files and a
@@ -49,7 +133,7 @@ endif()
 if(TARGET lfdem)
   add_test(NAME plot_selftest
     COMMAND /usr/bin/python3 ${PROJECT_SOURCE_DIR}/analysis/plot_selftest.py --lfdem $<TARGET_FILE:lfdem>)
-  set_tests_properties(plot_selftest PROPERTIES LABELS plots SKIP_RETURN_CODE 77 TIMEOUT 900
+  set_tests_properties(plot_selftest PROPERTIES LABELS "plots;once" SKIP_RETURN_CODE 77 TIMEOUT 900
                        ENVIRONMENT "OMP_NUM_THREADS=1;MPLBACKEND=Agg")
 endif()
 
@@ -61,7 +145,7 @@ if(TARGET lfdem)
   set(LFDEM_VIZ_DIR ${CMAKE_CURRENT_BINARY_DIR}/viz)
   add_test(NAME viz_runs
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viz/make_runs.sh $<TARGET_FILE:lfdem> ${PROJECT_SOURCE_DIR} ${LFDEM_VIZ_DIR})
-  set_tests_properties(viz_runs PROPERTIES FIXTURES_SETUP viz_runs LABELS viz TIMEOUT 300)
+  set_tests_properties(viz_runs PROPERTIES FIXTURES_SETUP viz_runs LABELS "viz;once" TIMEOUT 300)
   add_test(NAME viz_mdanalysis
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/viz/check_mdanalysis.py ${LFDEM_VIZ_DIR})
   add_test(NAME viz_paraview
@@ -69,7 +153,7 @@ if(TARGET lfdem)
   add_test(NAME viz_movie
     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/viz/check_movie.sh ${PROJECT_SOURCE_DIR} ${LFDEM_VIZ_DIR})
   set_tests_properties(viz_mdanalysis viz_paraview viz_movie PROPERTIES
-    FIXTURES_REQUIRED viz_runs LABELS viz TIMEOUT 300)
+    FIXTURES_REQUIRED viz_runs LABELS "viz;once" TIMEOUT 300)
 endif()
 
 # Docs check: every ```sh block of README.md and docs/ runs as written (shortened only by the
@@ -79,5 +163,5 @@ if(TARGET lfdem)
   add_test(NAME docs_check
     COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/docs_check.py --lfdem $<TARGET_FILE:lfdem>
             --source ${PROJECT_SOURCE_DIR})
-  set_tests_properties(docs_check PROPERTIES LABELS docs TIMEOUT 900)
+  set_tests_properties(docs_check PROPERTIES LABELS "docs;once" TIMEOUT 900)
 endif()

@@ -1,5 +1,5 @@
 // reduce_rows (kernels/row_reduce.hpp): chunked row sums equal a plain reference for every
-// row count around the chunk size, with 1, 2 and 4 sums, on Serial and the default space; and
+// row count around the chunk size, with 1, 2 and 4 sums, on the backend under test; and
 // grown_capacity (kernels/types.hpp) keeps its bounds.
 #include <Kokkos_Core.hpp>
 #include <catch2/catch_test_macros.hpp>
@@ -9,6 +9,8 @@
 #include "kernels/compat.hpp"
 #include "kernels/row_reduce.hpp"
 #include "kernels/types.hpp"
+#include "tests/test_backend.hpp"
+#include "tests/test_backend_tol.hpp"
 
 using namespace lfdem;
 
@@ -70,11 +72,10 @@ void check_counts() {
 }
 }  // namespace
 
-TEST_CASE("reduce_rows: chunked row sums equal the plain sum for every row count", "[core][backend]") {
-  check_counts<Kokkos::DefaultExecutionSpace>();
-  check_counts<Kokkos::Serial>();
+BACKEND_TEST_CASE("reduce_rows: chunked row sums equal the plain sum for every row count", "[core]") {
+  check_counts<Exec>();
   // host backends chunk, GPUs do not
-  CHECK(RowChunk<Kokkos::Serial>::rows > 1);
+  CHECK((RowChunk<Exec>::rows > 1) == lfdem_test::bitwise_like_host<Exec>());
 }
 
 TEST_CASE("grown_capacity: at least what is needed, headroom within the bound", "[core]") {

@@ -9,6 +9,7 @@
 #include "kernels/contact.hpp"
 #include "kernels/neighbor_list.hpp"
 #include "kernels/repulsion.hpp"
+#include "tests/test_backend.hpp"
 #include "tests/test_backend_tol.hpp"
 
 using namespace lfdem;
@@ -73,28 +74,102 @@ Particles<typename Exec::memory_space> dense_system(Box& b, int nside, unsigned 
   return p;
 }
 
+// dense_system with its pair table (neighbour list: gap 0.5, skin 0.3)
 template <class Exec, int DIM>
-void coulomb_bound_case(double mu_s, double mu_d) {
+struct DenseScene {
   using Mem = typename Exec::memory_space;
   Box b;
-  auto p = dense_system<Exec, DIM>(b, DIM == 2 ? 10 : 5, 42, 0.5);
-  NeighborList<Exec, DIM> nl(0.5, 0.3);
+  Particles<Mem> p;
   PairTable<Mem> pt;
-  nl.build(p, b, 0.0, pt);
+  DenseScene(int nside, unsigned seed, double vscale) {
+    p = dense_system<Exec, DIM>(b, nside, seed, vscale);
+    NeighborList<Exec, DIM> nl(0.5, 0.3);
+    nl.build(p, b, 0.0, pt);
+  }
+};
+
+ContactParams contact_params(double kn, double kt, double mu_s, double mu_d) {
   ContactParams cp;
-  cp.kn = 100;
-  cp.kt = 50;
+  cp.kn = kn;
+  cp.kt = kt;
   cp.mu_s = mu_s;
   cp.mu_d = mu_d;
-  cp.friction = FrictionModel::Coulomb;
-  auto hist = make_contact_history<Exec>(pt.npairs, false);
-  coulomb_update<Exec, DIM>(pt, p, hist, cp);
+  return cp;
+}
+
+// The contact history of s: a Coulomb update, then `steps` tangential increments (dt, shear
+// rate gdot) each followed by one.
+template <class Exec, int DIM>
+ContactHistory<typename Exec::memory_space> sheared_history(const DenseScene<Exec, DIM>& s, const ContactParams& cp,
+                                                            int steps, double dt, double gdot) {
+  auto hist = make_contact_history<Exec>(s.pt.npairs, false);
+  coulomb_update<Exec, DIM>(s.pt, s.p, hist, cp);
+  for (int k = 0; k < steps; ++k) {
+    tangential_increment<Exec, DIM>(s.pt, s.p, hist, hist.ut, hist.ur, dt, gdot, s.b, cp);
+    coulomb_update<Exec, DIM>(s.pt, s.p, hist, cp);
+  }
+  return hist;
+}
+
+// a Vec3View on the host, row-major
+template <class V>
+std::vector<double> host_vector(const V& v) {
+  auto h = host(v);
+  std::vector<double> out;
+  for (size_t i = 0; i < h.extent(0); ++i)
+    for (int c = 0; c < 3; ++c) out.push_back(h(i, c));
+  return out;
+}
+
+// The dense 3D system's contact springs (after a tangential increment between Coulomb
+// updates) plus repulsion, gathered twice into forces and torques, and the pair forces.
+struct ManyBodyForces {
+  int n = 0, npairs = 0;
+  std::vector<double> F, T, F2, T2, f0;
+  std::vector<int> p0, p1;
+};
+template <class Exec>
+ManyBodyForces many_body_forces() {
+  using Mem = typename Exec::memory_space;
+  const DenseScene<Exec, 3> s(6, 7, 0.3);
+  const auto &p = s.p, &pt = s.pt;
+  const ContactParams cp = contact_params(1e4, 5e3, 0.5, 0.5);
+  auto hist = sheared_history(s, cp, 1, 0.01, 0.5);
+  auto pf = make_pair_forces<Exec>(pt.npairs);
+  contact_spring_forces<Exec, 3>(pt, p, hist, cp, pf);
+  RepulsionParams rp;
+  REQUIRE(repulsive_pair_forces<Exec, 3>(pt, p, rp, pf.f0, true));
+  Vec3View<Mem> F("F", p.n), T("T", p.n), F2("F2", p.n), T2("T2", p.n);
+  gather_pair_forces<Exec, 3>(pt, pf.f0, pf.t0, pf.t1, F, T, false);
+  gather_pair_forces<Exec, 3>(pt, pf.f0, pf.t0, pf.t1, F2, T2, false);
+  ManyBodyForces m;
+  m.n = p.n;
+  m.npairs = pt.npairs;
+  m.F = host_vector(F);
+  m.T = host_vector(T);
+  m.F2 = host_vector(F2);
+  m.T2 = host_vector(T2);
+  m.f0 = host_vector(pf.f0);
+  auto p0 = host(pt.p0), p1 = host(pt.p1);
+  for (int k = 0; k < pt.npairs; ++k) {
+    m.p0.push_back(p0(k));
+    m.p1.push_back(p1(k));
+  }
+  return m;
+}
+
+template <class Exec, int DIM>
+void coulomb_bound_case(double mu_s, double mu_d) {
+  DenseScene<Exec, DIM> s(DIM == 2 ? 10 : 5, 42, 0.5);
+  auto &p = s.p, &pt = s.pt;
+  const ContactParams cp = contact_params(100, 50, mu_s, mu_d);
+  auto hist = sheared_history(s, cp, 0, 0.0, 0.0);
   auto pf = make_pair_forces<Exec>(pt.npairs);
   int n_sliding = 0, n_static = 0;
   const double dt = 0.02;
   for (int step = 0; step < 8; ++step) {
-    tangential_increment<Exec, DIM>(pt, p, hist, hist.ut, hist.ur, dt, 0.0, b, cp);
-    update_pair_geometry<Exec, DIM>(p, b, pt);
+    tangential_increment<Exec, DIM>(pt, p, hist, hist.ut, hist.ur, dt, 0.0, s.b, cp);
+    update_pair_geometry<Exec, DIM>(p, s.b, pt);
     coulomb_update<Exec, DIM>(pt, p, hist, cp);
     contact_spring_forces<Exec, DIM>(pt, p, hist, cp, pf);
     auto st = host(hist.state);
@@ -228,83 +303,51 @@ void two_body_balance(bool frictional, unsigned seed) {
 
 }  // namespace
 
-TEST_CASE("contact + repulsion forces balance, torques per physics §5.1 across the LE boundary",
-          "[geom]") {
+BACKEND_TEST_CASE("contact + repulsion forces balance, torques per physics §5.1 across the LE boundary",
+                  "[geom]") {
   for (unsigned seed : {1u, 2u, 3u}) {
-    two_body_balance<Kokkos::DefaultExecutionSpace, 2>(true, seed);
-    two_body_balance<Kokkos::DefaultExecutionSpace, 2>(false, seed);
-    two_body_balance<Kokkos::DefaultExecutionSpace, 3>(true, seed);
-    two_body_balance<Kokkos::Serial, 3>(false, seed);
+    two_body_balance<Exec, 2>(true, seed);
+    two_body_balance<Exec, 2>(false, seed);
+    two_body_balance<Exec, 3>(true, seed);
+    two_body_balance<Exec, 3>(false, seed);
   }
 }
 
-TEST_CASE("many-body contact + repulsion forces sum to zero; gathers are deterministic",
-          "[geom]") {
-  using Exec = Kokkos::DefaultExecutionSpace;
-  using Mem = Exec::memory_space;
-  Box b;
-  auto p = dense_system<Exec, 3>(b, 6, 7, 0.3);
-  NeighborList<Exec, 3> nl(0.5, 0.3);
-  PairTable<Mem> pt;
-  nl.build(p, b, 0.0, pt);
-  ContactParams cp;
-  cp.kn = 1e4;
-  cp.kt = 5e3;
-  cp.mu_s = cp.mu_d = 0.5;
-  auto hist = make_contact_history<Exec>(pt.npairs, false);
-  coulomb_update<Exec, 3>(pt, p, hist, cp);
-  tangential_increment<Exec, 3>(pt, p, hist, hist.ut, hist.ur, 0.01, 0.5, b, cp);
-  coulomb_update<Exec, 3>(pt, p, hist, cp);
-  auto pf = make_pair_forces<Exec>(pt.npairs);
-  contact_spring_forces<Exec, 3>(pt, p, hist, cp, pf);
-  RepulsionParams rp;
-  REQUIRE(repulsive_pair_forces<Exec, 3>(pt, p, rp, pf.f0, true));
-  Vec3View<Mem> F("F", p.n), T("T", p.n), F2("F2", p.n), T2("T2", p.n);
-  gather_pair_forces<Exec, 3>(pt, pf.f0, pf.t0, pf.t1, F, T, false);
-  gather_pair_forces<Exec, 3>(pt, pf.f0, pf.t0, pf.t1, F2, T2, false);
-  auto hF = host(F), hF2 = host(F2), hT = host(T), hT2 = host(T2);
+BACKEND_TEST_CASE("many-body contact + repulsion forces sum to zero; gathers are deterministic",
+                  "[geom]") {
+  const ManyBodyForces m = many_body_forces<Exec>();
   double sum[3] = {0, 0, 0}, mag = 0;
-  for (int i = 0; i < p.n; ++i)
+  for (int i = 0; i < m.n; ++i)
     for (int c = 0; c < 3; ++c) {
-      sum[c] += hF(i, c);
-      mag += std::fabs(hF(i, c));
-      REQUIRE(hF(i, c) == hF2(i, c));  // bitwise repeatable
-      REQUIRE(hT(i, c) == hT2(i, c));
+      sum[c] += m.F[3 * i + c];
+      mag += std::fabs(m.F[3 * i + c]);
+      REQUIRE(m.F[3 * i + c] == m.F2[3 * i + c]);  // bitwise repeatable
+      REQUIRE(m.T[3 * i + c] == m.T2[3 * i + c]);
     }
   REQUIRE(mag > 10);
   for (int c = 0; c < 3; ++c) CHECK(std::fabs(sum[c]) <= 1e-13 * mag);
   // the gather equals a host pair loop
-  auto p0 = host(pt.p0), p1 = host(pt.p1);
-  auto f0 = host(pf.f0);
-  std::vector<double> ref(3 * p.n, 0.0);
-  for (int k = 0; k < pt.npairs; ++k)
+  std::vector<double> ref(3 * m.n, 0.0);
+  for (int k = 0; k < m.npairs; ++k)
     for (int c = 0; c < 3; ++c) {
-      ref[3 * p0(k) + c] += f0(k, c);
-      ref[3 * p1(k) + c] -= f0(k, c);
+      ref[3 * m.p0[k] + c] += m.f0[3 * k + c];
+      ref[3 * m.p1[k] + c] -= m.f0[3 * k + c];
     }
-  for (int i = 0; i < p.n; ++i)
-    for (int c = 0; c < 3; ++c) CHECK(std::fabs(hF(i, c) - ref[3 * i + c]) <= 1e-12 * (1 + mag / p.n));
-  // Serial gives the same bits on host backends; within 1e-12 of the largest force on a GPU
-  // (FMA contraction, device exp: tests/test_backend_tol.hpp)
-  auto ps = dense_system<Kokkos::Serial, 3>(b, 6, 7, 0.3);
-  NeighborList<Kokkos::Serial, 3> nls(0.5, 0.3);
-  PairTable<Kokkos::HostSpace> pts;
-  nls.build(ps, b, 0.0, pts);
-  REQUIRE(pts.npairs == pt.npairs);
-  auto hs = make_contact_history<Kokkos::Serial>(pts.npairs, false);
-  coulomb_update<Kokkos::Serial, 3>(pts, ps, hs, cp);
-  tangential_increment<Kokkos::Serial, 3>(pts, ps, hs, hs.ut, hs.ur, 0.01, 0.5, b, cp);
-  coulomb_update<Kokkos::Serial, 3>(pts, ps, hs, cp);
-  auto pfs = make_pair_forces<Kokkos::Serial>(pts.npairs);
-  contact_spring_forces<Kokkos::Serial, 3>(pts, ps, hs, cp, pfs);
-  repulsive_pair_forces<Kokkos::Serial, 3>(pts, ps, rp, pfs.f0, true);
-  Vec3View<Kokkos::HostSpace> Fs("Fs", ps.n), Ts("Ts", ps.n);
-  gather_pair_forces<Kokkos::Serial, 3>(pts, pfs.f0, pfs.t0, pfs.t1, Fs, Ts, false);
+  for (int i = 0; i < m.n; ++i)
+    for (int c = 0; c < 3; ++c) CHECK(std::fabs(m.F[3 * i + c] - ref[3 * i + c]) <= 1e-12 * (1 + mag / m.n));
+}
+
+// Serial gives the same bits on host backends; within 1e-12 of the largest force on a GPU
+// (FMA contraction, device exp: tests/test_backend_tol.hpp)
+TEST_CASE("many-body contact + repulsion forces: Serial = the default space", "[geom][backend]") {
+  using Exec = Kokkos::DefaultExecutionSpace;
+  const ManyBodyForces d = many_body_forces<Exec>(), s = many_body_forces<Kokkos::Serial>();
+  REQUIRE(s.npairs == d.npairs);
   lfdem_test::MaxDiff mf, mt;
-  for (int i = 0; i < p.n; ++i)
+  for (int i = 0; i < d.n; ++i)
     for (int c = 0; c < 3; ++c) {
-      mf.add(hF(i, c), Fs(i, c));
-      mt.add(hT(i, c), Ts(i, c));
+      mf.add(d.F[3 * i + c], s.F[3 * i + c]);
+      mt.add(d.T[3 * i + c], s.T[3 * i + c]);
     }
   INFO(Exec::name() << ": forces " << mf.unequal << " differ (max " << mf.diff << " of " << mf.scale << "), torques "
                     << mt.unequal << " (max " << mt.diff << " of " << mt.scale << ")");
@@ -312,33 +355,21 @@ TEST_CASE("many-body contact + repulsion forces sum to zero; gathers are determi
   CHECK(mt.ok<Exec>());
 }
 
-TEST_CASE("Coulomb bound |f_t| <= mu f_n holds after every update", "[geom]") {
-  coulomb_bound_case<Kokkos::DefaultExecutionSpace, 2>(0.5, 0.5);
-  coulomb_bound_case<Kokkos::DefaultExecutionSpace, 3>(0.5, 0.5);
-  coulomb_bound_case<Kokkos::Serial, 2>(0.8, 0.4);  // mu_s > mu_d: hysteresis
+BACKEND_TEST_CASE("Coulomb bound |f_t| <= mu f_n holds after every update", "[geom]") {
+  coulomb_bound_case<Exec, 2>(0.5, 0.5);
+  coulomb_bound_case<Exec, 3>(0.5, 0.5);
+  coulomb_bound_case<Exec, 2>(0.8, 0.4);  // mu_s > mu_d: hysteresis
 }
 
-TEST_CASE("friction models: mu = 0 frictionless, infinite friction always static", "[geom]") {
-  using Exec = Kokkos::DefaultExecutionSpace;
-  using Mem = Exec::memory_space;
-  Box b;
-  auto p = dense_system<Exec, 2>(b, 8, 5, 0.5);
-  NeighborList<Exec, 2> nl(0.5, 0.3);
-  PairTable<Mem> pt;
-  nl.build(p, b, 0.0, pt);
+BACKEND_TEST_CASE("friction models: mu = 0 frictionless, infinite friction always static", "[geom]") {
+  const DenseScene<Exec, 2> s(8, 5, 0.5);
+  const auto &p = s.p, &pt = s.pt;
   for (int model = 0; model < 3; ++model) {
-    ContactParams cp;
-    cp.kn = 100;
-    cp.kt = 50;
-    cp.mu_s = cp.mu_d = model == 0 ? 0.0 : 0.1;
+    const double mu = model == 0 ? 0.0 : 0.1;
+    ContactParams cp = contact_params(100, 50, mu, mu);
     cp.friction = model == 0 ? FrictionModel::Coulomb
                              : (model == 1 ? FrictionModel::Infinite : FrictionModel::None);
-    auto hist = make_contact_history<Exec>(pt.npairs, false);
-    coulomb_update<Exec, 2>(pt, p, hist, cp);
-    for (int s = 0; s < 5; ++s) {
-      tangential_increment<Exec, 2>(pt, p, hist, hist.ut, hist.ur, 0.05, 0.0, b, cp);
-      coulomb_update<Exec, 2>(pt, p, hist, cp);
-    }
+    auto hist = sheared_history(s, cp, 5, 0.05, 0.0);
     auto pf = make_pair_forces<Exec>(pt.npairs);
     contact_spring_forces<Exec, 2>(pt, p, hist, cp, pf);
     auto st = host(hist.state);
@@ -363,10 +394,9 @@ TEST_CASE("friction models: mu = 0 frictionless, infinite friction always static
   }
 }
 
-TEST_CASE("tangential increment uses the image velocity and the physics §5.1 surface velocity",
-          "[geom]") {
-  using Exec = Kokkos::DefaultExecutionSpace;
-  using Mem = Exec::memory_space;
+BACKEND_TEST_CASE("tangential increment uses the image velocity and the physics §5.1 surface velocity",
+                  "[geom]") {
+  using Mem = typename Exec::memory_space;
   // p0 below the top boundary, p1 just above the bottom, touching through the boundary along z.
   Box b;
   b.lx = 10;
@@ -430,25 +460,14 @@ TEST_CASE("tangential increment uses the image velocity and the physics §5.1 su
   CHECK(std::fabs(ut(0, 2)) < 1e-15);
 }
 
-TEST_CASE("tangential history survives a forced rebuild unchanged (re-attached by pair key)",
-          "[geom]") {
-  using Exec = Kokkos::DefaultExecutionSpace;
-  using Mem = Exec::memory_space;
-  Box b;
-  auto p = dense_system<Exec, 3>(b, 6, 9, 0.5);
+BACKEND_TEST_CASE("tangential history survives a forced rebuild unchanged (re-attached by pair key)",
+                  "[geom]") {
+  using Mem = typename Exec::memory_space;
+  DenseScene<Exec, 3> s(6, 9, 0.5);
+  auto &p = s.p, &pt = s.pt;
+  auto& b = s.b;
   NeighborList<Exec, 3> nl(0.5, 0.3);
-  PairTable<Mem> pt;
-  nl.build(p, b, 0.0, pt);
-  ContactParams cp;
-  cp.kn = 100;
-  cp.kt = 50;
-  cp.mu_s = cp.mu_d = 0.3;
-  auto hist = make_contact_history<Exec>(pt.npairs, false);
-  coulomb_update<Exec, 3>(pt, p, hist, cp);
-  for (int s = 0; s < 3; ++s) {
-    tangential_increment<Exec, 3>(pt, p, hist, hist.ut, hist.ur, 0.02, 0.3, b, cp);
-    coulomb_update<Exec, 3>(pt, p, hist, cp);
-  }
+  const auto hist = sheared_history(s, contact_params(100, 50, 0.3, 0.3), 3, 0.02, 0.3);
   // old keys -> (state, ut)
   std::map<std::pair<int, int>, std::vector<double>> old;
   {
@@ -496,10 +515,9 @@ TEST_CASE("tangential history survives a forced rebuild unchanged (re-attached b
   }
 }
 
-TEST_CASE("repulsion: physics §6 magnitude, both prefactors, cut at r_c, off = not launched",
-          "[geom]") {
-  using Exec = Kokkos::DefaultExecutionSpace;
-  using Mem = Exec::memory_space;
+BACKEND_TEST_CASE("repulsion: physics §6 magnitude, both prefactors, cut at r_c, off = not launched",
+                  "[geom]") {
+  using Mem = typename Exec::memory_space;
   Box b;
   b.lx = b.lz = 30;
   b.twod = true;
@@ -550,9 +568,8 @@ TEST_CASE("repulsion: physics §6 magnitude, both prefactors, cut at r_c, off = 
   CHECK(hf(0, 0) == 123.0);
 }
 
-TEST_CASE("reattach_contact_history refuses an unsorted old pair table", "[geom]") {
-  using Exec = Kokkos::DefaultExecutionSpace;
-  using Mem = Exec::memory_space;
+BACKEND_TEST_CASE("reattach_contact_history refuses an unsorted old pair table", "[geom]") {
+  using Mem = typename Exec::memory_space;
   PairTable<Mem> a;
   a.npairs = 3;
   a.p0 = IView1D<Mem>("p0", 3);

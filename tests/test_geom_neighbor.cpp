@@ -1,4 +1,5 @@
-// Issue 3: neighbour list vs brute force, Lees-Edwards wrapping / minimum image, Verlet skin.
+// Issue 3: neighbour list vs brute force, Lees-Edwards wrapping / minimum image, Verlet skin
+// (the list on the backend under test; the Box geometry, host code, once).
 #include <Kokkos_Core.hpp>
 #include <catch2/catch_test_macros.hpp>
 #include <cmath>
@@ -9,6 +10,7 @@
 #include <vector>
 
 #include "kernels/neighbor_list.hpp"
+#include "tests/test_backend.hpp"
 
 using namespace lfdem;
 
@@ -190,52 +192,49 @@ void check_against_bruteforce(const HostSys& s, double skin, int* cells_out = nu
 
 }  // namespace
 
-TEST_CASE("neighbour list equals the brute-force list across the sheared boundary", "[geom]") {
+BACKEND_TEST_CASE("neighbour list equals the brute-force list across the sheared boundary", "[geom]") {
   for (double shear : {0.0, 1.0 / 3.0, 0.5, 0.77}) {
     for (unsigned seed : {1u, 2u}) {
       INFO("shear_disp/lx " << shear << " seed " << seed);
       {
         HostSys s = make_system(2, 40.0, shear, 300, seed);
         int cells[3];
-        check_against_bruteforce<Kokkos::Serial, 2>(s, 0.3, cells);
+        check_against_bruteforce<Exec, 2>(s, 0.3, cells);
         CHECK(cells[0] >= 3);
         CHECK(cells[2] >= 3);
-        check_against_bruteforce<Kokkos::DefaultExecutionSpace, 2>(s, 0.3);
       }
       {
         HostSys s = make_system(3, 22.0, shear, 500, seed + 10);
         int cells[3];
-        check_against_bruteforce<Kokkos::Serial, 3>(s, 0.3, cells);
+        check_against_bruteforce<Exec, 3>(s, 0.3, cells);
         CHECK(cells[0] >= 3);
         CHECK(cells[1] >= 3);
         CHECK(cells[2] >= 3);
-        check_against_bruteforce<Kokkos::DefaultExecutionSpace, 3>(s, 0.3);
       }
     }
   }
 }
 
-TEST_CASE("neighbour list on small boxes (fewer than 3 cells) falls back correctly", "[geom]") {
+BACKEND_TEST_CASE("neighbour list on small boxes (fewer than 3 cells) falls back correctly", "[geom]") {
   for (double shear : {0.0, 1.0 / 3.0, 0.5}) {
     INFO("shear_disp/lx " << shear);
     // 2D: 11 x 8.8 box -> < 3 cells in z (x un-binned too)
     HostSys s2 = make_system(2, 11.0, shear, 12, 5);
     int cells[3];
-    check_against_bruteforce<Kokkos::DefaultExecutionSpace, 2>(s2, 0.3, cells);
+    check_against_bruteforce<Exec, 2>(s2, 0.3, cells);
     CHECK(cells[2] == 1);
     CHECK(cells[0] == 1);
     // 3D: x, y binned (>= 3 cells), z not: lx = 13, lz = 10.4
     HostSys s3 = make_system(3, 13.0, shear, 30, 6);
     s3.box.lz = 8.0;
     for (int i = 0; i < s3.n(); ++i) s3.pos[3 * i + 2] = std::fmod(s3.pos[3 * i + 2], 8.0);
-    check_against_bruteforce<Kokkos::Serial, 3>(s3, 0.3, cells);
-    check_against_bruteforce<Kokkos::DefaultExecutionSpace, 3>(s3, 0.3);
+    check_against_bruteforce<Exec, 3>(s3, 0.3, cells);
     CHECK(cells[2] == 1);
     // 3D with z binned but y not
     HostSys s4 = make_system(3, 26.0, shear, 150, 7);
     s4.box.ly = 7.0;
     for (int i = 0; i < s4.n(); ++i) s4.pos[3 * i + 1] = std::fmod(s4.pos[3 * i + 1], 7.0);
-    check_against_bruteforce<Kokkos::DefaultExecutionSpace, 3>(s4, 0.3, cells);
+    check_against_bruteforce<Exec, 3>(s4, 0.3, cells);
     CHECK(cells[1] == 1);
     CHECK(cells[2] >= 3);
   }
@@ -301,10 +300,9 @@ TEST_CASE("Lees-Edwards wrap and minimum image give the right separations and im
 }
 
 namespace {
-template <int DIM>
+template <class Exec, int DIM>
 void run_skin_test() {
-  using Exec = Kokkos::DefaultExecutionSpace;
-  using Mem = Exec::memory_space;
+  using Mem = typename Exec::memory_space;
   const int dim = DIM;
   HostSys s = make_system(dim, dim == 2 ? 40.0 : 22.0, 0.3, dim == 2 ? 300 : 500, 11);
   auto p = to_device<Exec>(s);
@@ -361,8 +359,8 @@ void run_skin_test() {
 }
 }  // namespace
 
-TEST_CASE("Verlet skin: the list always holds every interacting pair; rebuilds are counted",
-          "[geom]") {
-  run_skin_test<2>();
-  run_skin_test<3>();
+BACKEND_TEST_CASE("Verlet skin: the list always holds every interacting pair; rebuilds are counted",
+                  "[geom]") {
+  run_skin_test<Exec, 2>();
+  run_skin_test<Exec, 3>();
 }

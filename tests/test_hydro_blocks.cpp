@@ -7,31 +7,21 @@
 
 #include "kernels/resistance.hpp"
 #include "kernels/stress.hpp"
+#include "tests/test_backend.hpp"
 #include "tests/test_hydro_util.hpp"
 
-using Exec = Kokkos::DefaultExecutionSpace;
-using Mem = Exec::memory_space;
 using namespace lfdem;
 using Catch::Approx;
 
 namespace {
 // two particles p0 at the centre, p1 at distance (2 + xi) abar along n
-template <int DIM>
+template <class Exec, int DIM>
 hydro_test::Scene<Exec> pair_scene(double a0, double a1, double xi, const double n[3]) {
   const double L = 20;
   const double r = (2 + xi) * 0.5 * (a0 + a1);
   std::vector<double> pos = {10, DIM == 3 ? 10.0 : 0.0, 10, 10 + r * n[0], DIM == 3 ? 10 + r * n[1] : 0.0,
                              10 + r * n[2]};
   return hydro_test::make_scene<Exec>(DIM, pos, {a0, a1}, L, L, L, 0.0);
-}
-HydroSettings settings(int model, double sd) {
-  HydroSettings h;
-  h.lub_model = model;
-  h.sd = sd;
-  h.delta = 1e-3;
-  h.dash_cn = 40;  // 4 kn t_n for kn = 5000, t_n = 2e-3
-  h.dash_ct = std::log(1e3);
-  return h;
 }
 double maxabs(const std::vector<double>& v) {
   double m = 0;
@@ -40,15 +30,16 @@ double maxabs(const std::vector<double>& v) {
 }
 }  // namespace
 
-TEST_CASE("pair blocks are symmetric PSD with rigid motions in the null space (3D)", "[hydro][blocks]") {
+BACKEND_TEST_CASE("pair blocks are symmetric PSD with rigid motions in the null space (3D)", "[hydro][blocks]") {
+  using Mem = typename Exec::memory_space;
   const double nn[3] = {0.48, -0.6, 0.64};  // unit
   for (double l : {1.0, 1.4, 1 / 1.4, 3.0})
     for (int mode = 0; mode < 3; ++mode) {  // 0 tangential lub, 1 normal lub, 2 dashpot
       INFO("lambda " << l << " mode " << mode);
       const double xi = mode == 2 ? -0.01 : 0.05;
-      auto s = pair_scene<3>(1.0, l, xi, nn);
+      auto s = pair_scene<Exec, 3>(1.0, l, xi, nn);
       ResistanceOperator<Exec, 3> R;
-      R.build(s.parts, s.pt, IView1D<Mem>(), settings(mode == 1 ? 1 : 2, 0.0));
+      R.build(s.parts, s.pt, IView1D<Mem>(), hydro_test::settings(mode == 1 ? 1 : 2, 0.0));
       REQUIRE(R.active_pairs() == 1);
       auto M = hydro_test::dense_of<Exec>(R, 12);
       const double mx = maxabs(M);
@@ -89,18 +80,19 @@ TEST_CASE("pair blocks are symmetric PSD with rigid motions in the null space (3
     }
 }
 
-TEST_CASE("2D 3x3 blocks are the in-plane part of the 3D blocks", "[hydro][blocks]") {
+BACKEND_TEST_CASE("2D 3x3 blocks are the in-plane part of the 3D blocks", "[hydro][blocks]") {
+  using Mem = typename Exec::memory_space;
   const double nn[3] = {0.8, 0.0, -0.6};
   for (double l : {1.0, 1.4, 1 / 1.4})
     for (int mode = 0; mode < 2; ++mode) {
       INFO("lambda " << l << " mode " << mode);
       const double xi = mode == 1 ? -0.02 : 0.03;
-      auto s3 = pair_scene<3>(1.0, l, xi, nn);
-      auto s2 = pair_scene<2>(1.0, l, xi, nn);
+      auto s3 = pair_scene<Exec, 3>(1.0, l, xi, nn);
+      auto s2 = pair_scene<Exec, 2>(1.0, l, xi, nn);
       ResistanceOperator<Exec, 3> R3;
       ResistanceOperator<Exec, 2> R2;
-      R3.build(s3.parts, s3.pt, IView1D<Mem>(), settings(2, 1.0));
-      R2.build(s2.parts, s2.pt, IView1D<Mem>(), settings(2, 1.0));
+      R3.build(s3.parts, s3.pt, IView1D<Mem>(), hydro_test::settings(2, 1.0));
+      R2.build(s2.parts, s2.pt, IView1D<Mem>(), hydro_test::settings(2, 1.0));
       auto M3 = hydro_test::dense_of<Exec>(R3, 12);
       auto M2 = hydro_test::dense_of<Exec>(R2, 6);
       const int map[6] = {0, 2, 4, 6, 8, 10};
@@ -116,13 +108,14 @@ TEST_CASE("2D 3x3 blocks are the in-plane part of the 3D blocks", "[hydro][block
     }
 }
 
-TEST_CASE("R_FE:E right-hand side identities and R_SU = R_FE^T with Y^H", "[hydro][blocks]") {
+BACKEND_TEST_CASE("R_FE:E right-hand side identities and R_SU = R_FE^T with Y^H", "[hydro][blocks]") {
+  using Mem = typename Exec::memory_space;
   const double nn[3] = {0.6, 0.0, 0.8};
   // equal spheres: the X^G force equals the squeeze resistance against affine approach
   {
-    auto s = pair_scene<3>(1.0, 1.0, 0.05, nn);
+    auto s = pair_scene<Exec, 3>(1.0, 1.0, 0.05, nn);
     ResistanceOperator<Exec, 3> R;
-    R.build(s.parts, s.pt, IView1D<Mem>(), settings(1, 1.0));  // normal model: X^G only
+    R.build(s.parts, s.pt, IView1D<Mem>(), hydro_test::settings(1, 1.0));  // normal model: X^G only
     MultiVec<Mem> b("b", 12, 2);
     R.hydro_rhs(b, 0, false);
     auto hb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), b);
@@ -139,9 +132,9 @@ TEST_CASE("R_FE:E right-hand side identities and R_SU = R_FE^T with Y^H", "[hydr
   for (double l : {1.0, 1.4, 1 / 1.4})
     for (int ym = 0; ym < 2; ++ym) {
       const double n3[3] = {0.36, 0.48, 0.8};
-      auto s = pair_scene<3>(1.0, l, 0.04, n3);
+      auto s = pair_scene<Exec, 3>(1.0, l, 0.04, n3);
       ResistanceOperator<Exec, 3> R;
-      auto hs = settings(2, 1.0);
+      auto hs = hydro_test::settings(2, 1.0);
       hs.ym_in_su = ym == 1;
       R.build(s.parts, s.pt, IView1D<Mem>(), hs);
       MultiVec<Mem> b("b", 12, 2), U("U", 12, 2);
@@ -169,12 +162,13 @@ TEST_CASE("R_FE:E right-hand side identities and R_SU = R_FE^T with Y^H", "[hydr
     }
 }
 
-TEST_CASE("dashpot -R_dash U_inf: exact by default, LF_DEM's approximate torque on request", "[hydro][blocks]") {
+BACKEND_TEST_CASE("dashpot -R_dash U_inf: exact by default, LF_DEM's approximate torque on request", "[hydro][blocks]") {
+  using Mem = typename Exec::memory_space;
   const double nn[3] = {0.6, 0.0, 0.8};
   for (double l : {1.0, 1.4}) {
-    auto s = pair_scene<3>(1.0, l, -0.02, nn);
+    auto s = pair_scene<Exec, 3>(1.0, l, -0.02, nn);
     ResistanceOperator<Exec, 3> Re, Ra;
-    auto hs = settings(2, 1.0);
+    auto hs = hydro_test::settings(2, 1.0);
     Re.build(s.parts, s.pt, IView1D<Mem>(), hs);
     hs.approx_dashpot_torque = true;
     Ra.build(s.parts, s.pt, IView1D<Mem>(), hs);

@@ -1,6 +1,6 @@
 // Block IC(0) preconditioner: the defining property M = A on the block pattern, M^-1 applied
 // by the sweeps really inverts M, exactness on a tree (chain) pattern, PCG with IC(0) vs a
-// dense solve and vs block Jacobi, and Serial = OpenMP bitwise.
+// dense solve and vs block Jacobi, on the backend under test; and Serial = OpenMP bitwise.
 #include <Kokkos_Core.hpp>
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
@@ -9,6 +9,7 @@
 #include "kernels/cg.hpp"
 #include "kernels/ic0.hpp"
 #include "kernels/resistance.hpp"
+#include "tests/test_backend.hpp"
 #include "tests/test_backend_tol.hpp"
 #include "tests/test_hydro_util.hpp"
 
@@ -16,15 +17,6 @@ using namespace lfdem;
 using Catch::Approx;
 
 namespace {
-HydroSettings hs_ic0() {
-  HydroSettings h;
-  h.lub_model = 2;
-  h.sd = 1.0;
-  h.delta = 1e-3;
-  h.dash_cn = 40;
-  h.dash_ct = std::log(1e3);
-  return h;
-}
 
 // M = (D + W) D^-1 (D + W^T), dense, from the factor copied to the host
 template <class Exec, int DIM>
@@ -73,8 +65,7 @@ void ic0_defining_property() {
   using Mem = typename Exec::memory_space;
   constexpr int ND = DimTraits<DIM>::ndof;
   auto s = hydro_test::jittered_scene<Exec>(DIM, 21 + DIM);
-  ResistanceOperator<Exec, DIM> R;
-  R.build(s.parts, s.pt, IView1D<Mem>(), hs_ic0());
+  auto R = hydro_test::operator_of<Exec, DIM>(s);
   REQUIRE(R.lubricated_pairs() > 0);
   REQUIRE(R.dashpot_pairs() > 0);
   BlockIC0<Exec, DIM> M;
@@ -134,23 +125,14 @@ void ic0_pcg() {
   using Mem = typename Exec::memory_space;
   constexpr int ND = DimTraits<DIM>::ndof;
   auto s = hydro_test::jittered_scene<Exec>(DIM, 31 + DIM);
-  ResistanceOperator<Exec, DIM> R;
-  R.build(s.parts, s.pt, IView1D<Mem>(), hs_ic0());
+  auto R = hydro_test::operator_of<Exec, DIM>(s);
   BlockIC0<Exec, DIM> M;
   REQUIRE(M.factor(R));
   const int nr = s.parts.n * ND;
   auto A = hydro_test::dense_of<Exec>(R, nr);
   MultiVec<Mem> b("b", nr, 2), x("x", nr, 2), xj("xj", nr, 2);
-  auto hb = Kokkos::create_mirror_view(b);
-  unsigned long long sd = 17;
-  std::vector<double> b0(nr), b1(nr), x0, x1;
-  for (int r = 0; r < nr; ++r) {
-    hb(r, 0) = b0[r] = hydro_test::urand(sd) - 0.5;
-    hb(r, 1) = b1[r] = hydro_test::urand(sd) - 0.5;
-  }
-  Kokkos::deep_copy(b, hb);
-  REQUIRE(hydro_test::dense_cholesky_solve(A, nr, b0, x0));
-  REQUIRE(hydro_test::dense_cholesky_solve(A, nr, b1, x1));
+  std::vector<double> x0, x1;
+  REQUIRE(hydro_test::dense_solutions(A, hydro_test::fill_random(b, 17), x0, x1));
   CGWorkspace<Exec> ws;
   IC0PreconditionedOperator<Exec, DIM> op{R, M};
   auto ric = pcg_solve<Exec>(op, b, x, 2, 1e-12, 10000, ws);
@@ -161,15 +143,8 @@ void ic0_pcg() {
   REQUIRE(rbj.converged);
   CHECK(ric.max_iterations() < rbj.max_iterations());
   auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
-  double e0 = 0, e1 = 0, n0 = 0, n1 = 0;
-  for (int r = 0; r < nr; ++r) {
-    e0 += (hx(r, 0) - x0[r]) * (hx(r, 0) - x0[r]);
-    e1 += (hx(r, 1) - x1[r]) * (hx(r, 1) - x1[r]);
-    n0 += x0[r] * x0[r];
-    n1 += x1[r] * x1[r];
-  }
-  CHECK(std::sqrt(e0 / n0) < 1e-9);
-  CHECK(std::sqrt(e1 / n1) < 1e-9);
+  CHECK(hydro_test::rel_error(hx, 0, x0) < 1e-9);
+  CHECK(hydro_test::rel_error(hx, 1, x1) < 1e-9);
 }
 
 // A chain of spheres along x: the pair graph is a path, IC(0) has no fill to drop and is the
@@ -189,8 +164,7 @@ void ic0_exact_on_chain() {
     rad.push_back(a);
   }
   auto s = hydro_test::make_scene<Exec>(DIM, pos, rad, 60, 40, 40, 0.0);
-  ResistanceOperator<Exec, DIM> R;
-  R.build(s.parts, s.pt, IView1D<Mem>(), hs_ic0());
+  auto R = hydro_test::operator_of<Exec, DIM>(s);
   REQUIRE(R.active_pairs() == n - 1);
   BlockIC0<Exec, DIM> M;
   REQUIRE(M.factor(R));
@@ -208,90 +182,78 @@ void ic0_exact_on_chain() {
   CHECK(res.converged);
   CHECK(res.max_iterations() == 1);
 }
+// z = M^-1 b on the host, M the block IC(0) factor of the jittered scene `seed` (in 3 chunks
+// or 1), b random (hydro_test::fill_random(b, bseed)); with `fused`, apply_dot and its r.z.
+struct Preconditioned {
+  std::vector<double> z;
+  double rz[2] = {0, 0};
+  int chunks = 0;
+};
+template <class Exec, int DIM>
+Preconditioned preconditioned(unsigned long long seed, unsigned long long bseed, bool three_chunks, bool fused) {
+  using Mem = typename Exec::memory_space;
+  auto s = hydro_test::jittered_scene<Exec>(DIM, seed);
+  auto R = hydro_test::operator_of<Exec, DIM>(s);
+  const int n = s.parts.n, nr = n * DimTraits<DIM>::ndof;
+  BlockIC0<Exec, DIM> M;
+  if (three_chunks) M.set_chunk_rows((n + 2) / 3);
+  REQUIRE(M.factor(R));
+  MultiVec<Mem> b("b", nr, 2), z("z", nr, 2);
+  hydro_test::fill_random(b, bseed);
+  Preconditioned out;
+  if (fused) M.apply_dot(b, z, 2, out.rz);
+  else M.apply(b, z, 2);
+  auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < 2; ++c) out.z.push_back(hz(r, c));
+  out.chunks = M.chunks();
+  return out;
+}
 }  // namespace
 
-TEST_CASE("block IC(0): M equals R on the block pattern and the sweeps invert M", "[hydro][ic0]") {
-  ic0_defining_property<Kokkos::DefaultExecutionSpace, 2>();
-  ic0_defining_property<Kokkos::DefaultExecutionSpace, 3>();
-  ic0_defining_property<Kokkos::Serial, 2>();
+BACKEND_TEST_CASE("block IC(0): M equals R on the block pattern and the sweeps invert M", "[hydro][ic0]") {
+  ic0_defining_property<Exec, 2>();
+  ic0_defining_property<Exec, 3>();
 }
 
-TEST_CASE("block IC(0) PCG matches a dense solve in fewer iterations than block Jacobi", "[hydro][ic0]") {
-  ic0_pcg<Kokkos::DefaultExecutionSpace, 2>();
-  ic0_pcg<Kokkos::DefaultExecutionSpace, 3>();
-  ic0_pcg<Kokkos::Serial, 3>();
+BACKEND_TEST_CASE("block IC(0) PCG matches a dense solve in fewer iterations than block Jacobi", "[hydro][ic0]") {
+  ic0_pcg<Exec, 2>();
+  ic0_pcg<Exec, 3>();
 }
 
-TEST_CASE("block IC(0) is exact on a chain (no fill-in)", "[hydro][ic0]") {
-  ic0_exact_on_chain<Kokkos::DefaultExecutionSpace, 2>();
-  ic0_exact_on_chain<Kokkos::DefaultExecutionSpace, 3>();
+BACKEND_TEST_CASE("block IC(0) is exact on a chain (no fill-in)", "[hydro][ic0]") {
+  ic0_exact_on_chain<Exec, 2>();
+  ic0_exact_on_chain<Exec, 3>();
 }
 
 // Serial vs the default space: bitwise on host backends, 1e-12 relative on a GPU (tests/test_backend_tol.hpp)
 TEST_CASE("block IC(0): Serial and the default space give the same preconditioned vector", "[hydro][ic0][backend]") {
   using D = Kokkos::DefaultExecutionSpace;
-  using S = Kokkos::Serial;
-  auto sd_ = hydro_test::jittered_scene<D>(3, 5);
-  auto ss_ = hydro_test::jittered_scene<S>(3, 5);
-  ResistanceOperator<D, 3> Rd;
-  ResistanceOperator<S, 3> Rs;
-  Rd.build(sd_.parts, sd_.pt, IView1D<D::memory_space>(), hs_ic0());
-  Rs.build(ss_.parts, ss_.pt, IView1D<S::memory_space>(), hs_ic0());
-  BlockIC0<D, 3> Md;
-  BlockIC0<S, 3> Ms;
-  REQUIRE(Md.factor(Rd));
-  REQUIRE(Ms.factor(Rs));
-  const int nr = sd_.parts.n * 6;
-  MultiVec<D::memory_space> bd("bd", nr, 2), zd("zd", nr, 2);
-  MultiVec<S::memory_space> bs("bs", nr, 2), zs("zs", nr, 2);
-  auto hb = Kokkos::create_mirror_view(bd);
-  unsigned long long sd = 8;
-  for (int r = 0; r < nr; ++r)
-    for (int c = 0; c < 2; ++c) hb(r, c) = hydro_test::urand(sd) - 0.5;
-  Kokkos::deep_copy(bd, hb);
-  Kokkos::deep_copy(bs, hb);
-  Md.apply(bd, zd, 2);
-  Ms.apply(bs, zs, 2);
-  auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), zd);
-  auto hs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), zs);
+  const auto d = preconditioned<D, 3>(5, 8, false, false), s = preconditioned<Kokkos::Serial, 3>(5, 8, false, false);
   lfdem_test::MaxDiff md;
-  for (int r = 0; r < nr; ++r)
-    for (int c = 0; c < 2; ++c) md.add(hd(r, c), hs(r, c));
+  for (size_t k = 0; k < d.z.size(); ++k) md.add(d.z[k], s.z[k]);
   INFO(D::name() << ": " << md.unequal << " entries differ, max |diff| " << md.diff << " of max " << md.scale);
   CHECK(md.ok<D>());
 }
 
-TEST_CASE("chunked block IC(0): independent chunks, same answer, Serial = default space", "[hydro][ic0]") {
-  using D = Kokkos::DefaultExecutionSpace;
-  using S = Kokkos::Serial;
-  using Mem = D::memory_space;
-  auto s = hydro_test::jittered_scene<D>(2, 41);
-  auto ss = hydro_test::jittered_scene<S>(2, 41);
-  ResistanceOperator<D, 2> R;
-  ResistanceOperator<S, 2> Rs;
-  R.build(s.parts, s.pt, IView1D<Mem>(), hs_ic0());
-  Rs.build(ss.parts, ss.pt, IView1D<S::memory_space>(), hs_ic0());
+BACKEND_TEST_CASE("chunked block IC(0): independent chunks, the same answer", "[hydro][ic0]") {
+  using Mem = typename Exec::memory_space;
+  auto s = hydro_test::jittered_scene<Exec>(2, 41);
+  auto R = hydro_test::operator_of<Exec, 2>(s);
   const int n = s.parts.n, nr = n * 3;
-  BlockIC0<D, 2> M1, M3;
-  BlockIC0<S, 2> M3s;
+  BlockIC0<Exec, 2> M1, M3;
   M3.set_chunk_rows((n + 2) / 3);
-  M3s.set_chunk_rows((n + 2) / 3);
   REQUIRE(M1.factor(R));
   REQUIRE(M3.factor(R));
-  REQUIRE(M3s.factor(Rs));
   CHECK(M1.chunks() == 1);
   CHECK(M3.chunks() == 3);
   CHECK(M3.lower_blocks() < M1.lower_blocks());  // couplings between chunks left out
   MultiVec<Mem> b("b", nr, 2), x1("x1", nr, 2), x3("x3", nr, 2), xj("xj", nr, 2);
-  auto hb = Kokkos::create_mirror_view(b);
-  unsigned long long sd = 23;
-  for (int r = 0; r < nr; ++r)
-    for (int c = 0; c < 2; ++c) hb(r, c) = hydro_test::urand(sd) - 0.5;
-  Kokkos::deep_copy(b, hb);
-  CGWorkspace<D> ws;
-  auto r1 = pcg_solve<D>(IC0PreconditionedOperator<D, 2>{R, M1}, b, x1, 2, 1e-12, 10000, ws);
-  auto r3 = pcg_solve<D>(IC0PreconditionedOperator<D, 2>{R, M3}, b, x3, 2, 1e-12, 10000, ws);
-  auto rj = pcg_solve<D>(R, b, xj, 2, 1e-12, 10000, ws);
+  auto hb = hydro_test::fill_random(b, 23);
+  CGWorkspace<Exec> ws;
+  auto r1 = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, 2>{R, M1}, b, x1, 2, 1e-12, 10000, ws);
+  auto r3 = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, 2>{R, M3}, b, x3, 2, 1e-12, 10000, ws);
+  auto rj = pcg_solve<Exec>(R, b, xj, 2, 1e-12, 10000, ws);
   INFO("iterations IC(0) 1 chunk " << r1.max_iterations() << ", 3 chunks " << r3.max_iterations() << ", block Jacobi "
                                    << rj.max_iterations());
   REQUIRE(r1.converged);
@@ -305,26 +267,29 @@ TEST_CASE("chunked block IC(0): independent chunks, same answer, Serial = defaul
     nn += h1(r, 0) * h1(r, 0);
   }
   CHECK(std::sqrt(e / nn) < 1e-9);
-  // the same preconditioned vector on Serial and on the default space (bitwise on host backends)
-  MultiVec<Mem> z("z", nr, 2);
-  MultiVec<S::memory_space> bs("bs", nr, 2), zs("zs", nr, 2);
-  Kokkos::deep_copy(bs, hb);
-  double rz[2], rzs[2];
-  M3.apply_dot(b, z, 2, rz);
-  M3s.apply_dot(bs, zs, 2, rzs);
-  auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
-  auto hzs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), zs);
-  lfdem_test::MaxDiff md, mr;
-  for (int r = 0; r < nr; ++r)
-    for (int c = 0; c < 2; ++c) md.add(hz(r, c), hzs(r, c));
-  INFO(D::name() << ": " << md.unequal << " entries differ, max |diff| " << md.diff << " of max " << md.scale);
-  CHECK(md.ok<D>());
-  mr.add(rz[0], rzs[0]);
-  mr.add(rz[1], rzs[1]);
-  INFO("r.z " << rz[0] << " " << rz[1] << " vs Serial " << rzs[0] << " " << rzs[1]);
-  CHECK(mr.ok<D>());
   // the fused r.z equals a plain dot product
+  MultiVec<Mem> z("z", nr, 2);
+  double rz[2];
+  M3.apply_dot(b, z, 2, rz);
+  auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
   double d0 = 0;
   for (int r = 0; r < nr; ++r) d0 += hb(r, 0) * hz(r, 0);
   CHECK(rz[0] == Approx(d0).epsilon(1e-12));
+}
+
+// the same preconditioned vector and r.z on Serial and on the default space (bitwise on host
+// backends)
+TEST_CASE("chunked block IC(0): Serial = default space", "[hydro][ic0][backend]") {
+  using D = Kokkos::DefaultExecutionSpace;
+  const auto d = preconditioned<D, 2>(41, 23, true, true), s = preconditioned<Kokkos::Serial, 2>(41, 23, true, true);
+  REQUIRE(d.chunks == 3);
+  REQUIRE(s.chunks == 3);
+  lfdem_test::MaxDiff md, mr;
+  for (size_t k = 0; k < d.z.size(); ++k) md.add(d.z[k], s.z[k]);
+  INFO(D::name() << ": " << md.unequal << " entries differ, max |diff| " << md.diff << " of max " << md.scale);
+  CHECK(md.ok<D>());
+  mr.add(d.rz[0], s.rz[0]);
+  mr.add(d.rz[1], s.rz[1]);
+  INFO("r.z " << d.rz[0] << " " << d.rz[1] << " vs Serial " << s.rz[0] << " " << s.rz[1]);
+  CHECK(mr.ok<D>());
 }

@@ -1,5 +1,6 @@
 // Acceptance: the t = 0 state of LF_DEM's 3D check configuration (docs/physics.md §12) with
-// lfdem_compat: lubrication + Stokes drag + repulsion + stress/rate control.
+// lfdem_compat: lubrication + Stokes drag + repulsion + stress/rate control, on the backend
+// under test.
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 #include <algorithm>
@@ -13,11 +14,12 @@
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 #include "src/simulation.hpp"
+#include "tests/test_backend.hpp"
 #include "tests/test_paths.hpp"
 
 namespace {
 lfdem::SimParams lfdem_check_params(double sd) {
-  lfdem::SimParams p;
+  lfdem::SimParams p = lfdem_test::backend_params();
   p.dim = 3;
   p.lfdem_compat = true;
   p.apply_lfdem_compat();
@@ -47,7 +49,7 @@ std::string check_conf() {
 }
 }  // namespace
 
-TEST_CASE("LF_DEM check configuration at t = 0, stress control, sd = 1", "[hydro][lfdem]") {
+BACKEND_TEST_CASE("LF_DEM check configuration at t = 0, stress control, sd = 1", "[hydro][lfdem]") {
   auto c = lfdem::read_lfdem_config(check_conf());
   REQUIRE(c.n() == 200);
   auto p = lfdem_check_params(1.0);
@@ -66,7 +68,7 @@ TEST_CASE("LF_DEM check configuration at t = 0, stress control, sd = 1", "[hydro
   CHECK(o.viscosity * o.shear_rate == Catch::Approx(5.0).epsilon(1e-10));
 }
 
-TEST_CASE("LF_DEM check configuration at t = 0, rate control 0.2, sd = 1", "[hydro][lfdem]") {
+BACKEND_TEST_CASE("LF_DEM check configuration at t = 0, rate control 0.2, sd = 1", "[hydro][lfdem]") {
   auto c = lfdem::read_lfdem_config(check_conf());
   auto p = lfdem_check_params(1.0);
   p.control = lfdem::Control::Rate;
@@ -79,7 +81,7 @@ TEST_CASE("LF_DEM check configuration at t = 0, rate control 0.2, sd = 1", "[hyd
   CHECK(o.viscosity == Catch::Approx(5.20079).epsilon(1e-5));
 }
 
-TEST_CASE("LF_DEM check configuration at t = 0, stress control, sd = 1e-8", "[hydro][lfdem]") {
+BACKEND_TEST_CASE("LF_DEM check configuration at t = 0, stress control, sd = 1e-8", "[hydro][lfdem]") {
   auto c = lfdem::read_lfdem_config(check_conf());
   auto p = lfdem_check_params(1e-8);
   p.cg_max_iter = 200000;
@@ -92,7 +94,7 @@ TEST_CASE("LF_DEM check configuration at t = 0, stress control, sd = 1e-8", "[hy
   CHECK(o.viscosity == Catch::Approx(4.62714).epsilon(1e-5));
 }
 
-TEST_CASE("LF_DEM reference run (sd = 1e-8, PC) over the first 0.01 strain", "[hydro][lfdem]") {
+BACKEND_TEST_CASE("LF_DEM reference run (sd = 1e-8, PC) over the first 0.01 strain", "[hydro][lfdem]") {
   // data_ file of the shipped LF_DEM run: strain, shear rate, viscosity every 0.001 strain
   std::ifstream in(lfdem_test::shared_dir() +
                    "/reference/lfdem/data_D3N200VF0.45Bidi1.4_0.5Cubic_1_repulsive_stress_stress5r.dat");

@@ -1,8 +1,10 @@
-// The Simulation driver: backend agreement and bitwise repeatability, bitwise restart,
-// divergence handling, landing on output strains, 2D = in-plane part of 3D.
+// The Simulation driver on the backend under test: bitwise repeatability, bitwise restart,
+// divergence handling, landing on output strains, 2D = in-plane part of 3D; and Serial = the
+// default space.
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 #include <cmath>
+#include <initializer_list>
 #include <string>
 
 #include "src/convert.hpp"
@@ -10,13 +12,14 @@
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 #include "src/simulation.hpp"
+#include "tests/test_backend.hpp"
 
 using namespace lfdem;
 using Catch::Approx;
 
 namespace {
 SimParams small_params() {
-  SimParams p;
+  SimParams p = lfdem_test::backend_params();
   p.dim = 2;
   p.N = 24;
   p.phi = 0.76;
@@ -33,6 +36,42 @@ SimParams small_params() {
 InitialConfig small_config(const SimParams& p) {
   return generate_bidisperse(p.dim, p.N, p.size_ratio, p.large_share, p.phi, 3);
 }
+// n steps of each simulation in turn; the largest contact count of the first one
+int run_steps(int n, std::initializer_list<Simulation*> sims) {
+  int contacts = 0;
+  for (int k = 0; k < n; ++k) {
+    for (Simulation* s : sims) s->step();
+    contacts = std::max(contacts, (*sims.begin())->observables().n_contacts);
+  }
+  return contacts;
+}
+// small_params() with Euler steps
+SimParams euler_params() {
+  SimParams p = small_params();
+  p.integrator = Integrator::Euler;
+  return p;
+}
+// `steps` steps of a, then its restart state
+RestartState state_after(Simulation& a, int steps) {
+  for (int k = 0; k < steps; ++k) a.step();
+  RestartState st;
+  a.export_state(st);
+  return st;
+}
+// a and b in the same state, bit for bit (radii, positions, velocities, rotations, contacts,
+// viscosity)
+void check_same_state(const Simulation& a, const Simulation& b) {
+  HostFrame fa, fb;
+  a.snapshot(fa);
+  b.snapshot(fb);
+  CHECK(fa.radius == fb.radius);
+  CHECK(fa.pos == fb.pos);
+  CHECK(fa.vel == fb.vel);
+  CHECK(fa.omega == fb.omega);
+  CHECK(fa.c_p0 == fb.c_p0);
+  CHECK(fa.c_ft == fb.c_ft);
+  CHECK(a.observables().viscosity == b.observables().viscosity);
+}
 double maxdiff(const std::vector<double>& a, const std::vector<double>& b) {
   double m = 0;
   for (size_t i = 0; i < a.size(); ++i) m = std::max(m, std::fabs(a[i] - b[i]));
@@ -40,31 +79,30 @@ double maxdiff(const std::vector<double>& a, const std::vector<double>& b) {
 }
 }  // namespace
 
-TEST_CASE("Serial and OpenMP trajectories agree; two runs are bitwise identical", "[hydro][sim]") {
-  auto p = small_params();
-  p.integrator = Integrator::Euler;  // (PC is covered by the LF_DEM run and the stop-strain test)
+BACKEND_TEST_CASE("two runs on the backend under test are bitwise identical", "[hydro][sim]") {
+  const auto p = euler_params();  // (PC is covered by the LF_DEM run and the stop-strain test)
+  auto c = small_config(p);
+  Simulation a(p, c), b(p, c);
+  const int contacts = run_steps(100, {&a, &b});
+  INFO(a.active_terms());
+  CHECK(contacts > 0);  // the run exercises dashpots and friction
+  check_same_state(a, b);
+  CHECK(a.strain() == b.strain());
+  CHECK(a.observables().cg_iterations > 0);
+}
+
+TEST_CASE("Serial and the default space (OpenMP) give the same trajectory", "[hydro][sim][backend]") {
+  auto p = euler_params();
+  p.backend = "default";
   auto c = small_config(p);
   auto ps = p;
   ps.backend = "serial";
-  Simulation a(p, c), b(p, c), s(ps, c);
-  int contacts = 0;
-  for (int k = 0; k < 100; ++k) {
-    a.step();
-    b.step();
-    s.step();
-    contacts = std::max(contacts, a.observables().n_contacts);
-  }
-  INFO(a.active_terms());
-  CHECK(contacts > 0);  // the run exercises dashpots and friction
-  HostFrame fa, fb, fs;
+  Simulation a(p, c), s(ps, c);
+  const int contacts = run_steps(100, {&a, &s});
+  CHECK(contacts > 0);
+  HostFrame fa, fs;
   a.snapshot(fa);
-  b.snapshot(fb);
   s.snapshot(fs);
-  CHECK(fa.pos == fb.pos);
-  CHECK(fa.vel == fb.vel);
-  CHECK(fa.omega == fb.omega);
-  CHECK(a.strain() == b.strain());
-  CHECK(a.observables().viscosity == b.observables().viscosity);
   CHECK(maxdiff(fa.pos, fs.pos) < 1e-10);
   CHECK(maxdiff(fa.vel, fs.vel) < 1e-10 * 50);
   CHECK(std::fabs(a.strain() - s.strain()) < 1e-10);
@@ -72,40 +110,27 @@ TEST_CASE("Serial and OpenMP trajectories agree; two runs are bitwise identical"
   CHECK(a.observables().cg_iterations > 0);
 }
 
-TEST_CASE("export_state / import_state continue bit-identically", "[hydro][sim]") {
-  auto p = small_params();
-  p.integrator = Integrator::Euler;
+BACKEND_TEST_CASE("export_state / import_state continue bit-identically", "[hydro][sim]") {
+  const auto p = euler_params();
   auto c = small_config(p);
   Simulation a(p, c);
-  for (int k = 0; k < 30; ++k) a.step();
-  RestartState st;
-  a.export_state(st);
+  const RestartState st = state_after(a, 30);
   for (int k = 0; k < 30; ++k) a.step();
   Simulation b(p, c);
   b.import_state(st);
   CHECK(b.steps() == 30);
   for (int k = 0; k < 30; ++k) b.step();
-  HostFrame fa, fb;
-  a.snapshot(fa);
-  b.snapshot(fb);
-  CHECK(fa.pos == fb.pos);
-  CHECK(fa.vel == fb.vel);
-  CHECK(fa.c_p0 == fb.c_p0);
-  CHECK(fa.c_ft == fb.c_ft);
+  check_same_state(a, b);
   CHECK(a.strain() == b.strain());
   CHECK(a.time() == b.time());
-  CHECK(a.observables().viscosity == b.observables().viscosity);
 }
 
-TEST_CASE("restart states store observables by name; the older fixed-position layout still restarts",
-          "[hydro][sim]") {
-  auto p = small_params();
-  p.integrator = Integrator::Euler;
+BACKEND_TEST_CASE("restart states store observables by name; the older fixed-position layout still restarts",
+                  "[hydro][sim]") {
+  const auto p = euler_params();
   auto c = small_config(p);
   Simulation a(p, c);
-  for (int k = 0; k < 30; ++k) a.step();
-  RestartState st;
-  a.export_state(st);
+  RestartState st = state_after(a, 30);
   const Observables o = a.observables();
   CHECK(st.reals.at("obs.viscosity").at(0) == o.viscosity);
   CHECK(st.reals.at("obs.stress_contact_xz").at(0) == o.stress[1][2]);
@@ -134,11 +159,7 @@ TEST_CASE("restart states store observables by name; the older fixed-position la
     CHECK(b.observables().n_interactions == o.n_interactions);
     CHECK(b.observables().stress[3][0] == o.stress[3][0]);
     for (int k = 0; k < 30; ++k) b.step();
-    HostFrame fa, fb;
-    a.snapshot(fa);
-    b.snapshot(fb);
-    CHECK(fa.pos == fb.pos);
-    CHECK(a.observables().viscosity == b.observables().viscosity);
+    check_same_state(a, b);
   }
   // an entry a checkpoint lacks (an observable added after it was written) keeps its default
   RestartState missing = st;
@@ -149,10 +170,9 @@ TEST_CASE("restart states store observables by name; the older fixed-position la
   CHECK(m.observables().viscosity == o.viscosity);
 }
 
-TEST_CASE("particles are kept in a spatial order inside; I/O is in the input order", "[hydro][sim]") {
-  auto p = small_params();
+BACKEND_TEST_CASE("particles are kept in a spatial order inside; I/O is in the input order", "[hydro][sim]") {
+  auto p = euler_params();
   p.N = 200;
-  p.integrator = Integrator::Euler;
   auto c = small_config(p);
   Simulation a(p, c);
   HostFrame f;
@@ -181,15 +201,12 @@ TEST_CASE("particles are kept in a spatial order inside; I/O is in the input ord
   for (size_t k = 0; k < f.c_p0.size(); ++k) CHECK(f.c_p0[k] < f.c_p1[k]);
 }
 
-TEST_CASE("a restart state in input order (checkpoints before the spatial order) continues bit-identically",
-          "[hydro][sim]") {
-  auto p = small_params();
-  p.integrator = Integrator::Euler;
+BACKEND_TEST_CASE("a restart state in input order (checkpoints before the spatial order) continues bit-identically",
+                  "[hydro][sim]") {
+  const auto p = euler_params();
   auto c = small_config(p);
   Simulation a(p, c);
-  for (int k = 0; k < 30; ++k) a.step();
-  RestartState st;
-  a.export_state(st);
+  const RestartState st = state_after(a, 30);
   // rewrite it as a legacy state: no perm, every array in input order, pair keys (p0 < p1) in
   // input indices with the tangential displacement of the re-oriented pairs negated
   const auto perm = st.ints.at("perm");
@@ -236,25 +253,14 @@ TEST_CASE("a restart state in input order (checkpoints before the spatial order)
   CHECK(flipped > 0);  // the sign flip is exercised
   Simulation b(p, c);
   b.import_state(old);
-  for (int k = 0; k < 30; ++k) {
-    a.step();
-    b.step();
-  }
-  HostFrame fa, fb;
-  a.snapshot(fa);
-  b.snapshot(fb);
-  CHECK(fa.pos == fb.pos);
-  CHECK(fa.vel == fb.vel);
-  CHECK(fa.c_p0 == fb.c_p0);
-  CHECK(fa.c_ft == fb.c_ft);
-  CHECK(a.observables().viscosity == b.observables().viscosity);
+  run_steps(30, {&a, &b});
+  check_same_state(a, b);
 }
 
-TEST_CASE("restart as the run loop does it (configuration of the checkpoint, whose spatial order differs) is bit-identical",
-          "[hydro][sim]") {
-  auto p = small_params();
+BACKEND_TEST_CASE("restart as the run loop does it (configuration of the checkpoint, whose spatial order differs) is bit-identical",
+                  "[hydro][sim]") {
+  auto p = euler_params();
   p.N = 100;
-  p.integrator = Integrator::Euler;
   auto c = small_config(p);
   double amax = 0;
   for (double r : c.radius) amax = std::max(amax, r);
@@ -283,27 +289,12 @@ TEST_CASE("restart as the run loop does it (configuration of the checkpoint, who
   for (int i = 0; i < p.N; ++i) c3.pos[3 * i] = std::fmod(c3.pos[3 * i] + 0.5 * c3.lx, c3.lx);
   Simulation b3(p, c3);
   b3.import_state(st);
-  for (int k = 0; k < 30; ++k) {
-    a.step();
-    b.step();
-    b3.step();
-  }
-  HostFrame fa, fb, fb3;
-  a.snapshot(fa);
-  b.snapshot(fb);
-  b3.snapshot(fb3);
-  for (const HostFrame* g : {&fb, &fb3}) {
-    CHECK(fa.radius == g->radius);
-    CHECK(fa.pos == g->pos);
-    CHECK(fa.vel == g->vel);
-    CHECK(fa.c_p0 == g->c_p0);
-    CHECK(fa.c_ft == g->c_ft);
-  }
-  CHECK(a.observables().viscosity == b.observables().viscosity);
-  CHECK(a.observables().viscosity == b3.observables().viscosity);
+  run_steps(30, {&a, &b, &b3});
+  check_same_state(a, b);
+  check_same_state(a, b3);
 }
 
-TEST_CASE("divergence is reported with the strain and the last good state is kept", "[hydro][sim]") {
+BACKEND_TEST_CASE("divergence is reported with the strain and the last good state is kept", "[hydro][sim]") {
   auto p = small_params();
   auto c = small_config(p);
   {  // CG failure (iteration cap) at the first evaluation
@@ -351,7 +342,7 @@ TEST_CASE("divergence is reported with the strain and the last good state is kep
   CHECK(after.c_p0 == before.c_p0);
 }
 
-TEST_CASE("set_next_stop_strain lands exactly on the output strain", "[hydro][sim]") {
+BACKEND_TEST_CASE("set_next_stop_strain lands exactly on the output strain", "[hydro][sim]") {
   for (int integ = 0; integ < 2; ++integ) {
     auto p = small_params();
     p.integrator = integ ? Integrator::PredictorCorrector : Integrator::Euler;
@@ -372,7 +363,7 @@ TEST_CASE("set_next_stop_strain lands exactly on the output strain", "[hydro][si
   }
 }
 
-TEST_CASE("a monolayer in 3D gives the 2D in-plane velocities (rate control)", "[hydro][sim]") {
+BACKEND_TEST_CASE("a monolayer in 3D gives the 2D in-plane velocities (rate control)", "[hydro][sim]") {
   auto p = small_params();
   p.control = Control::Rate;
   p.control_value = 1.0;
@@ -405,7 +396,7 @@ TEST_CASE("a monolayer in 3D gives the 2D in-plane velocities (rate control)", "
   CHECK(s2.observables().n_contacts == s3.observables().n_contacts);
 }
 
-TEST_CASE("no lubrication and no dashpot: a direct block-diagonal solve", "[hydro][sim]") {
+BACKEND_TEST_CASE("no lubrication and no dashpot: a direct block-diagonal solve", "[hydro][sim]") {
   auto p = small_params();
   p.lubrication = LubModel::None;
   p.contact_relaxation_time = 0;

@@ -1,6 +1,6 @@
-// The linear solve: block-Jacobi PCG vs a dense Cholesky solve of the same operator, the
-// matrix-free apply vs the assembled CrsMatrix (spmv), the small dense SPD inverse, and the
-// analytic squeeze test of docs/physics.md §12.
+// The linear solve on the backend under test: block-Jacobi PCG vs a dense Cholesky solve of the
+// same operator, the matrix-free apply vs the assembled CrsMatrix (spmv), and the analytic
+// squeeze test of docs/physics.md §12; the small dense SPD inverse (host code, once).
 #include <Kokkos_Core.hpp>
 // Kokkos_Core before any Kokkos Kernels header
 #include <KokkosSparse_spmv.hpp>
@@ -10,60 +10,35 @@
 
 #include "kernels/cg.hpp"
 #include "kernels/resistance.hpp"
+#include "tests/test_backend.hpp"
 #include "tests/test_hydro_util.hpp"
 
 using namespace lfdem;
 using Catch::Approx;
 
 namespace {
-HydroSettings hsettings(double sd) {
-  HydroSettings h;
-  h.lub_model = 2;
-  h.sd = sd;
-  h.delta = 1e-3;
-  h.dash_cn = 40;
-  h.dash_ct = std::log(1e3);
-  return h;
-}
-
 template <class Exec, int DIM>
 void cg_vs_dense() {
   using Mem = typename Exec::memory_space;
   constexpr int ND = DimTraits<DIM>::ndof;
   auto s = hydro_test::jittered_scene<Exec>(DIM, 7 + DIM);
-  ResistanceOperator<Exec, DIM> R;
-  R.build(s.parts, s.pt, IView1D<Mem>(), hsettings(1.0));
+  auto R = hydro_test::operator_of<Exec, DIM>(s);
   REQUIRE(R.lubricated_pairs() > 0);
   REQUIRE(R.dashpot_pairs() > 0);
   const int nr = s.parts.n * ND;
   auto M = hydro_test::dense_of<Exec>(R, nr);
   // right-hand sides
   MultiVec<Mem> b("b", nr, 2), x("x", nr, 2);
-  auto hb = Kokkos::create_mirror_view(b);
-  unsigned long long sd = 99;
-  std::vector<double> b0(nr), b1(nr), x0, x1;
-  for (int r = 0; r < nr; ++r) {
-    hb(r, 0) = b0[r] = hydro_test::urand(sd) - 0.5;
-    hb(r, 1) = b1[r] = hydro_test::urand(sd) - 0.5;
-  }
-  Kokkos::deep_copy(b, hb);
-  REQUIRE(hydro_test::dense_cholesky_solve(M, nr, b0, x0));
-  REQUIRE(hydro_test::dense_cholesky_solve(M, nr, b1, x1));
+  std::vector<double> x0, x1;
+  REQUIRE(hydro_test::dense_solutions(M, hydro_test::fill_random(b, 99), x0, x1));
   CGWorkspace<Exec> ws;
   auto res = pcg_solve<Exec>(R, b, x, 2, 1e-14, 10000, ws);
   INFO("iterations " << res.iterations[0] << " " << res.iterations[1] << " residual " << res.residual[0]
                      << " " << res.residual[1]);
   CHECK(res.converged);
   auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
-  double e0 = 0, e1 = 0, n0 = 0, n1 = 0;
-  for (int r = 0; r < nr; ++r) {
-    e0 += (hx(r, 0) - x0[r]) * (hx(r, 0) - x0[r]);
-    e1 += (hx(r, 1) - x1[r]) * (hx(r, 1) - x1[r]);
-    n0 += x0[r] * x0[r];
-    n1 += x1[r] * x1[r];
-  }
-  CHECK(std::sqrt(e0 / n0) < 1e-10);
-  CHECK(std::sqrt(e1 / n1) < 1e-10);
+  CHECK(hydro_test::rel_error(hx, 0, x0) < 1e-10);
+  CHECK(hydro_test::rel_error(hx, 1, x1) < 1e-10);
   // the Kokkos Kernels BLAS-1 reference variant takes the same iterates up to rounding
   {
     MultiVec<Mem> xk("xk", nr, 2);
@@ -72,9 +47,7 @@ void cg_vs_dense() {
     CHECK(std::abs(rk.iterations[0] - res.iterations[0]) <= 2);
     CHECK(std::abs(rk.iterations[1] - res.iterations[1]) <= 2);
     auto hk = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), xk);
-    double ek = 0;
-    for (int r = 0; r < nr; ++r) ek += (hk(r, 0) - x0[r]) * (hk(r, 0) - x0[r]);
-    CHECK(std::sqrt(ek / n0) < 1e-10);
+    CHECK(hydro_test::rel_error(hk, 0, x0) < 1e-10);
   }
   // warm start from the solution: converges at once
   auto res2 = pcg_solve<Exec>(R, b, x, 2, 1e-10, 10000, ws);
@@ -91,17 +64,12 @@ void mf_vs_crs() {
   using Mem = typename Exec::memory_space;
   constexpr int ND = DimTraits<DIM>::ndof;
   auto s = hydro_test::jittered_scene<Exec>(DIM, 3 + DIM);
-  ResistanceOperator<Exec, DIM> R;
-  R.build(s.parts, s.pt, IView1D<Mem>(), hsettings(1.0));
+  auto R = hydro_test::operator_of<Exec, DIM>(s);
   const int nr = s.parts.n * ND;
   auto A = R.assemble();
   CHECK(A.numRows() == nr);
   MultiVec<Mem> x("x", nr, 2), y("y", nr, 2), z("z", nr, 2);
-  auto hx = Kokkos::create_mirror_view(x);
-  unsigned long long sd = 5;
-  for (int r = 0; r < nr; ++r)
-    for (int c = 0; c < 2; ++c) hx(r, c) = hydro_test::urand(sd) - 0.5;
-  Kokkos::deep_copy(x, hx);
+  hydro_test::fill_random(x, 5);
   R.apply(x, y, 2);
   KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
   auto hy = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y);
@@ -123,16 +91,14 @@ void mf_vs_crs() {
 }
 }  // namespace
 
-TEST_CASE("PCG matches a dense Cholesky solve (2D and 3D, two right-hand sides)", "[hydro][solve]") {
-  cg_vs_dense<Kokkos::DefaultExecutionSpace, 2>();
-  cg_vs_dense<Kokkos::DefaultExecutionSpace, 3>();
-  cg_vs_dense<Kokkos::Serial, 2>();
+BACKEND_TEST_CASE("PCG matches a dense Cholesky solve (2D and 3D, two right-hand sides)", "[hydro][solve]") {
+  cg_vs_dense<Exec, 2>();
+  cg_vs_dense<Exec, 3>();
 }
 
-TEST_CASE("matrix-free apply equals the assembled CrsMatrix spmv", "[hydro][solve]") {
-  mf_vs_crs<Kokkos::DefaultExecutionSpace, 2>();
-  mf_vs_crs<Kokkos::DefaultExecutionSpace, 3>();
-  mf_vs_crs<Kokkos::Serial, 3>();
+BACKEND_TEST_CASE("matrix-free apply equals the assembled CrsMatrix spmv", "[hydro][solve]") {
+  mf_vs_crs<Exec, 2>();
+  mf_vs_crs<Exec, 3>();
 }
 
 TEST_CASE("hand-written 6x6 SPD Cholesky inverse", "[hydro][solve]") {
@@ -157,11 +123,10 @@ TEST_CASE("hand-written 6x6 SPD Cholesky inverse", "[hydro][solve]") {
   CHECK_FALSE(spd_inverse<6>(A, Ai));
 }
 
-TEST_CASE("analytic squeeze of two equal spheres (X^A + drag)", "[hydro][solve]") {
+BACKEND_TEST_CASE("analytic squeeze of two equal spheres (X^A + drag)", "[hydro][solve]") {
   // +-F along n pushes the spheres together: dxi/dt = -4F (xi+delta)/(1 + 2(xi+delta)),
   // t(xi) = [ln((xi0+delta)/(xi+delta)) + 2(xi0 - xi)]/(4F) (a = 1, units of 6 pi eta0).
-  using Exec = Kokkos::DefaultExecutionSpace;
-  using Mem = Exec::memory_space;
+  using Mem = typename Exec::memory_space;
   const double F = 0.7, delta = 1e-3, xi0 = 0.4, xi1 = 0.002;
   const double nn[3] = {0.48, 0.6, 0.64};
   auto rate = [&](double xi) {

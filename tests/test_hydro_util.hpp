@@ -1,11 +1,13 @@
 #pragma once
 // Helpers for the [hydro] tests: an O(N^2) brute-force pair table (reference for the neighbour
-// list), dense extraction of the resistance operator and a dense Cholesky solver.
+// list), the tests' hydrodynamic settings and resistance operator, random right-hand sides,
+// dense extraction of the resistance operator and a dense Cholesky solver.
 #include <Kokkos_Core.hpp>
 #include <algorithm>
 #include <cmath>
 #include <vector>
 
+#include "kernels/resistance.hpp"
 #include "kernels/types.hpp"
 
 namespace hydro_test {
@@ -125,6 +127,17 @@ inline double urand(unsigned long long& s) {
   return (double)((s >> 11) & ((1ULL << 53) - 1)) / (double)(1ULL << 53);
 }
 
+// Both columns of a solve vector filled with urand - 0.5 from `seed` (row by row); the host
+// copy is returned.
+template <class Mem>
+typename lfdem::MultiVec<Mem>::HostMirror fill_random(const lfdem::MultiVec<Mem>& v, unsigned long long seed) {
+  auto h = Kokkos::create_mirror_view(v);
+  for (size_t r = 0; r < v.extent(0); ++r)
+    for (size_t c = 0; c < v.extent(1); ++c) h(r, c) = urand(seed) - 0.5;
+  Kokkos::deep_copy(v, h);
+  return h;
+}
+
 // jittered lattice: pairs in lubrication range, some in contact; LE offset != 0
 template <class Exec>
 Scene<Exec> jittered_scene(int dim, unsigned long long seed) {
@@ -142,6 +155,26 @@ Scene<Exec> jittered_scene(int dim, unsigned long long seed) {
       }
   return make_scene<Exec>(dim, pos, rad, L, L, L, 0.37 * L);
 }
+// The tests' settings: lubrication model `model` (2 tangential, 1 normal), Stokes drag `sd`,
+// delta = 1e-3, dashpots 4 kn t_n = 40 (kn = 5000, t_n = 2e-3) and ln(1/delta).
+inline lfdem::HydroSettings settings(int model = 2, double sd = 1.0) {
+  lfdem::HydroSettings h;
+  h.lub_model = model;
+  h.sd = sd;
+  h.delta = 1e-3;
+  h.dash_cn = 40;
+  h.dash_ct = std::log(1e3);
+  return h;
+}
+
+// The resistance operator of a scene (no contact state: dashpots where xi <= 0).
+template <class Exec, int DIM>
+lfdem::ResistanceOperator<Exec, DIM> operator_of(const Scene<Exec>& s, const lfdem::HydroSettings& h = settings()) {
+  lfdem::ResistanceOperator<Exec, DIM> R;
+  R.build(s.parts, s.pt, lfdem::IView1D<typename Exec::memory_space>(), h);
+  return R;
+}
+
 // Dense matrix of a linear operator (apply on unit vectors, column 0).
 template <class Exec, class Op>
 std::vector<double> dense_of(const Op& op, int nrows) {
@@ -187,6 +220,30 @@ inline bool dense_cholesky_solve(std::vector<double> A, int n, const std::vector
     x[i] = s / A[(size_t)i * n + i];
   }
   return true;
+}
+
+// Dense Cholesky solutions x0, x1 of A x = b for the two columns of hb (a host copy); false if
+// A is not SPD.
+template <class H>
+bool dense_solutions(const std::vector<double>& A, const H& hb, std::vector<double>& x0, std::vector<double>& x1) {
+  const int n = (int)hb.extent(0);
+  std::vector<double> b0(n), b1(n);
+  for (int r = 0; r < n; ++r) {
+    b0[r] = hb(r, 0);
+    b1[r] = hb(r, 1);
+  }
+  return dense_cholesky_solve(A, n, b0, x0) && dense_cholesky_solve(A, n, b1, x1);
+}
+
+// |x(:, c) - ref| / |ref| (2-norms; x a host copy)
+template <class H>
+double rel_error(const H& x, int c, const std::vector<double>& ref) {
+  double e = 0, n = 0;
+  for (size_t r = 0; r < ref.size(); ++r) {
+    e += (x(r, c) - ref[r]) * (x(r, c) - ref[r]);
+    n += ref[r] * ref[r];
+  }
+  return std::sqrt(e / n);
 }
 
 // Eigenvalues of a symmetric matrix (cyclic Jacobi), ascending.

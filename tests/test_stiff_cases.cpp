@@ -4,6 +4,14 @@
 //       "[.long][stiff_long]" = the long set (hidden; run with  lfdem_tests "[stiff_long]").
 //       (Not "[.long][stiff]": Catch2 runs a hidden test when a tag of it is named, so the
 //       filter "[stiff]" would run the long set too.)
+// Backends: every case is a BACKEND_TEST_CASE (tests/test_backend.hpp). The analytic few-body
+// cases run in every backend configuration; the parameter sweeps are "[heavy]": serial and
+// openmp2 only (tests/CMakeLists.txt). Measured per configuration (serial / openmp1 / openmp2 /
+// openmp4, seconds, ctest -j1 on the 2-core VM with 4 background simulations, load average
+// 7.7): kn 0.6 / 0.9 / 3.7 / 10.8, delta 0.3 / 0.3 / 1.6 / 2.6, phi 0.5 / 0.6 / 1.6 / 6.4,
+// gamma_dot <= 0 3.4 / 4.2 / 23.4 / 44.9, friction 0.4 / 0.5 / 1.8 / 5.1, overlaps
+// 0.3 / 0.4 / 1.6 / 3.4: the sweeps on openmp1 and openmp4 would add 80 s to the CI run; the
+// few-body cases take 0.9 / 1.2 / 6.9 / 13.9 s together.
 //
 // Every sweep case is run by run_case(): it either reaches its strain (or step cap) or stops
 // with a DivergenceError whose message names what happened and the strain. Each step's
@@ -25,6 +33,7 @@
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 #include "src/simulation.hpp"
+#include "tests/test_backend.hpp"
 
 using namespace lfdem;
 
@@ -145,7 +154,7 @@ void check_outcome(Outcome r, Expect ex, double overlap_bound) {
 }
 
 SimParams base2d() {
-  SimParams p;  // the seed's 2D system
+  SimParams p = lfdem_test::backend_params();  // the seed's 2D system
   p.dim = 2;
   p.N = 32;
   p.phi = 0.76;
@@ -226,7 +235,7 @@ double pair_gap(const HostFrame& f, int i, int j) {
 namespace {
 void squeeze_case(int dim, double delta) {
   {
-      SimParams p;
+      SimParams p = lfdem_test::backend_params();
       p.dim = dim;
       p.N = 2;
       p.control = Control::Stress;
@@ -264,10 +273,10 @@ void squeeze_case(int dim, double delta) {
 }
 }  // namespace
 
-TEST_CASE("N=2: squeeze lubrication + drag separation follows the analytic t(xi)", "[stiff]") {
+BACKEND_TEST_CASE("N=2: squeeze lubrication + drag separation follows the analytic t(xi)", "[stiff]") {
   for (int dim : {2, 3}) squeeze_case(dim, 1e-3);
 }
-TEST_CASE("long: N=2 squeeze for delta = 1e-2 and 1e-4", "[.long][stiff_long]") {
+BACKEND_TEST_CASE("long: N=2 squeeze for delta = 1e-2 and 1e-4", "[.long][stiff_long]") {
   for (int dim : {2, 3})
     for (double delta : {1e-2, 1e-4}) squeeze_case(dim, delta);
 }
@@ -276,10 +285,10 @@ TEST_CASE("long: N=2 squeeze for delta = 1e-2 and 1e-4", "[.long][stiff_long]") 
 // is the vorticity, eta_r = 1 + 2.5 phi with the Einstein term (1 without), and under stress
 // control gamma_dot = (sigma/sigma0) / eta_r. A triangle straddling the Lees-Edwards boundary
 // at D_x = L_x/2 checks the LE wrap of affine motion.
-TEST_CASE("N=2, N=3 free particles: affine motion, Omega = gamma_dot/2, eta_r = 1 + 2.5 phi", "[stiff]") {
+BACKEND_TEST_CASE("N=2, N=3 free particles: affine motion, Omega = gamma_dot/2, eta_r = 1 + 2.5 phi", "[stiff]") {
   for (int dim : {2, 3}) {
     for (bool einstein : {true, false}) {
-      SimParams p;
+      SimParams p = lfdem_test::backend_params();
       p.dim = dim;
       p.N = 3;
       p.control = Control::Stress;
@@ -331,9 +340,9 @@ TEST_CASE("N=2, N=3 free particles: affine motion, Omega = gamma_dot/2, eta_r = 
 // Pair forces are equal and opposite and the drags are equal, so the centroid has no
 // non-affine velocity; by the triangle's D3 symmetry the strain cannot drive the rotational
 // (A2) modes, so the cluster rotation rate and the mean spin are the vorticity gamma_dot/2.
-TEST_CASE("N=3: rigid triangle at contact rotates with Omega = gamma_dot/2", "[stiff]") {
+BACKEND_TEST_CASE("N=3: rigid triangle at contact rotates with Omega = gamma_dot/2", "[stiff]") {
   for (double theta : {0.0, 0.3}) {
-    SimParams p;
+    SimParams p = lfdem_test::backend_params();
     p.dim = 2;
     p.N = 3;
     p.control = Control::Stress;
@@ -383,9 +392,9 @@ TEST_CASE("N=3: rigid triangle at contact rotates with Omega = gamma_dot/2", "[s
 
 // A near-contact pair straddling the LE boundary at D_x = L_x/2 must evolve exactly as the same
 // pair in the bulk (translation invariance).
-TEST_CASE("N=2: a pair across the Lees-Edwards boundary at D_x = L_x/2 = the same pair in the bulk", "[stiff]") {
+BACKEND_TEST_CASE("N=2: a pair across the Lees-Edwards boundary at D_x = L_x/2 = the same pair in the bulk", "[stiff]") {
   for (int dim : {2, 3}) {
-    SimParams p;
+    SimParams p = lfdem_test::backend_params();
     p.dim = dim;
     p.N = 2;
     p.control = Control::Stress;
@@ -421,7 +430,7 @@ TEST_CASE("N=2: a pair across the Lees-Edwards boundary at D_x = L_x/2 = the sam
 // Parameter sweeps (2D seed system unless stated; N = 32, strain 0.02 or a step cap)
 // ------------------------------------------------------------------------------------------
 
-TEST_CASE("stiffness kn = 1e3..1e6: runs, overlap falls with kn, dt adapts", "[stiff]") {
+BACKEND_TEST_CASE("stiffness kn = 1e3..1e6: runs, overlap falls with kn, dt adapts", "[stiff][heavy]") {
   std::vector<Outcome> out;
   std::vector<Case> cs;
   for (double kn : {1e3, 1e4, 1e5, 1e6})
@@ -439,7 +448,7 @@ TEST_CASE("stiffness kn = 1e3..1e6: runs, overlap falls with kn, dt adapts", "[s
   CHECK((ratio > 1.1 || ratio < 1 / 1.1));
 }
 
-TEST_CASE("lubrication delta = 1e-2..1e-4, Stokes drag 1 and 1e-3", "[stiff]") {
+BACKEND_TEST_CASE("lubrication delta = 1e-2..1e-4, Stokes drag 1 and 1e-3", "[stiff][heavy]") {
   std::vector<Case> cs;
   for (double d : {1e-2, 1e-3, 1e-4})
     cs.push_back({"delta=" + std::to_string(d), [d](SimParams& p) { p.lub_delta = d; }});
@@ -448,7 +457,7 @@ TEST_CASE("lubrication delta = 1e-2..1e-4, Stokes drag 1 and 1e-3", "[stiff]") {
   run_cases(cs, base2d());
 }
 
-TEST_CASE("phi = 0.5 .. beyond jamming, stress 1e-2 .. 1e4", "[stiff]") {
+BACKEND_TEST_CASE("phi = 0.5 .. beyond jamming, stress 1e-2 .. 1e4", "[stiff][heavy]") {
   std::vector<Case> cs;
   for (double phi : {0.5, 0.70, 0.80})
     cs.push_back({"2D phi=" + std::to_string(phi), [phi](SimParams& p) { p.phi = phi; },
@@ -471,7 +480,7 @@ TEST_CASE("phi = 0.5 .. beyond jamming, stress 1e-2 .. 1e4", "[stiff]") {
   run_cases(c3, b3);
 }
 
-TEST_CASE("stress control: gamma_dot <= 0 is integrated through, shear jammed after jam_steps", "[stiff]") {
+BACKEND_TEST_CASE("stress control: gamma_dot <= 0 is integrated through, shear jammed after jam_steps", "[stiff][heavy]") {
   // Beyond jamming at a stress far below the repulsive yield stress the imposed stress cannot
   // drive the flow: gamma_dot <= 0 from the start.
   SimParams p = base2d();
@@ -491,7 +500,7 @@ TEST_CASE("stress control: gamma_dot <= 0 is integrated through, shear jammed af
   if (b.diverged) CHECK(b.message.find("40 consecutive steps (jam_steps)") != std::string::npos);
 }
 
-TEST_CASE("friction mu = 0, 1, 100, infinite; size ratio 1.4 and 4", "[stiff]") {
+BACKEND_TEST_CASE("friction mu = 0, 1, 100, infinite; size ratio 1.4 and 4", "[stiff][heavy]") {
   std::vector<Case> cs;
   // at phi = 0.80 (contacts from t = 0)
   cs.push_back({"mu=0 (frictionless)", [](SimParams& p) { p.friction = FrictionModel::None; p.mu = 0; }});
@@ -508,7 +517,7 @@ TEST_CASE("friction mu = 0, 1, 100, infinite; size ratio 1.4 and 4", "[stiff]") 
   run_cases(sr, base2d());
 }
 
-TEST_CASE("initial overlaps and particles exactly at contact", "[stiff]") {
+BACKEND_TEST_CASE("initial overlaps and particles exactly at contact", "[stiff][heavy]") {
   // (a) the generated configuration compressed by 2%: pair overlaps up to a few percent at t = 0
   SimParams p = base2d();
   auto c = config_of(p);
@@ -541,7 +550,7 @@ TEST_CASE("initial overlaps and particles exactly at contact", "[stiff]") {
 // ------------------------------------------------------------------------------------------
 // The full set (hidden): larger N, longer strains, the extreme corners together.
 // ------------------------------------------------------------------------------------------
-TEST_CASE("long: N = 500 sweeps over kn, delta, phi, sigma, mu, size ratio", "[.long][stiff_long]") {
+BACKEND_TEST_CASE("long: N = 500 sweeps over kn, delta, phi, sigma, mu, size ratio", "[.long][stiff_long]") {
   SimParams b = base2d();
   b.N = 500;
   std::vector<Case> cs;

@@ -28,6 +28,7 @@
 #include "src/errors.hpp"
 #include "src/file_guard.hpp"
 #include "src/h5md.hpp"
+#include "tests/test_io_util.hpp"
 #include "tests/test_paths.hpp"
 #include "tests/test_run_util.hpp"
 #include "src/initial_config.hpp"
@@ -42,24 +43,12 @@ using lfdem::InputError;
 
 namespace {
 
-std::string tmp_dir() {
-  static std::string d = [] {
-    std::string p = "/tmp/lfdem_test_faults_" + std::to_string((long)::getpid());
-    ::mkdir(p.c_str(), 0755);
-    return p;
-  }();
-  return d;
-}
+using lfdem_test::exists;
+using lfdem_test::file_size;
+using lfdem_test::read_file;
+using lfdem_test::write_file;
+std::string tmp_dir() { return lfdem_test::scratch_dir("faults"); }
 std::string tp(const std::string& n) { return tmp_dir() + "/" + n; }
-
-bool exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
-}
-long long file_size(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0 ? (long long)st.st_size : -1;
-}
 void rm(const std::string& p) { std::remove(p.c_str()); }
 
 // 40 discs, a few hundred steps: about a second.
@@ -73,32 +62,18 @@ std::string tiny_scene(const std::string& name, double phi = 0.7, double strain 
   return p;
 }
 
+// a quiet run that does not replace its output
 lfdem::RunOptions quiet_opts(const std::string& scene, const std::string& out) {
-  lfdem::RunOptions o;
-  o.scene_path = scene;
-  o.output_path = out;
-  o.quiet = true;
-  o.tty = 0;
-  return o;
+  return lfdem_test::quiet_run(scene, out, -1, false);
 }
 
 std::string error_of_run(const lfdem::RunOptions& o) {
-  try {
-    lfdem::run(o);
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "<no error>";
+  return lfdem_test::error_of([&] { lfdem::run(o); });
 }
 
 template <class F>
 std::string error_of(F f) {
-  try {
-    f();
-  } catch (const std::exception& e) {
-    return e.what();
-  }
-  return "<no error>";
+  return lfdem_test::error_of<std::exception>(f);
 }
 
 #ifdef LFDEM_BINARY
@@ -192,12 +167,7 @@ TEST_CASE("faults: a truncated trajectory says that it is truncated", "[faults]"
   rm(out);
   rm(lfdem::default_checkpoint_for_output(out));
   REQUIRE(lfdem::run(quiet_opts(scene, out)) == 0);
-  {
-    std::ifstream in(out, std::ios::binary);
-    std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    std::ofstream o(cut, std::ios::binary);
-    o.write(all.data(), (std::streamsize)(all.size() / 2));
-  }
+  lfdem_test::copy_prefix(out, cut, 2);
   std::string e = error_of([&] { lfdem::TrajectoryReader r(cut); });
   CHECK_THAT(e, ContainsSubstring("truncated: the file holds"));
   e = error_of([&] { lfdem::analysis::TrajectoryReader r(cut); });
@@ -226,11 +196,7 @@ TEST_CASE("faults: a checkpoint does not continue into another run's trajectory"
     CHECK(ra2.scene_hash() == ck.scene_hash);
   }
   const int framesB = lfdem::TrajectoryReader(B).n_frames();
-  lfdem::RunOptions r;
-  r.restart_path = ckA;
-  r.quiet = true;
-  r.tty = 0;
-  r.strain_override = 0.006;
+  lfdem::RunOptions r = lfdem_test::quiet_restart(ckA, 0.006);
   r.output_path = B;
   std::string e = error_of_run(r);
   CHECK_THAT(e, ContainsSubstring(B + " is not the trajectory of the run in the checkpoint " + ckA));
@@ -327,13 +293,6 @@ void poke(const std::string& file, long long off, const void* bytes, size_t n) {
   io.seekp(off);
   io.write(static_cast<const char*>(bytes), (std::streamsize)n);
 }
-std::string read_all(const std::string& p) {
-  std::ifstream in(p, std::ios::binary);
-  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-}
-void write_all(const std::string& p, const std::string& s) {
-  std::ofstream(p, std::ios::binary).write(s.data(), (std::streamsize)s.size());
-}
 }  // namespace
 
 TEST_CASE("faults: checkpoints are checksummed and validated", "[faults]") {
@@ -345,7 +304,7 @@ TEST_CASE("faults: checkpoints are checksummed and validated", "[faults]") {
   const lfdem::Checkpoint good = lfdem::read_checkpoint(ckp);
   REQUIRE(good.has_checksum);
   CHECK_NOTHROW(lfdem::validate_checkpoint(good, ckp));
-  const std::string orig = read_all(ckp);
+  const std::string orig = read_file(ckp);
 
   // one flipped bit in a payload dataset
   const long long off = dataset_offset(ckp, "/state/reals/pos");
@@ -353,7 +312,7 @@ TEST_CASE("faults: checkpoints are checksummed and validated", "[faults]") {
   {
     std::string s = orig;
     s[(size_t)off + 13] ^= 0x10;
-    write_all(tp("flip.h5"), s);
+    write_file(tp("flip.h5"), s);
     std::string e = error_of([&] { lfdem::read_checkpoint(tp("flip.h5")); });
     CHECK_THAT(e, ContainsSubstring("checksum does not match"));
   }
@@ -365,7 +324,7 @@ TEST_CASE("faults: checkpoints are checksummed and validated", "[faults]") {
     for (size_t o = 0; o + 8 < orig.size(); o += std::max<size_t>(8, orig.size() / 97)) {
       std::string s = orig;
       std::memcpy(&s[o], &nan, 8);
-      write_all(tp("poke.h5"), s);
+      write_file(tp("poke.h5"), s);
       try {
         lfdem::Checkpoint c = lfdem::read_checkpoint(tp("poke.h5"));
         INFO("offset " << o);
@@ -405,7 +364,7 @@ TEST_CASE("faults: checkpoints are checksummed and validated", "[faults]") {
              ContainsSubstring("perm"));
   // without a checksum (an older checkpoint): read, marked, and the run warns
   {
-    write_all(tp("old.ckpt.h5"), orig);
+    write_file(tp("old.ckpt.h5"), orig);
     hid_t f = H5Fopen(tp("old.ckpt.h5").c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
     REQUIRE(f >= 0);
     hid_t g = H5Gopen2(f, "/checkpoint", H5P_DEFAULT);
@@ -508,7 +467,7 @@ TEST_CASE("faults: file locks exclude a second writer and name the holder", "[fa
   auto o = quiet_opts(scene, f);
   o.force = true;
   CHECK_THAT(error_of_run(o), ContainsSubstring("is being written by process"));
-  CHECK(read_all(f) == "precious");
+  CHECK(read_file(f) == "precious");
   b.release();
 }
 

@@ -16,6 +16,7 @@
 #include "src/checkpoint.hpp"
 #include "src/errors.hpp"
 #include "src/h5md.hpp"
+#include "tests/test_io_util.hpp"
 
 using Catch::Matchers::ContainsSubstring;
 
@@ -100,14 +101,7 @@ TEST_CASE("checkpoint: atomic replacement, no temporary left", "[io][checkpoint]
 }
 
 TEST_CASE("checkpoint: foreign and corrupt files", "[io][checkpoint]") {
-  auto msg = [](const std::string& p) -> std::string {
-    try {
-      lfdem::read_checkpoint(p);
-    } catch (const lfdem::InputError& e) {
-      return e.what();
-    }
-    return "<no error>";
-  };
+  auto msg = [](const std::string& p) { return lfdem_test::error_of([&] { lfdem::read_checkpoint(p); }); };
   const std::string junk = tmp_path("ckjunk.h5");
   { std::ofstream o(junk); o << "garbage"; }
   CHECK_THAT(msg(junk), ContainsSubstring(junk + ": not an HDF5 file"));

@@ -20,6 +20,7 @@
 #include "src/h5md.hpp"
 #include "src/scene.hpp"
 #include "analysis/cli.hpp"
+#include "tests/test_io_util.hpp"
 #include "tests/test_paths.hpp"
 
 using Catch::Approx;
@@ -414,11 +415,7 @@ TEST_CASE("convert: LF_DEM's argument order, configuration path relative to the 
   const std::string conf = dir + "/confs/D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
   const std::string scene = dir + "/scenes/run.toml";
   REQUIRE(convert({"-s", "5r", conf, kParams, scene}) == 0);
-  std::string text;
-  {
-    std::ifstream in(scene);
-    text.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  }
+  const std::string text = lfdem_test::read_file(scene);
   // stored relative to the scene's folder, resolved against it when loaded
   CHECK_THAT(text, ContainsSubstring("init_file = \"../confs/D3N200VF0.45Bidi1.4_0.5Cubic_1.dat\""));
   auto q = lfdem::load_scene_file(scene);

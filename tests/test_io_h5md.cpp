@@ -17,6 +17,8 @@
 #include "src/errors.hpp"
 #include "src/h5md.hpp"
 #include "src/observables.hpp"
+#include "tests/test_io_util.hpp"
+#include "tests/test_run_util.hpp"
 
 using Catch::Matchers::ContainsSubstring;
 using lfdem::HostFrame;
@@ -252,26 +254,7 @@ TEST_CASE("h5md: the reader gives back every frame", "[io][h5md]") {
     INFO("frame " << t);
     HostFrame a = make_frame(5, t, counts[t]), b;
     r.read_frame(t, b);
-    CHECK(b.pos == a.pos);
-    CHECK(b.vel == a.vel);
-    CHECK(b.omega == a.omega);
-    CHECK(b.radius == a.radius);
-    CHECK(b.species == a.species);
-    CHECK(b.lx == a.lx);
-    CHECK(b.ly == a.ly);
-    CHECK(b.lz == a.lz);
-    CHECK(b.shear_disp == a.shear_disp);
-    CHECK(b.strain == a.strain);
-    CHECK(b.time == a.time);
-    CHECK(b.step == a.step);
-    CHECK(b.c_p0 == a.c_p0);
-    CHECK(b.c_p1 == a.c_p1);
-    CHECK(b.c_state == a.c_state);
-    CHECK(b.c_fn == a.c_fn);
-    CHECK(b.c_ft == a.c_ft);
-    CHECK(b.c_image == a.c_image);
-    CHECK(b.obs.viscosity == a.obs.viscosity);
-    CHECK(b.obs.cg_iterations == a.obs.cg_iterations);
+    lfdem_test::check_same_frame(a, b);
     CHECK(b.shear_rate == 1.5);
   }
   HostFrame last;
@@ -336,14 +319,7 @@ TEST_CASE("h5md: append drops records after the restart step", "[io][h5md]") {
 }
 
 TEST_CASE("h5md: corrupt, truncated and foreign files are clear InputErrors", "[io][h5md]") {
-  auto msg = [](const std::string& p) -> std::string {
-    try {
-      lfdem::TrajectoryReader r(p);
-    } catch (const InputError& e) {
-      return e.what();
-    }
-    return "<no error>";
-  };
+  auto msg = [](const std::string& p) { return lfdem_test::error_of([&] { lfdem::TrajectoryReader r(p); }); };
   const std::string junk = tmp_path("junk.h5");
   { std::ofstream o(junk); o << "this is not HDF5\n"; }
   CHECK_THAT(msg(junk), ContainsSubstring(junk + ": not an HDF5 file"));
@@ -352,12 +328,7 @@ TEST_CASE("h5md: corrupt, truncated and foreign files are clear InputErrors", "[
   // truncated copy of a valid trajectory
   const std::string good = tmp_path("good.h5"), cut = tmp_path("cut.h5");
   write_three(good, "s");
-  {
-    std::ifstream in(good, std::ios::binary);
-    std::string all((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-    std::ofstream o(cut, std::ios::binary);
-    o.write(all.data(), (std::streamsize)(all.size() / 3));
-  }
+  lfdem_test::copy_prefix(good, cut, 3);
   std::string m = msg(cut);
   CHECK_THAT(m, ContainsSubstring(cut + ": "));
   CHECK(m != "<no error>");

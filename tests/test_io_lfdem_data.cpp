@@ -19,7 +19,9 @@
 #include "src/h5md.hpp"
 #include "src/run.hpp"
 #include "src/scene.hpp"
+#include "tests/test_io_util.hpp"
 #include "tests/test_paths.hpp"
+#include "tests/test_run_util.hpp"
 
 using Catch::Approx;
 
@@ -72,10 +74,7 @@ DataFile read_data(const std::string& path) {
 // lubrication "normal": LF_DEM's check parameters with lubrication_model = normal (as the
 // parameter file the reference was made with, tests/data/lfdem/README.md)
 std::string normal_lubrication_params() {
-  std::ifstream in(kParams);
-  std::stringstream ss;
-  ss << in.rdbuf();
-  std::string t = ss.str();
+  std::string t = lfdem_test::read_file(kParams);
   const std::string a = "lubrication_model = tangential;";
   const auto at = t.find(a);
   REQUIRE(at != std::string::npos);
@@ -92,13 +91,7 @@ std::string run_strain0(const std::string& conf, const std::string& control, con
   conv.params.stress_parts = parts;
   const std::string scene = tmp_path(name + ".toml"), out = tmp_path(name + ".h5");
   std::ofstream(scene) << lfdem::scene_to_toml(conv.params);
-  lfdem::RunOptions o;
-  o.scene_path = scene;
-  o.output_path = out;
-  o.quiet = true;
-  o.force = true;
-  o.strain_override = 0;
-  REQUIRE(lfdem::run(o) == 0);
+  REQUIRE(lfdem::run(lfdem_test::quiet_run(scene, out, 0)) == 0);
   std::remove(scene.c_str());
   std::remove(lfdem::default_checkpoint_for_output(out).c_str());
   return out;
@@ -162,52 +155,54 @@ void compare_with_lfdem(const std::string& traj, const std::string& data_path, b
   CHECK(v("stress_contact_xz") / rate == Approx(v("viscosity_contact")).epsilon(1e-12));
   CHECK(v("max_velocity") > 0);
 }
+
+// Our strain-0 run of the configuration tests/data/lfdem/`conf` under `control` against LF_DEM's
+// data_ file tests/data/lfdem/`data`.
+void check_run_against_lfdem(const std::string& conf, const std::string& control, const std::string& name,
+                             const std::string& data, bool contacts = true, const std::string& params = kParams) {
+  INFO(conf << " " << control << " vs " << data);
+  const std::string traj = run_strain0(kData + conf, control, name, params);
+  compare_with_lfdem(traj, kData + data, contacts);
+  std::remove(traj.c_str());
+}
 }  // namespace
 
 TEST_CASE("observables: LF_DEM's data_ columns at strain 0, 2D stress control with contacts", "[io][lfdem_data]") {
-  const std::string traj = run_strain0(kData + "D2N40VF0.79Bidi1.4_0.5Square_ov.dat", "-s 100r", "d2");
-  compare_with_lfdem(traj, kData + "data_D2N40VF0.79Bidi1.4_0.5Square_ov_fric_stress100r_shear.dat");
-  std::remove(traj.c_str());
+  check_run_against_lfdem("D2N40VF0.79Bidi1.4_0.5Square_ov.dat", "-s 100r", "d2",
+                          "data_D2N40VF0.79Bidi1.4_0.5Square_ov_fric_stress100r_shear.dat");
 }
 
 TEST_CASE("observables: LF_DEM's data_ columns at strain 0, 3D rate control with contacts", "[io][lfdem_data]") {
-  const std::string traj = run_strain0(kData + "D3N40VF0.46Bidi1.4_0.5Cubic_ov.dat", "-r 0.2r", "d3");
-  compare_with_lfdem(traj, kData + "data_D3N40VF0.46Bidi1.4_0.5Cubic_ov_fric_rate0.2r_shear.dat");
-  std::remove(traj.c_str());
+  check_run_against_lfdem("D3N40VF0.46Bidi1.4_0.5Cubic_ov.dat", "-r 0.2r", "d3",
+                          "data_D3N40VF0.46Bidi1.4_0.5Cubic_ov_fric_rate0.2r_shear.dat");
 }
 
 TEST_CASE("observables: LF_DEM's data_ columns at strain 0, 2D rate control with contacts", "[io][lfdem_data]") {
-  const std::string traj = run_strain0(kData + "D2N40VF0.79Bidi1.4_0.5Square_ov.dat", "-r 0.2r", "d2r");
-  compare_with_lfdem(traj, kData + "data_D2N40VF0.79Bidi1.4_0.5Square_ov_fric_rate0.2r_shear.dat");
-  std::remove(traj.c_str());
+  check_run_against_lfdem("D2N40VF0.79Bidi1.4_0.5Square_ov.dat", "-r 0.2r", "d2r",
+                          "data_D2N40VF0.79Bidi1.4_0.5Square_ov_fric_rate0.2r_shear.dat");
 }
 
 TEST_CASE("observables: LF_DEM's data_ columns at strain 0, 3D stress control with contacts", "[io][lfdem_data]") {
-  const std::string traj = run_strain0(kData + "D3N40VF0.46Bidi1.4_0.5Cubic_ov.dat", "-s 10r", "d3s");
-  compare_with_lfdem(traj, kData + "data_D3N40VF0.46Bidi1.4_0.5Cubic_ov_fric_stress10r_shear.dat");
-  std::remove(traj.c_str());
+  check_run_against_lfdem("D3N40VF0.46Bidi1.4_0.5Cubic_ov.dat", "-s 10r", "d3s",
+                          "data_D3N40VF0.46Bidi1.4_0.5Cubic_ov_fric_stress10r_shear.dat");
 }
 
 TEST_CASE("observables: LF_DEM's data_ columns at strain 0, normal lubrication, 2D stress and 3D rate control",
           "[io][lfdem_data]") {
   const std::string prm = normal_lubrication_params();
-  std::string traj = run_strain0(kData + "D2N40VF0.79Bidi1.4_0.5Square_ov.dat", "-s 100r", "d2n", prm);
-  compare_with_lfdem(traj, kData + "data_D2N40VF0.79Bidi1.4_0.5Square_ov_fricn_stress100r_shear.dat");
-  std::remove(traj.c_str());
-  traj = run_strain0(kData + "D3N40VF0.46Bidi1.4_0.5Cubic_ov.dat", "-r 0.2r", "d3n", prm);
-  compare_with_lfdem(traj, kData + "data_D3N40VF0.46Bidi1.4_0.5Cubic_ov_fricn_rate0.2r_shear.dat");
-  std::remove(traj.c_str());
+  check_run_against_lfdem("D2N40VF0.79Bidi1.4_0.5Square_ov.dat", "-s 100r", "d2n",
+                          "data_D2N40VF0.79Bidi1.4_0.5Square_ov_fricn_stress100r_shear.dat", true, prm);
+  check_run_against_lfdem("D3N40VF0.46Bidi1.4_0.5Cubic_ov.dat", "-r 0.2r", "d3n",
+                          "data_D3N40VF0.46Bidi1.4_0.5Cubic_ov_fricn_rate0.2r_shear.dat", true, prm);
   std::remove(prm.c_str());
 }
 
 TEST_CASE("observables: LF_DEM's data_ columns at strain 0, contact-free 2D stress and 3D rate control",
           "[io][lfdem_data]") {
-  std::string traj = run_strain0(kData + "D2N40VF0.78Bidi1.4_0.5Square_1.dat", "-s 100r", "d2c");
-  compare_with_lfdem(traj, kData + "data_D2N40VF0.78Bidi1.4_0.5Square_1_fric_stress100r_shear.dat", false);
-  std::remove(traj.c_str());
-  traj = run_strain0(kData + "D3N40VF0.45Bidi1.4_0.5Cubic_1.dat", "-r 0.2r", "d3c");
-  compare_with_lfdem(traj, kData + "data_D3N40VF0.45Bidi1.4_0.5Cubic_1_fric_rate0.2r_shear.dat", false);
-  std::remove(traj.c_str());
+  check_run_against_lfdem("D2N40VF0.78Bidi1.4_0.5Square_1.dat", "-s 100r", "d2c",
+                          "data_D2N40VF0.78Bidi1.4_0.5Square_1_fric_stress100r_shear.dat", false);
+  check_run_against_lfdem("D3N40VF0.45Bidi1.4_0.5Cubic_1.dat", "-r 0.2r", "d3c",
+                          "data_D3N40VF0.45Bidi1.4_0.5Cubic_1_fric_rate0.2r_shear.dat", false);
 }
 
 TEST_CASE("observables: stress_parts = \"total_velocity\" books the whole stresslet as hydro", "[io][lfdem_data]") {

@@ -4,11 +4,13 @@
 #include <catch2/matchers/catch_matchers_string.hpp>
 
 #include <fstream>
+#include <initializer_list>
 #include <sstream>
 #include <string>
 
 #include "src/errors.hpp"
 #include "src/scene.hpp"
+#include "tests/test_io_util.hpp"
 #include "tests/test_paths.hpp"
 
 using Catch::Matchers::ContainsSubstring;
@@ -17,106 +19,70 @@ using lfdem::parse_scene;
 
 namespace {
 std::string error_of(const std::string& text) {
-  try {
-    parse_scene(text, "bad.toml");
-  } catch (const InputError& e) {
-    return e.what();
-  }
-  return "<no error>";
+  return lfdem_test::error_of([&] { parse_scene(text, "bad.toml"); });
 }
-std::string slurp(const std::string& p) {
-  std::ifstream f(p, std::ios::binary);
-  std::stringstream s;
-  s << f.rdbuf();
-  return s.str();
+// The error of `text` contains every one of `parts`.
+void check_error(const std::string& text, std::initializer_list<const char*> parts) {
+  const std::string e = error_of(text);
+  INFO("scene:\n" << text);
+  for (const char* part : parts) CHECK_THAT(e, ContainsSubstring(part));
 }
 const std::string kScenes = lfdem_test::source_dir() + "/scenes/";
 }  // namespace
 
 TEST_CASE("scene: malformed TOML reports the line", "[io][scene]") {
-  auto e = error_of("[system]\nN = 100\nphi = = 0.5\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:3:"));
-  CHECK_THAT(e, ContainsSubstring("TOML syntax error"));
-  auto e2 = error_of("[system\nN = 3\n");
-  CHECK_THAT(e2, ContainsSubstring("bad.toml:1:"));
+  check_error("[system]\nN = 100\nphi = = 0.5\n", {"bad.toml:3:", "TOML syntax error"});
+  check_error("[system\nN = 3\n", {"bad.toml:1:"});
 }
 
 TEST_CASE("scene: unknown keys and sections, with suggestions", "[io][scene]") {
-  auto e = error_of("[system]\nN = 100\nphii = 0.5\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:3:"));
-  CHECK_THAT(e, ContainsSubstring("unknown key 'phii' in [system]"));
-  CHECK_THAT(e, ContainsSubstring("did you mean 'phi'"));
+  check_error("[system]\nN = 100\nphii = 0.5\n",
+              {"bad.toml:3:", "unknown key 'phii' in [system]", "did you mean 'phi'"});
 
-  e = error_of("[sytem]\nN = 100\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:1:"));
-  CHECK_THAT(e, ContainsSubstring("unknown section [sytem]"));
-  CHECK_THAT(e, ContainsSubstring("did you mean [system]"));
+  check_error("[sytem]\nN = 100\n", {"bad.toml:1:", "unknown section [sytem]", "did you mean [system]"});
 
   // a key in the wrong section
-  e = error_of("[contacts]\nkn = 1e4\nphi = 0.5\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:3:"));
-  CHECK_THAT(e, ContainsSubstring("did you mean [system].phi"));
+  check_error("[contacts]\nkn = 1e4\nphi = 0.5\n", {"bad.toml:3:", "did you mean [system].phi"});
 
   // a key outside of any section
-  e = error_of("phi = 0.5\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:1:"));
-  CHECK_THAT(e, ContainsSubstring("outside of a section"));
-  CHECK_THAT(e, ContainsSubstring("[system].phi"));
+  check_error("phi = 0.5\n", {"bad.toml:1:", "outside of a section", "[system].phi"});
 }
 
 TEST_CASE("scene: wrong value types", "[io][scene]") {
-  auto e = error_of("[system]\nN = \"2000\"\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:2:"));
-  CHECK_THAT(e, ContainsSubstring("[system].N must be an integer, got a string"));
-  e = error_of("[system]\nN = 20.5\n");
-  CHECK_THAT(e, ContainsSubstring("[system].N must be an integer, got a float"));
-  e = error_of("[contacts]\nkn = true\n");
-  CHECK_THAT(e, ContainsSubstring("[contacts].kn must be a number, got a boolean"));
-  e = error_of("\n[conventions]\nlfdem_compat = \"yes\"\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:3:"));
-  CHECK_THAT(e, ContainsSubstring("[conventions].lfdem_compat must be true or false"));
-  e = error_of("[control]\nmode = 1\n");
-  CHECK_THAT(e, ContainsSubstring("[control].mode must be a string, got an integer"));
+  check_error("[system]\nN = \"2000\"\n", {"bad.toml:2:", "[system].N must be an integer, got a string"});
+  check_error("[system]\nN = 20.5\n", {"[system].N must be an integer, got a float"});
+  check_error("[contacts]\nkn = true\n", {"[contacts].kn must be a number, got a boolean"});
+  check_error("\n[conventions]\nlfdem_compat = \"yes\"\n",
+              {"bad.toml:3:", "[conventions].lfdem_compat must be true or false"});
+  check_error("[control]\nmode = 1\n", {"[control].mode must be a string, got an integer"});
 }
 
 TEST_CASE("scene: out-of-range values", "[io][scene]") {
-  auto e = error_of("[system]\nphi = 1.0\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:2:"));
-  CHECK_THAT(e, ContainsSubstring("[system].phi = 1.0 is out of range: must be in (0, 1)"));
-  e = error_of("[system]\nphi = 0\n");
-  CHECK_THAT(e, ContainsSubstring("[system].phi = 0.0 is out of range"));
-  e = error_of("[system]\nN = 1\n");
-  CHECK_THAT(e, ContainsSubstring("[system].N = 1 is out of range: must be in [2,"));
-  e = error_of("[system]\ndimension = 4\n");
-  CHECK_THAT(e, ContainsSubstring("[system].dimension = 4 is out of range: must be 2 or 3"));
-  e = error_of("[contacts]\nkn = -5\n");
-  CHECK_THAT(e, ContainsSubstring("[contacts].kn = -5.0 is out of range: must be > 0"));
-  e = error_of("[hydrodynamics]\ndelta = 0\n");
-  CHECK_THAT(e, ContainsSubstring("[hydrodynamics].delta = 0.0 is out of range"));
-  e = error_of("[system]\nseed = -3\n");
-  CHECK_THAT(e, ContainsSubstring("[system].seed = -3 is out of range: must be >= 0"));
-  e = error_of("[output]\nframe_every = 0.0\n");
-  CHECK_THAT(e, ContainsSubstring("[output].frame_every = 0.0 is out of range: must be > 0"));
+  check_error("[system]\nphi = 1.0\n",
+              {"bad.toml:2:", "[system].phi = 1.0 is out of range: must be in (0, 1)"});
+  check_error("[system]\nphi = 0\n", {"[system].phi = 0.0 is out of range"});
+  check_error("[system]\nN = 1\n", {"[system].N = 1 is out of range: must be in [2,"});
+  check_error("[system]\ndimension = 4\n", {"[system].dimension = 4 is out of range: must be 2 or 3"});
+  check_error("[contacts]\nkn = -5\n", {"[contacts].kn = -5.0 is out of range: must be > 0"});
+  check_error("[hydrodynamics]\ndelta = 0\n", {"[hydrodynamics].delta = 0.0 is out of range"});
+  check_error("[system]\nseed = -3\n", {"[system].seed = -3 is out of range: must be >= 0"});
+  check_error("[output]\nframe_every = 0.0\n", {"[output].frame_every = 0.0 is out of range: must be > 0"});
 }
 
 TEST_CASE("scene: bad choices and inconsistent keys", "[io][scene]") {
-  auto e = error_of("[hydrodynamics]\nlubrication = \"squeeze\"\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:2:"));
-  CHECK_THAT(e, ContainsSubstring("[hydrodynamics].lubrication = \"squeeze\" is not one of \"none\", \"normal\", \"tangential\""));
-  e = error_of("[run]\nbackend = \"cuda\"\n");
-  CHECK_THAT(e, ContainsSubstring("[run].backend = \"cuda\" is not one of \"default\", \"serial\""));
-  e = error_of("[conventions]\nlfdem_compat = true\neinstein_term = true\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:3:"));
-  CHECK_THAT(e, ContainsSubstring("einstein_term = true contradicts [conventions].lfdem_compat = true"));
+  check_error("[hydrodynamics]\nlubrication = \"squeeze\"\n",
+              {"bad.toml:2:", "[hydrodynamics].lubrication = \"squeeze\" is not one of \"none\", \"normal\", \"tangential\""});
+  check_error("[run]\nbackend = \"cuda\"\n",
+              {"[run].backend = \"cuda\" is not one of \"default\", \"serial\""});
+  check_error("[conventions]\nlfdem_compat = true\neinstein_term = true\n",
+              {"bad.toml:3:", "einstein_term = true contradicts [conventions].lfdem_compat = true"});
   // a window that starts after the end is no error: the run reports "no sampled window"
   CHECK(error_of("[run]\nstrain = 1.0\nsample_from = 2.0\n") == "<no error>");
   CHECK(lfdem::parse_scene("", "s.toml").sample_from == 2.0);  // the paper's window by default
-  e = error_of("[integration]\ndt_min = 1e-3\ndt_max = 1e-4\n");
-  CHECK_THAT(e, ContainsSubstring("[integration].dt_min = 0.001 exceeds dt_max = 1e-04"));
-  e = error_of("[system]\ninit_file = \"/nonexistent/conf.dat\"\n");
-  CHECK_THAT(e, ContainsSubstring("bad.toml:2:"));
-  CHECK_THAT(e, ContainsSubstring("[system].init_file"));
-  CHECK_THAT(e, ContainsSubstring("cannot open"));
+  check_error("[integration]\ndt_min = 1e-3\ndt_max = 1e-4\n",
+              {"[integration].dt_min = 0.001 exceeds dt_max = 1e-04"});
+  check_error("[system]\ninit_file = \"/nonexistent/conf.dat\"\n",
+              {"bad.toml:2:", "[system].init_file", "cannot open"});
   try {
     lfdem::load_scene_file("/nonexistent/scene.toml");
     FAIL("no error");
@@ -140,7 +106,7 @@ TEST_CASE("scene: lfdem_compat sets every convention switch", "[io][scene]") {
 }
 
 TEST_CASE("scene: embedded default = scenes/monolayer-2d.toml = SimParams defaults", "[io][scene]") {
-  CHECK(slurp(kScenes + "monolayer-2d.toml") == lfdem::default_scene_toml());
+  CHECK(lfdem_test::read_file(kScenes + "monolayer-2d.toml") == lfdem::default_scene_toml());
   auto p = parse_scene(lfdem::default_scene_toml(), "<default>");
   CHECK(lfdem::scene_to_toml(p) == lfdem::scene_to_toml(lfdem::SimParams{}));
   CHECK(p.dim == 2);

@@ -34,14 +34,7 @@ using Catch::Matchers::ContainsSubstring;
 
 namespace {
 
-std::string tmp_dir() {
-  static std::string d = [] {
-    std::string p = "/tmp/lfdem_test_io_sim_" + std::to_string((long)::getpid());
-    ::mkdir(p.c_str(), 0755);
-    return p;
-  }();
-  return d;
-}
+std::string tmp_dir() { return scratch_dir("io_sim"); }
 
 // A scene of a few seconds: 40 discs, short strain, dense outputs.
 std::string tiny_scene() {
@@ -54,12 +47,6 @@ std::string tiny_scene() {
   return p;
 }
 
-bool exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
-}
-
-
 }  // namespace
 
 TEST_CASE("run: restart from a checkpoint is bitwise identical (in process)", "[io][sim]") {
@@ -67,13 +54,7 @@ TEST_CASE("run: restart from a checkpoint is bitwise identical (in process)", "[
   const std::string a = tmp_dir() + "/a.h5", b = tmp_dir() + "/b.h5";
   std::remove(a.c_str());
   std::remove(b.c_str());
-  lfdem::RunOptions oa;
-  oa.scene_path = scene;
-  oa.output_path = a;
-  oa.quiet = true;
-  oa.force = true;
-  oa.strain_override = 0.002;
-  REQUIRE(lfdem::run(oa) == 0);
+  REQUIRE(lfdem::run(quiet_run(scene, a, 0.002)) == 0);
   const std::string ck = lfdem::default_checkpoint_for_output(a);
   REQUIRE(exists(ck));
   {
@@ -82,18 +63,9 @@ TEST_CASE("run: restart from a checkpoint is bitwise identical (in process)", "[
     CHECK(c.trajectory == a);
     CHECK_FALSE(c.state.reals.empty());
   }
-  lfdem::RunOptions oc;
-  oc.restart_path = ck;
-  oc.quiet = true;
-  oc.strain_override = 0.004;
-  REQUIRE(lfdem::run(oc) == 0);  // appends to a.h5
+  REQUIRE(lfdem::run(quiet_restart(ck, 0.004)) == 0);  // appends to a.h5
 
-  lfdem::RunOptions ob;
-  ob.scene_path = scene;
-  ob.output_path = b;
-  ob.quiet = true;
-  ob.force = true;
-  REQUIRE(lfdem::run(ob) == 0);
+  REQUIRE(lfdem::run(quiet_run(scene, b)) == 0);
   require_same_trajectory(a, b);
 
   // the first frame is the initial state at strain 0 with its observables
@@ -108,21 +80,13 @@ TEST_CASE("run: restart from a checkpoint is bitwise identical (in process)", "[
   CHECK(r.frame_strains().back() == 0.004);
 
   // a fresh run never replaces an existing trajectory without force
-  lfdem::RunOptions od = ob;
-  od.force = false;
-  CHECK_THROWS_WITH(lfdem::run(od), ContainsSubstring("exists"));
+  CHECK_THROWS_WITH(lfdem::run(quiet_run(scene, b, -1, false)), ContainsSubstring("exists"));
 }
 
 TEST_CASE("run: --strain 0 evaluates the starting configuration only", "[io][sim]") {
   const std::string scene = tiny_scene();
   const std::string z = tmp_dir() + "/zero.h5", s = tmp_dir() + "/short.h5";
-  lfdem::RunOptions o;
-  o.scene_path = scene;
-  o.output_path = z;
-  o.quiet = true;
-  o.force = true;
-  o.strain_override = 0;
-  REQUIRE(lfdem::run(o) == 0);
+  REQUIRE(lfdem::run(quiet_run(scene, z, 0)) == 0);
   const std::string ck = lfdem::default_checkpoint_for_output(z);
   REQUIRE(exists(ck));
   {
@@ -136,10 +100,7 @@ TEST_CASE("run: --strain 0 evaluates the starting configuration only", "[io][sim
     CHECK(r.frame_strains().front() == 0.0);
     CHECK(r.observable("strain").value.size() == 1);
     // the same row as the first one of a run that goes on
-    lfdem::RunOptions o2 = o;
-    o2.output_path = s;
-    o2.strain_override = 1e-3;
-    REQUIRE(lfdem::run(o2) == 0);
+    REQUIRE(lfdem::run(quiet_run(scene, s, 1e-3)) == 0);
     lfdem::TrajectoryReader r2(s);
     for (const char* n : {"viscosity", "shear_rate", "N1", "min_gap"}) {
       INFO(n);
@@ -148,20 +109,12 @@ TEST_CASE("run: --strain 0 evaluates the starting configuration only", "[io][sim
     CHECK(r.observable("viscosity").value.front() > 0);
   }
   // --restart from the strain-0 checkpoint runs on (the scene keeps its [run].strain)
-  lfdem::RunOptions o3;
-  o3.restart_path = ck;
-  o3.quiet = true;
-  o3.strain_override = 1e-3;
-  REQUIRE(lfdem::run(o3) == 0);
+  REQUIRE(lfdem::run(quiet_restart(ck, 1e-3)) == 0);
   lfdem::TrajectoryReader r3(z);
   CHECK(r3.observable("strain").value.back() == Catch::Approx(1e-3));
   CHECK(r3.observable("strain").value.size() == 2);
   // with --restart, --strain 0 is refused with the reason
-  lfdem::RunOptions o4;
-  o4.restart_path = ck;
-  o4.quiet = true;
-  o4.strain_override = 0;
-  CHECK_THROWS_WITH(lfdem::run(o4), ContainsSubstring("--strain 0 evaluates a new run's starting configuration"));
+  CHECK_THROWS_WITH(lfdem::run(quiet_restart(ck, 0)), ContainsSubstring("--strain 0 evaluates a new run's starting configuration"));
 }
 
 TEST_CASE("run: an LF_DEM parameter file converted to a scene reproduces LF_DEM at t = 0",
@@ -169,12 +122,7 @@ TEST_CASE("run: an LF_DEM parameter file converted to a scene reproduces LF_DEM 
   // docs/physics.md §12: LF_DEM master on D3N200VF0.45Bidi1.4_0.5Cubic_1.dat with repulsive_stress.txt
   const std::string ref = lfdem_test::shared_dir() + "/reference/lfdem/";
   const std::string conf = ref + "D3N200VF0.45Bidi1.4_0.5Cubic_1.dat";
-  std::string text;
-  {
-    std::ifstream in(ref + "repulsive_stress.txt");
-    text.assign((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  }
-  std::string sd1 = text;
+  std::string sd1 = read_file(ref + "repulsive_stress.txt");
   auto at = sd1.find("sd_coeff = 1e-8;");
   REQUIRE(at != std::string::npos);
   sd1.replace(at, 16, "sd_coeff = 1;");
@@ -192,13 +140,8 @@ TEST_CASE("run: an LF_DEM parameter file converted to a scene reproduces LF_DEM 
     const std::string scene = tmp_dir() + "/lfdem" + std::to_string(k) + ".toml";
     const std::string out = tmp_dir() + "/lfdem" + std::to_string(k++) + ".h5";
     std::ofstream(scene) << lfdem::scene_to_toml(conv.params);
-    lfdem::RunOptions o;
-    o.scene_path = scene;
-    o.output_path = out;
-    o.quiet = true;
-    o.force = true;
+    lfdem::RunOptions o = quiet_run(scene, out, 1e-4);
     o.backend = "serial";
-    o.strain_override = 1e-4;
     REQUIRE(lfdem::run(o) == 0);
     lfdem::TrajectoryReader r(out);
     CHECK(r.observable("shear_rate").value.front() == Catch::Approx(c.gdot).epsilon(2e-5));

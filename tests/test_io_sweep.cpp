@@ -31,24 +31,8 @@ using namespace lfdem_test;
 
 namespace {
 
-std::string tmp_dir() {
-  static std::string d = [] {
-    std::string p = "/tmp/lfdem_test_sweep_" + std::to_string((long)::getpid());
-    ::mkdir(p.c_str(), 0755);
-    return p;
-  }();
-  return d;
-}
-bool exists(const std::string& p) {
-  struct stat st;
-  return ::stat(p.c_str(), &st) == 0;
-}
-std::string slurp(const std::string& p) {
-  std::ifstream f(p);
-  std::stringstream ss;
-  ss << f.rdbuf();
-  return ss.str();
-}
+std::string tmp_dir() { return scratch_dir("sweep"); }
+std::string slurp(const std::string& p) { return read_file(p); }
 std::string error_of(const std::vector<std::string>& overrides, const std::string& text = "") {
   try {
     lfdem::parse_scene(text, "s.toml", "", true, overrides);

@@ -1,6 +1,7 @@
 #pragma once
-// Helpers of the tests that run whole simulations or the `lfdem` binary: bitwise comparison of
-// two trajectories, and child processes of the binary with stderr on a pipe.
+// Helpers of the tests that run whole simulations or the `lfdem` binary: options of quiet runs,
+// bitwise comparison of two trajectories, and child processes of the binary with stderr on a
+// pipe.
 #include <catch2/catch_test_macros.hpp>
 
 #include <fcntl.h>
@@ -11,12 +12,62 @@
 #include <vector>
 
 #include "src/h5md.hpp"
+#include "src/run.hpp"
+#include "tests/test_io_util.hpp"
 #include "tests/test_paths.hpp"
 
 namespace lfdem_test {
 
-// Every frame (positions, velocities, rotations, shear offset, contacts) and every observable
-// series of two trajectories are bitwise equal.
+// A quiet run (plain progress lines, none printed) of `scene` into `out`; strain: the end strain
+// (-1: the scene's [run].strain, 0: the starting configuration only); force: replace `out`.
+inline lfdem::RunOptions quiet_run(const std::string& scene, const std::string& out, double strain = -1,
+                                   bool force = true) {
+  lfdem::RunOptions o;
+  o.scene_path = scene;
+  o.output_path = out;
+  o.quiet = true;
+  o.tty = 0;
+  o.force = force;
+  o.strain_override = strain;
+  return o;
+}
+// A quiet continuation of the run in checkpoint `ckpt` to `strain`.
+inline lfdem::RunOptions quiet_restart(const std::string& ckpt, double strain) {
+  lfdem::RunOptions o;
+  o.restart_path = ckpt;
+  o.quiet = true;
+  o.tty = 0;
+  o.strain_override = strain;
+  return o;
+}
+
+// Two frames are equal to the bit: step, strain, time, box, particles, contacts, viscosity and CG
+// iterations.
+inline void check_same_frame(const lfdem::HostFrame& a, const lfdem::HostFrame& b) {
+  CHECK(b.step == a.step);
+  CHECK(b.strain == a.strain);
+  CHECK(b.time == a.time);
+  CHECK(b.lx == a.lx);
+  CHECK(b.ly == a.ly);
+  CHECK(b.lz == a.lz);
+  CHECK(b.shear_disp == a.shear_disp);
+  CHECK(b.pos == a.pos);
+  CHECK(b.vel == a.vel);
+  CHECK(b.omega == a.omega);
+  CHECK(b.radius == a.radius);
+  CHECK(b.species == a.species);
+  CHECK(b.c_p0 == a.c_p0);
+  CHECK(b.c_p1 == a.c_p1);
+  CHECK(b.c_state == a.c_state);
+  CHECK(b.c_fn == a.c_fn);
+  CHECK(b.c_ft == a.c_ft);
+  CHECK(b.c_image == a.c_image);
+  CHECK(b.obs.viscosity == a.obs.viscosity);
+  CHECK(b.obs.cg_iterations == a.obs.cg_iterations);
+}
+
+// Every frame (check_same_frame) and every observable series of two trajectories are bitwise
+// equal.
 inline void require_same_trajectory(const std::string& a, const std::string& b) {
   lfdem::TrajectoryReader ra(a), rb(b);
   REQUIRE(ra.n_frames() == rb.n_frames());
@@ -26,14 +77,7 @@ inline void require_same_trajectory(const std::string& a, const std::string& b) 
     lfdem::HostFrame fa, fb;
     ra.read_frame(t, fa);
     rb.read_frame(t, fb);
-    CHECK(fa.step == fb.step);
-    CHECK(fa.strain == fb.strain);
-    CHECK(fa.pos == fb.pos);
-    CHECK(fa.vel == fb.vel);
-    CHECK(fa.omega == fb.omega);
-    CHECK(fa.shear_disp == fb.shear_disp);
-    CHECK(fa.c_p0 == fb.c_p0);
-    CHECK(fa.c_fn == fb.c_fn);
+    check_same_frame(fa, fb);
   }
   REQUIRE(ra.n_observable_rows() == rb.n_observable_rows());
   for (const auto& n : lfdem::observable_names()) {

@@ -13,7 +13,10 @@ echo "==> [test] build in $B"
 bash "$ROOT/scripts/build.sh" "$B"
 t2=$(date +%s)
 echo "==> [test] times so far: setup $((t1-t0)) s, build $((t2-t1)) s"
-echo "==> [test] ctest (OMP_NUM_THREADS=2)"
+# Each engine test runs once per backend configuration (serial, openmp1, openmp2, openmp4; the
+# configuration sets its own OMP_NUM_THREADS), the rest once: tests/CMakeLists.txt. ctest ends
+# with the time per label (configuration).
+echo "==> [test] ctest (backend configurations: tests/CMakeLists.txt; OMP_NUM_THREADS=2 for the rest)"
 cd "$B"
 set +e
 OMP_NUM_THREADS=2 OMP_PROC_BIND=false ctest --output-on-failure -LE long --timeout 900 -j1

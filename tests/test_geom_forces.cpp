@@ -132,7 +132,8 @@ template <class Exec>
 ManyBodyForces many_body_forces() {
   using Mem = typename Exec::memory_space;
   const DenseScene<Exec, 3> s(6, 7, 0.3);
-  const auto &p = s.p, &pt = s.pt;
+  const auto& p = s.p;
+  const auto& pt = s.pt;
   const ContactParams cp = contact_params(1e4, 5e3, 0.5, 0.5);
   auto hist = sheared_history(s, cp, 1, 0.01, 0.5);
   auto pf = make_pair_forces<Exec>(pt.npairs);
@@ -161,7 +162,8 @@ ManyBodyForces many_body_forces() {
 template <class Exec, int DIM>
 void coulomb_bound_case(double mu_s, double mu_d) {
   DenseScene<Exec, DIM> s(DIM == 2 ? 10 : 5, 42, 0.5);
-  auto &p = s.p, &pt = s.pt;
+  auto& p = s.p;
+  auto& pt = s.pt;
   const ContactParams cp = contact_params(100, 50, mu_s, mu_d);
   auto hist = sheared_history(s, cp, 0, 0.0, 0.0);
   auto pf = make_pair_forces<Exec>(pt.npairs);
@@ -363,7 +365,8 @@ BACKEND_TEST_CASE("Coulomb bound |f_t| <= mu f_n holds after every update", "[ge
 
 BACKEND_TEST_CASE("friction models: mu = 0 frictionless, infinite friction always static", "[geom]") {
   const DenseScene<Exec, 2> s(8, 5, 0.5);
-  const auto &p = s.p, &pt = s.pt;
+  const auto& p = s.p;
+  const auto& pt = s.pt;
   for (int model = 0; model < 3; ++model) {
     const double mu = model == 0 ? 0.0 : 0.1;
     ContactParams cp = contact_params(100, 50, mu, mu);
@@ -464,7 +467,8 @@ BACKEND_TEST_CASE("tangential history survives a forced rebuild unchanged (re-at
                   "[geom]") {
   using Mem = typename Exec::memory_space;
   DenseScene<Exec, 3> s(6, 9, 0.5);
-  auto &p = s.p, &pt = s.pt;
+  auto& p = s.p;
+  auto& pt = s.pt;
   auto& b = s.b;
   NeighborList<Exec, 3> nl(0.5, 0.3);
   const auto hist = sheared_history(s, contact_params(100, 50, 0.3, 0.3), 3, 0.02, 0.3);

@@ -91,7 +91,7 @@ BACKEND_TEST_CASE("two runs on the backend under test are bitwise identical", "[
   CHECK(a.observables().cg_iterations > 0);
 }
 
-TEST_CASE("Serial and the default space (OpenMP) give the same trajectory", "[hydro][sim][backend]") {
+TEST_CASE("Serial and the default space give the same trajectory", "[hydro][sim][backend]") {
   auto p = euler_params();
   p.backend = "default";
   auto c = small_config(p);

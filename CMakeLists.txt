@@ -31,7 +31,8 @@ message(STATUS "lfdem: Kokkos ${Kokkos_VERSION}, devices: ${Kokkos_DEVICES}")
 
 # kernels/: Kokkos kernels. Mostly templates on <ExecSpace, DIM>; the .cpp files hold
 # explicit instantiations so device code is compiled once.
-file(GLOB LFDEM_KERNEL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/kernels/*.cpp)
+file(GLOB LFDEM_KERNEL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/kernels/*.cpp
+     ${PROJECT_SOURCE_DIR}/kernels/terms/*.cpp)
 add_library(lfdem_kernels STATIC ${LFDEM_KERNEL_SOURCES})
 target_include_directories(lfdem_kernels PUBLIC ${PROJECT_SOURCE_DIR})
 target_link_libraries(lfdem_kernels PUBLIC Kokkos::kokkos Kokkos::kokkoskernels)

@@ -2,22 +2,27 @@
 // Particle stresslets and the box stress (docs/physics.md §4.8, §8.2).
 //
 // PUBLIC API. Mem = typename Exec::memory_space.
-//   StressSums s = stress_sums<Exec, DIM>(R, U, ncols, cols, spring_f0, rep_f0)
-//     Sum over particles of the per-particle stresslets, per solve column and group:
-//       group 0 contact  : xF of springs (cols[c].forces) + xF of dashpots (total velocity),
-//                          split a0/(a0+a1), a1/(a0+a1) between the two particles
-//       group 1 hydro    : lubrication GU (-R_SU . U~) + ME (R_SE : E^, cols[c].affine),
-//                          active lubrication pairs only
-//       group 2 repulsive: xF of the repulsion (cols[c].forces), split 1/2, 1/2
+//   StressSums s = stress_sums<Exec, DIM>(R, U, ncols, cols, forces)
+//     Sum over particles of the per-particle stresslets, per solve column and stress group
+//     (src/core/stress_groups.hpp):
+//       each entry of forces (the pair force terms, cols[c].forces): xF in the entry's group,
+//                          split a0/(a0+a1), a1/(a0+a1) (by_radius) or 1/2, 1/2
+//       contact  : xF of dashpots (total velocity), split a0/(a0+a1), a1/(a0+a1)
+//       hydro    : lubrication GU (-R_SU . U~) + ME (R_SE : E^, cols[c].affine),
+//                  active lubrication pairs only
 //     U holds NON-AFFINE velocities (U - U^inf, W - W^inf) of each column. cols[c].affine = 1
 //     means the column's total velocity is U~ + U^inf at UNIT rate (stress-control RP column,
 //     or the rate-controlled solve in internal units where the rate is 1). Sums are NOT divided
 //     by the volume and hold no solvent term (the caller adds 2 eta0 E and the Einstein term).
-//     Components: xx, xy, xz, yy, yz, zz. spring_f0 / rep_f0: per-pair force on p0 (may be
-//     empty views). Deterministic: a gather per particle, then a reduction over particles.
+//     Components: xx, xy, xz, yy, yz, zz. forces: per-pair forces on p0 (an entry whose
+//     view is not sized to the pair table is skipped). Deterministic: a gather per particle,
+//     then a reduction over particles; within a pair the entries are added in list order.
 //   R_SU uses Y^H (default) or Y^M (HydroSettings::ym_in_su, LF_DEM) in the rotation part.
+#include <stdexcept>
+
 #include "kernels/resistance.hpp"
 #include "kernels/instantiate.hpp"
+#include "src/core/stress_groups.hpp"
 
 namespace lfdem {
 
@@ -27,15 +32,32 @@ struct StressColumn {
 };
 
 struct StressSums {
-  double v[2][3][6];  // [column][group][component]
+  double v[2][kNumStressGroups][6];  // [column][group][component]
   double get(int c, int g, int k) const { return v[c][g][k]; }
 };
 
-enum StressGroup : int { GroupContact = 0, GroupHydro = 1, GroupRepulsive = 2 };
+// The pair forces whose x.F the sums book (the pair force terms, kernels/terms/pair_term.hpp):
+// per entry the per-pair force on p0, its stress group and how x.F is split.
+template <class Mem>
+struct StressForces {
+  static constexpr int kMax = 4;
+  int n = 0;
+  Vec3View<Mem> f0[kMax];
+  int group[kMax] = {};
+  int by_radius[kMax] = {};
+  void add(const Vec3View<Mem>& f, int g, bool radius) {
+    if (n == kMax) throw std::logic_error("stress_sums: more than StressForces::kMax pair force terms");
+    f0[n] = f;
+    group[n] = g;
+    by_radius[n] = radius ? 1 : 0;
+    ++n;
+  }
+};
 
 namespace stress_detail {
+constexpr int kColStride = kNumStressGroups * 6;  // accumulator entries per column
 struct Acc {
-  double v[36];
+  double v[2 * kColStride];
 };
 KOKKOS_INLINE_FUNCTION void add_sym(double* s, double w, const double a[3], const double b[3]) {
   // w * sym(a (x) b)
@@ -96,18 +118,20 @@ struct StressFunctor {
   View1D<Mem> dist, rad, vx, vy;
   BlockView D0, D1, OF;
   MultiVec<Mem> U;
-  Vec3View<Mem> fs, fr;
+  Vec3View<Mem> tf[StressForces<Mem>::kMax];
+  int tg[StressForces<Mem>::kMax] = {}, tr[StressForces<Mem>::kMax] = {};
+  int nf = 0;
   int ncols = 1;
   int aff[2] = {0, 0}, frc[2] = {0, 0};
-  bool tang = true, ym = false, has_fs = false, has_fr = false, pairs = false;
+  bool tang = true, ym = false, pairs = false;
 
   KOKKOS_INLINE_FUNCTION void init(value_type& a) const {
-    for (int q = 0; q < 36; ++q) a.v[q] = 0;
+    for (int q = 0; q < 2 * kColStride; ++q) a.v[q] = 0;
   }
   KOKKOS_INLINE_FUNCTION void join(value_type& d, const value_type& s) const {
-    for (int q = 0; q < 36; ++q) d.v[q] += s.v[q];
+    for (int q = 0; q < 2 * kColStride; ++q) d.v[q] += s.v[q];
   }
-  LFDEM_VOLATILE_JOIN(value_type, for (int q = 0; q < 36; ++q) dst.v[q] += src.v[q];)
+  LFDEM_VOLATILE_JOIN(value_type, for (int q = 0; q < 2 * kColStride; ++q) dst.v[q] += src.v[q];)
 
   KOKKOS_INLINE_FUNCTION void operator()(const int i, value_type& acc) const {
     if (!pairs) return;
@@ -122,15 +146,11 @@ struct StressFunctor {
       const double a0 = rad(j0), a1 = rad(j1);
       const double share = (first ? a0 : a1) / (a0 + a1);
       for (int c = 0; c < ncols; ++c) {
-        double* sc = acc.v + c * 18;  // group g at sc + 6 g
+        double* sc = acc.v + c * kColStride;  // group g at sc + 6 g
         if (frc[c]) {
-          if (has_fs) {
-            const double f[3] = {fs(k, 0), fs(k, 1), fs(k, 2)};
-            add_sym(sc + 6 * GroupContact, share, dr, f);
-          }
-          if (has_fr) {
-            const double f[3] = {fr(k, 0), fr(k, 1), fr(k, 2)};
-            add_sym(sc + 6 * GroupRepulsive, 0.5, dr, f);
+          for (int t = 0; t < nf; ++t) {
+            const double f[3] = {tf[t](k, 0), tf[t](k, 1), tf[t](k, 2)};
+            add_sym(sc + 6 * tg[t], tr[t] ? share : 0.5, dr, f);
           }
         }
         if (kk == PairNone) continue;
@@ -185,8 +205,7 @@ template <class Exec, int DIM>
 StressSums stress_sums(const ResistanceOperator<Exec, DIM>& R,
                        const MultiVec<typename Exec::memory_space>& U, int ncols,
                        const StressColumn cols[2],
-                       const Vec3View<typename Exec::memory_space>& spring_f0,
-                       const Vec3View<typename Exec::memory_space>& rep_f0) {
+                       const StressForces<typename Exec::memory_space>& forces) {
   stress_detail::StressFunctor<Exec, DIM> f;
   const auto& pt = R.pt;
   f.offs = pt.full_offsets;
@@ -208,20 +227,23 @@ StressSums stress_sums(const ResistanceOperator<Exec, DIM>& R,
     f.aff[c] = c < ncols ? cols[c].affine : 0;
     f.frc[c] = c < ncols ? cols[c].forces : 0;
   }
-  f.has_fs = spring_f0.extent(0) == (size_t)pt.npairs && pt.npairs > 0;
-  f.has_fr = rep_f0.extent(0) == (size_t)pt.npairs && pt.npairs > 0;
-  f.fs = spring_f0;
-  f.fr = rep_f0;
+  for (int t = 0; t < forces.n; ++t) {
+    if (pt.npairs == 0 || forces.f0[t].extent(0) != (size_t)pt.npairs) continue;
+    f.tf[f.nf] = forces.f0[t];
+    f.tg[f.nf] = forces.group[t];
+    f.tr[f.nf] = forces.by_radius[t];
+    ++f.nf;
+  }
   f.tang = R.settings().lub_model == 2;
   f.ym = R.settings().ym_in_su;
   f.pairs = pt.npairs > 0 && pt.full_offsets.extent(0) > 0;
   stress_detail::Acc a;
-  for (int q = 0; q < 36; ++q) a.v[q] = 0;
+  for (int q = 0; q < 2 * stress_detail::kColStride; ++q) a.v[q] = 0;
   if (R.n() > 0) Kokkos::parallel_reduce("lfdem::stress_sums", Kokkos::RangePolicy<Exec>(0, R.n()), f, a);
   StressSums out;
   for (int c = 0; c < 2; ++c)
-    for (int g = 0; g < 3; ++g)
-      for (int k = 0; k < 6; ++k) out.v[c][g][k] = a.v[c * 18 + g * 6 + k];
+    for (int g = 0; g < kNumStressGroups; ++g)
+      for (int k = 0; k < 6; ++k) out.v[c][g][k] = a.v[c * stress_detail::kColStride + g * 6 + k];
   return out;
 }
 
@@ -229,7 +251,7 @@ StressSums stress_sums(const ResistanceOperator<Exec, DIM>& R,
 #define LFDEM_STRESS_SIGNATURES(X, E, D)                                                     \
   X template StressSums stress_sums<E, D>(                                                   \
       const ResistanceOperator<E, D>&, const MultiVec<E::memory_space>&, int,                \
-      const StressColumn[2], const Vec3View<E::memory_space>&, const Vec3View<E::memory_space>&);
+      const StressColumn[2], const StressForces<E::memory_space>&);
 LFDEM_INSTANTIATE(LFDEM_STRESS_SIGNATURES, extern)
 
 }  // namespace lfdem

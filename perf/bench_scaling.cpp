@@ -62,6 +62,7 @@
 #include "src/initial_config.hpp"
 #include "src/simulation.hpp"
 #include "src/term_params.hpp"
+#include "src/terms.hpp"
 
 using namespace lfdem;
 
@@ -141,7 +142,7 @@ SimParams params_for(int dim, int N) {
     p.control_value = 50;
     p.mu = 1;
     p.contact_relaxation_time = 2e-3;
-    p.repulsive_length = 0.02;
+    set_term_value(p, "repulsion", "length", 0.02);
     p.integrator = Integrator::PredictorCorrector;
   }
   return p;

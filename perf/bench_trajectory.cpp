@@ -28,6 +28,7 @@
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 #include "src/simulation.hpp"
+#include "src/terms.hpp"
 
 using namespace lfdem;
 
@@ -70,7 +71,7 @@ int main(int argc, char** argv) {
     p.control_value = 50;
     p.mu = 1;
     p.contact_relaxation_time = 2e-3;
-    p.repulsive_length = 0.02;
+    set_term_value(p, "repulsion", "length", 0.02);
   } else if (dim != 2) {
     std::fprintf(stderr, "bench_trajectory: --dim must be 2 or 3, got %d\n", dim);
     return 2;

@@ -2,6 +2,8 @@
 // to scenes; `lfdem convert`.
 #include "src/convert.hpp"
 
+#include "src/terms.hpp"
+
 #include <hdf5.h>
 #include <sys/stat.h>
 
@@ -694,8 +696,8 @@ LfdemParamConversion convert_lfdem_parameters(const std::string& param_path,
   p.kr = 0;
   p.contact_relaxation_time = 1e-3;
   p.contact_relaxation_time_tan = -1;
-  p.repulsion = 1.0;
-  p.repulsive_length = 0.05;
+  set_term_value(p, "repulsion", "amplitude", 1.0);
+  set_term_value(p, "repulsion", "length", 0.05);
   p.integrator = Integrator::PredictorCorrector;
   p.disp_max = 1e-3;
   p.strain_end = 10;
@@ -799,13 +801,13 @@ LfdemParamConversion convert_lfdem_parameters(const std::string& param_path,
     else if (k == "mu_dynamic") p.mu_dynamic = dimensionless(k);
     else if (k == "mu_rolling") p.mu_rolling = dimensionless(k);
     else if (k == "kn" || k == "kt" || k == "kr") { /* resolved below */ }
-    else if (k == "repulsion") p.repulsion = force(k, 0);
+    else if (k == "repulsion") set_term_value(p, "repulsion", "amplitude", force(k, 0));
     else if (k == "lub_max_gap") p.lub_max_gap = dimensionless(k);
     else if (k == "lub_reduce_parameter") p.lub_delta = dimensionless(k);
     else if (k == "sd_coeff") p.sd_coeff = dimensionless(k);
     else if (k == "contact_relaxation_time") p.contact_relaxation_time = duration(k, false);
     else if (k == "contact_relaxation_time_tan") p.contact_relaxation_time_tan = duration(k, false);
-    else if (k == "repulsive_length") p.repulsive_length = dimensionless(k);
+    else if (k == "repulsive_length") set_term_value(p, "repulsion", "length", dimensionless(k));
     else if (k == "integration_method") {
       double x = dimensionless(k);
       if (x == 0) p.integrator = Integrator::Euler;

@@ -4,6 +4,7 @@
 // Force/stress units follow LF_DEM's "r" convention (docs/physics.md §1): forces in F_R (repulsion
 // amplitude), stresses in sigma0 = F_R/(6 pi a_s^2), rates in gamma0_dot.
 #include <cstdint>
+#include <map>
 #include <string>
 
 #include "kernels/friction_model.hpp"  // FrictionModel (plain enum)
@@ -57,9 +58,10 @@ struct SimParams {
   double contact_relaxation_time = 1e-3;      // t_n; <= 0 means c_n = 1/delta
   double contact_relaxation_time_tan = 0.0;   // t_t; <= 0 with lubrication: c_t = ln(1/delta)
 
-  // repulsion
-  double repulsion = 1.0;          // amplitude (F_R = 1 in "r" units); 0 = off
-  double repulsive_length = 0.05;  // Debye length lambda_D (a_s)
+  // the sections of the registered force terms (kernels/terms/term_list.hpp, e.g. [repulsion]
+  // amplitude and length): "section.key" -> value; a key not set takes the term's default.
+  // Read and set them with term_value / set_term_value (src/terms.hpp).
+  std::map<std::string, double> term_values;
 
   // LF_DEM conventions (docs/physics.md §11): when true, every one of the switches below takes LF_DEM's
   // value. They can also be set one by one.

@@ -20,6 +20,7 @@
 
 #include "src/core/errors.hpp"
 #include "src/initial_config.hpp"
+#include "src/terms.hpp"
 
 namespace lfdem {
 
@@ -127,7 +128,17 @@ struct KeyDef {
   double lo = -kInf, hi = kInf;
   bool lo_open = false, hi_open = false;
   bool emit_if_empty = true;  // strings: emit "" too
+  bool term = false;          // Real key of a registered force term (src/terms.hpp), not a member
 };
+
+// A Real key's value: a SimParams member, or a registered force term's value.
+double real_of(const SimParams& p, const KeyDef& d) {
+  return d.term ? term_value(p, d.section, d.key) : p.*(d.dp);
+}
+void set_real(SimParams& p, const KeyDef& d, double x) {
+  if (d.term) set_term_value(p, d.section, d.key, x);
+  else p.*(d.dp) = x;
+}
 
 KeyDef I(const char* s, const char* k, int SimParams::*m, double lo, double hi, const char* doc) {
   KeyDef d{s, k, doc, Kind::Int};
@@ -153,11 +164,14 @@ KeyDef E(const char* s, const char* k, std::vector<std::string> ch,
   return d;
 }
 
+// The sections in printing order: the registered force terms' sections follow [contacts].
 const std::vector<std::string>& section_order() {
-  static const std::vector<std::string> s = {"system",      "control",     "hydrodynamics",
-                                             "contacts",    "repulsion",   "conventions",
-                                             "integration", "solver",      "run",
-                                             "output"};
+  static const std::vector<std::string> s = [] {
+    std::vector<std::string> v = {"system", "control", "hydrodynamics", "contacts"};
+    for (const auto& t : registered_term_sections()) v.push_back(t.section);
+    for (const char* n : {"conventions", "integration", "solver", "run", "output"}) v.push_back(n);
+    return v;
+  }();
   return s;
 }
 
@@ -244,11 +258,14 @@ const std::vector<KeyDef>& key_table() {
     v.push_back(R("contacts", "relaxation_time_tan", &P::contact_relaxation_time_tan, -kInf, true,
                   kInf, true,
                   "tangential relaxation time t_t; <= 0 with lubrication: c_t = ln(1/delta)"));
-    // repulsion
-    v.push_back(R("repulsion", "amplitude", &P::repulsion, 0, false, kInf, true,
-                  "repulsion amplitude in F_R units (1 in \"r\" units), >= 0; 0 = off"));
-    v.push_back(R("repulsion", "length", &P::repulsive_length, 0, true, kInf, true,
-                  "Debye length lambda_D in a_s (LF_DEM repulsive_length), > 0"));
+    // the registered force terms' own sections (kernels/terms/), e.g. [repulsion]
+    for (const auto& t : registered_term_sections())
+      for (const auto& k : t.keys) {
+        KeyDef d{t.section, k.key, k.doc, Kind::Real};
+        d.lo = k.lo; d.lo_open = k.lo_open; d.hi = k.hi; d.hi_open = k.hi_open;
+        d.term = true;
+        v.push_back(d);
+      }
     // conventions
     v.push_back(B("conventions", "lfdem_compat", &P::lfdem_compat,
                   "take LF_DEM's value for every switch below (docs/physics.md §11)"));
@@ -442,7 +459,7 @@ void set_key(SimParams& p, const KeyDef& d, const toml::node& n, const std::stri
       if (!std::isfinite(x)) fail(pre, d, "must be finite, got " + format_real(x));
       bool bad = (x < d.lo) || (d.lo_open && x == d.lo) || (x > d.hi) || (d.hi_open && x == d.hi);
       if (bad) fail(pre, d, "= " + format_real(x) + " is out of range: must be " + range_text(d));
-      p.*(d.dp) = x;
+      set_real(p, d, x);
       return;
     }
     case Kind::Bool:
@@ -496,7 +513,7 @@ void validate_impl(const SimParams& p, const std::string& source, const KeyLines
   const std::string pre = source + ": ";
   for (const auto& d : key_table()) {
     if (d.kind == Kind::Real) {
-      double x = p.*(d.dp);
+      double x = real_of(p, d);
       bool bad = !std::isfinite(x) || (x < d.lo) || (d.lo_open && x == d.lo) || (x > d.hi) ||
                  (d.hi_open && x == d.hi);
       if (bad)
@@ -696,7 +713,7 @@ std::string scene_to_toml(const SimParams& p) {
       switch (d.kind) {
         case Kind::Int: o << p.*(d.ip); break;
         case Kind::Seed: o << (long long)p.seed; break;
-        case Kind::Real: o << format_real(p.*(d.dp)); break;
+        case Kind::Real: o << format_real(real_of(p, d)); break;
         case Kind::Bool: o << (p.*(d.bp) ? "true" : "false"); break;
         case Kind::Str: {
           // TOML basic string with escapes
@@ -735,7 +752,7 @@ std::string scene_key_reference() {
       switch (d.kind) {
         case Kind::Int: defv = std::to_string(def.*(d.ip)); break;
         case Kind::Seed: defv = std::to_string(def.seed); break;
-        case Kind::Real: defv = format_real(def.*(d.dp)); break;
+        case Kind::Real: defv = format_real(real_of(def, d)); break;
         case Kind::Bool: defv = def.*(d.bp) ? "true" : "false"; break;
         case Kind::Str: defv = "\"" + def.*(d.sp) + "\""; break;
         case Kind::Enum: defv = "\"" + d.choices[d.eget(def)] + "\""; break;

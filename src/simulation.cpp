@@ -12,6 +12,7 @@
 #include "src/simulation.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <memory>
@@ -21,13 +22,13 @@
 #include "kernels/contact.hpp"
 #include "kernels/ic0.hpp"
 #include "kernels/neighbor_list.hpp"
-#include "kernels/repulsion.hpp"
 #include "kernels/resistance.hpp"
 #include "kernels/row_reduce.hpp"
 #include "kernels/stress.hpp"
 #include "src/core/errors.hpp"
 #include "src/scene.hpp"
 #include "src/io/observables.hpp"
+#include "src/pair_terms.hpp"
 #include "src/term_params.hpp"
 
 namespace lfdem {
@@ -178,7 +179,6 @@ class SimImpl final : public SimulationBase {
       q_.kn /= X;
       q_.kt /= X;
       q_.kr /= X;
-      q_.repulsion /= X;
       q_.contact_relaxation_time *= X;
       q_.contact_relaxation_time_tan *= X;
       q_.dt_min *= X;
@@ -193,8 +193,12 @@ class SimImpl final : public SimulationBase {
                (p_.preconditioner == Preconditioner::Auto &&
                 Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible);
     cp_ = contact_params(q_);
-    rp_ = repulsion_params(q_);
     rolling_ = cp_.rolling();
+    // the pair force terms (src/pair_terms.hpp); their forces are in the internal unit
+    terms_ = make_pair_terms<Exec, DIM>(p_, q_, u_.X);
+    springs_ = static_cast<ContactSpringsTerm<Exec, DIM>*>(terms_.front().get());
+    for (const auto& t : terms_)  // the repulsion's parameters enter LF_DEM's potential energy
+      if (auto* r = dynamic_cast<RepulsionTerm<Exec, DIM>*>(t.get())) rp_ = r->params();
 
     n_ = c.n();
     box_.lx = c.lx;
@@ -303,11 +307,8 @@ class SimImpl final : public SimulationBase {
       o << " | dashpot(c_n=" << fmtg(hs_.dash_cn) << ", c_t=" << fmtg(hs_.dash_ct)
         << (hs_.approx_dashpot_torque ? ", LF_DEM approximate U_inf torque" : ", exact U_inf term")
         << ")";
-    o << " | contacts(kn=" << fmtg(p_.kn) << ", kt=" << fmtg(p_.kt) << ", mu=" << fmtg(p_.mu)
-      << ", friction_model=" << (int)p_.friction << (rolling_ ? ", rolling" : "") << ")";
-    if (rp_.active())
-      o << " | repulsion(amp=" << fmtg(p_.repulsion) << ", lambda=" << fmtg(p_.repulsive_length)
-        << ", prefactor=" << (rp_.lfdem_prefactor ? "lfdem a0a1/(a0+a1)" : "seed D*") << ")";
+    for (const auto& t : terms_)
+      if (t->active()) o << " | " << t->describe();
     o << " | R_SU rotation uses " << (hs_.ym_in_su ? "Y^M (LF_DEM)" : "Y^H");
     o << " | einstein_term=" << (p_.einstein_term ? "on" : "off");
     o << " | integrator=" << (p_.integrator == Integrator::Euler ? "euler" : "predictor-corrector");
@@ -349,8 +350,7 @@ class SimImpl final : public SimulationBase {
   }
 
   void resize_pair_buffers() {
-    if (pf_.npairs != pt_.npairs || pf_.f0.extent(0) != (size_t)pt_.npairs) pf_ = make_pair_forces<Exec>(pt_.npairs);
-    if (rep_f0_.extent(0) != (size_t)pt_.npairs) rep_f0_ = Vec3View<Mem>("lfdem::rep_f0", pt_.npairs);
+    for (auto& t : terms_) t->resize(pt_.npairs);
   }
 
   // The backup buffers persist between steps (no allocation per step); restore() copies out
@@ -637,6 +637,9 @@ class SimImpl final : public SimulationBase {
   }
 
   void evaluate();
+  void term_forces(bool only_springs = false);
+  void gather_term(const PairForceTerm<Exec, DIM>& t, bool accumulate, bool& torque_written);
+  StressForces<Mem> stress_forces() const;
   void pack_forces(int col, bool accumulate) { pack_forces_into(b_, col, accumulate); }
   void pack_forces_into(const MultiVec<Mem>& B, int col, bool accumulate);
   void stress_parts(Observables& o);
@@ -668,8 +671,10 @@ class SimImpl final : public SimulationBase {
   SimParams p_, q_;
   Units u_;
   HydroSettings hs_;
-  ContactParams cp_;
-  RepulsionParams rp_;
+  ContactParams cp_;      // contact mechanics (history, Coulomb update), internal units
+  RepulsionParams rp_;    // the repulsion term's parameters (LF_DEM's potential energy)
+  PairTermList<Exec, DIM> terms_;  // pair force terms in evaluation order, springs first
+  ContactSpringsTerm<Exec, DIM>* springs_ = nullptr;  // terms_.front()
   bool rolling_ = false;
   int n_ = 0;
   Box box_;
@@ -694,8 +699,6 @@ class SimImpl final : public SimulationBase {
   NeighborList<Exec, DIM> nl_;
   PairTable<Mem> pt_;
   ContactHistory<Mem> hist_;
-  PairForces<Mem> pf_;
-  Vec3View<Mem> rep_f0_;
   ResistanceOperator<Exec, DIM> R_;
   CGWorkspace<Exec> ws_;
   MultiVec<Mem> b_, x_, una_;
@@ -720,16 +723,52 @@ void SimImpl<Exec, DIM>::pack_forces_into(const MultiVec<Mem>& Bv, int col, bool
       });
 }
 
+// Per-pair forces of every active pair force term (only the springs': what snapshots need).
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::term_forces(bool only_springs) {
+  for (auto& t : terms_) {
+    if (t->active()) t->compute(pt_, parts_, hist_);
+    if (only_springs) break;
+  }
+}
+
+// A term's per-pair forces (and torques, if it has any) summed per particle into fbuf_/tbuf_.
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::gather_term(const PairForceTerm<Exec, DIM>& t, bool accumulate, bool& torque_written) {
+  const auto& f = t.forces();
+  Vec3View<Mem> none;
+  if (f.torques()) {
+    if (accumulate && !torque_written) Kokkos::deep_copy(tbuf_, 0.0);  // the first torques
+    gather_pair_forces<Exec, DIM>(pt_, f.f0, f.t0, f.t1, fbuf_, tbuf_, accumulate);
+    torque_written = true;
+  } else {
+    gather_pair_forces<Exec, DIM>(pt_, f.f0, none, none, fbuf_, none, accumulate);
+  }
+}
+
+// The terms' forces as the stress sums book them: x.F in each term's group.
+template <class Exec, int DIM>
+StressForces<typename Exec::memory_space> SimImpl<Exec, DIM>::stress_forces() const {
+  StressForces<Mem> sf;
+  for (const auto& t : terms_)
+    if (t->active()) sf.add(t->forces().f0, t->group(), t->share_by_radius());
+  return sf;
+}
+
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::evaluate() {
   const bool stress = !u_.rate;
-  // --- rate-independent forces: springs (+ their torques) and repulsion
-  if (pt_.npairs > 0) contact_spring_forces<Exec, DIM>(pt_, parts_, hist_, cp_, pf_);
-  const bool rep = repulsive_pair_forces<Exec, DIM>(pt_, parts_, rp_, rep_f0_, false);
-  gather_pair_forces<Exec, DIM>(pt_, pf_.f0, pf_.t0, pf_.t1, fbuf_, tbuf_, false);
-  if (rep) {
-    Vec3View<Mem> none;
-    gather_pair_forces<Exec, DIM>(pt_, rep_f0_, none, none, fbuf_, none, true);
+  // --- rate-independent forces: the pair force terms (springs with their torques, repulsion, ...)
+  term_forces();
+  {
+    bool first = true, torque_written = false;
+    for (const auto& t : terms_) {
+      if (!t->active()) continue;
+      gather_term(*t, !first, torque_written);
+      first = false;
+    }
+    if (first) Kokkos::deep_copy(fbuf_, 0.0);
+    if (!torque_written) Kokkos::deep_copy(tbuf_, 0.0);  // no term with torques (or no pairs)
   }
   pack_forces(0, false);
   lap(pht_.forces);
@@ -780,11 +819,16 @@ void SimImpl<Exec, DIM>::evaluate() {
   } else {
     cols[0].affine = 1; cols[0].forces = 1;
   }
-  const StressSums ss = stress_sums<Exec, DIM>(R_, x_, ncols, cols, pf_.f0, rep_f0_);
+  const StressSums ss = stress_sums<Exec, DIM>(R_, x_, ncols, cols, stress_forces());
   lap(pht_.stress);
-  double S[2][3][6];
+  // the groups an evaluation books: contact (springs' and dashpots' x.F), hydro, and each
+  // term's group; the dashpot group is filled by stress_parts() only
+  bool used[kNumStressGroups] = {};
+  used[GroupContact] = used[GroupHydro] = true;
+  for (const auto& t : terms_) used[t->group()] = true;
+  double S[2][kNumStressGroups][6] = {};
   for (int c = 0; c < 2; ++c)
-    for (int g = 0; g < 3; ++g)
+    for (int g = 0; g < kNumStressGroups; ++g)
       for (int k = 0; k < 6; ++k) S[c][g][k] = ss.v[c][g][k] / volume_;
   const int cp = stress ? 1 : 0;  // the column holding the unit-rate affine part
   S[cp][GroupHydro][2] += 1.0 / (6 * M_PI);  // solvent 2 eta0 E^ (E^_xz = 1/2)
@@ -792,7 +836,8 @@ void SimImpl<Exec, DIM>::evaluate() {
   double rate = 1.0;
   if (stress) {
     double ri = 0, rpz = 0;
-    for (int g = 0; g < 3; ++g) {
+    for (int g = 0; g < kNumStressGroups; ++g) {
+      if (!used[g]) continue;
       ri += S[0][g][2];
       rpz += S[1][g][2];
     }
@@ -803,8 +848,8 @@ void SimImpl<Exec, DIM>::evaluate() {
       throw DivergenceError("shear jammed: gamma_dot <= 0 at strain " + fmtg(strain_) + " (gamma_dot = " +
                             fmtg(rate) + ")");
   }
-  double tot[3][6];
-  for (int g = 0; g < 3; ++g)
+  double tot[kNumStressGroups][6] = {};
+  for (int g = 0; g < kNumStressGroups; ++g)
     for (int k = 0; k < 6; ++k) tot[g][k] = stress ? S[0][g][k] + rate * S[1][g][k] : S[0][g][k];
   // --- velocities: U~ = U_RI + rate U_RP; lab v = U~ + rate z x^, w = W~ + rate/2 y^
   {
@@ -920,7 +965,8 @@ void SimImpl<Exec, DIM>::evaluate() {
   o.shear_rate = u_.rate ? u_.X : rate;
   const double f = 6 * M_PI / rate;
   double sxz = 0, sxx = 0, syy = 0, szz = 0;
-  for (int g = 0; g < 3; ++g) {
+  for (int g = 0; g < kNumStressGroups; ++g) {
+    if (!used[g]) continue;
     sxz += tot[g][2];
     sxx += tot[g][0];
     syy += tot[g][3];
@@ -941,13 +987,16 @@ void SimImpl<Exec, DIM>::evaluate() {
   {
     const double us = 6 * M_PI * u_.X;
     for (int k = 0; k < 6; ++k) {
-      o.stress[1][k] = us * tot[GroupContact][k];
-      o.stress[2][k] = us * tot[GroupHydro][k];
-      o.stress[3][k] = us * tot[GroupRepulsive][k];
-      o.stress[0][k] = o.stress[1][k] + o.stress[2][k] + o.stress[3][k];
+      bool any = false;
+      for (int g = 0; g < kNumStressGroups; ++g) {
+        if (!used[g]) continue;
+        o.stress[1 + g][k] = us * tot[g][k];
+        o.stress[0][k] = any ? o.stress[0][k] + o.stress[1 + g][k] : o.stress[1 + g][k];
+        any = true;
+      }
     }
     // stored order xx, xy, xz, yz, yy, zz (LF_DEM's) from the sums' xx, xy, xz, yy, yz, zz
-    for (int g = 0; g < 4; ++g) std::swap(o.stress[g][3], o.stress[g][4]);
+    for (int g = 0; g < Observables::kStressGroups; ++g) std::swap(o.stress[g][3], o.stress[g][4]);
     auto trace = [](const double* t) { return t[0] + t[4] + t[5]; };
     o.pressure = -trace(o.stress[0]) / 3;
     o.pressure_contact = -trace(o.stress[1]) / 3;
@@ -1020,34 +1069,39 @@ void SimImpl<Exec, DIM>::remove_drift(const MultiVec<Mem>& X, int ncols) {
 // total stays): the split is then unknown, not wrong.
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
-  for (int k = 0; k < 6; ++k) o.stress[4][k] = 0;
+  for (int k = 0; k < 6; ++k) o.stress[1 + GroupDashpot][k] = 0;
   o.viscosity_dashpot = 0;
   if (n_ == 0 || !R_.has_pair_blocks()) return;  // no lubricated pair: no stresslet to move
-  if (!eval_current_) {  // after a restart: the forces, operator and factor of this state
-    if (pt_.npairs > 0) contact_spring_forces<Exec, DIM>(pt_, parts_, hist_, cp_, pf_);
+  if (!eval_current_) {  // after a restart or a restore: the forces and operator of this state
+    term_forces();
     R_.build(parts_, pt_, hist_.state, hs_);
     ic_current_ = false;
     eval_current_ = true;
   }
   if (R_.lubricated_pairs() == 0) return;
-  const bool rep = repulsive_pair_forces<Exec, DIM>(pt_, parts_, rp_, rep_f0_, false);
-  // components: 0 springs (group contact), 1 repulsion (repulsive), 2 dashpots (dashpot)
-  // Under stress control the solve of this state already holds U_RI = U_springs + U_repulsion
-  // (x_ column 0, the checkpointed warm start after a restart), so U_repulsion's stresslet is
-  // that of U_RI minus U_springs' and one two-column pass solves everything (rate control:
-  // the single solve mixes all four, so springs, repulsion and dashpots are solved).
-  const bool rep_by_difference = !u_.rate && rep;
-  int comp[3], nc = 0;
-  if (pt_.npairs > 0) comp[nc++] = 0;
-  if (rep && !rep_by_difference) comp[nc++] = 1;
-  if (R_.dashpot_pairs() > 0) comp[nc++] = 2;
-  double gu[3][6] = {};  // stresslet sums per component (internal units, stress_sums order)
-  if (rep_by_difference) {
+  // components: the active pair force terms in list order (each to its group), then the
+  // dashpots (group dashpot). Under stress control the solve of this state already holds
+  // U_RI = the sum of the terms' velocities (x_ column 0, the checkpointed warm start after a
+  // restart), so with two or more terms the last one's stresslet is U_RI's minus the others'
+  // and one two-column pass per two components solves the rest (rate control: the single
+  // solve mixes all, so every component is solved).
+  std::vector<const PairForceTerm<Exec, DIM>*> active;
+  for (const auto& t : terms_)
+    if (t->active()) active.push_back(t.get());
+  const int nterms = (int)active.size();
+  const bool last_by_difference = !u_.rate && nterms >= 2;
+  const int ndash = nterms;  // component index of the dashpots
+  std::vector<int> comp;     // components to solve
+  for (int q = 0; q < nterms - (last_by_difference ? 1 : 0); ++q) comp.push_back(q);
+  if (R_.dashpot_pairs() > 0) comp.push_back(ndash);
+  const int nc = (int)comp.size();
+  std::vector<std::array<double, 6>> gu(nterms + 1, std::array<double, 6>{});  // stresslet sums per component
+  if (last_by_difference) {
     StressColumn c1[2];
-    const StressSums sri = stress_sums<Exec, DIM>(R_, x_, 1, c1, Vec3View<Mem>(), Vec3View<Mem>());
-    for (int k = 0; k < 6; ++k) gu[1][k] = sri.v[0][GroupHydro][k];  // minus U_springs' below
+    const StressSums sri = stress_sums<Exec, DIM>(R_, x_, 1, c1, StressForces<Mem>());
+    for (int k = 0; k < 6; ++k) gu[nterms - 1][k] = sri.v[0][GroupHydro][k];  // minus the others' below
   }
-  if (nc == 0 && !rep_by_difference) return;
+  if (nc == 0 && !last_by_difference) return;
   const int nrows = n_ * ND;
   if ((int)bp_.extent(0) != nrows) {
     bp_ = MultiVec<Mem>("lfdem::parts_rhs", nrows, 2);
@@ -1059,13 +1113,10 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
     const int m = std::min(2, nc - c0);
     for (int c = 0; c < m; ++c) {
       const int q = comp[c0 + c];
-      if (q == 0) {
-        gather_pair_forces<Exec, DIM>(pt_, pf_.f0, pf_.t0, pf_.t1, fbuf_, tbuf_, false);
-        pack_forces_into(bp_, c, false);
-      } else if (q == 1) {
-        Vec3View<Mem> none;
-        gather_pair_forces<Exec, DIM>(pt_, rep_f0_, none, none, fbuf_, none, false);
-        Kokkos::deep_copy(tbuf_, 0.0);  // central force: no torque
+      if (q < nterms) {
+        bool torque_written = false;
+        gather_term(*active[q], false, torque_written);
+        if (!torque_written) Kokkos::deep_copy(tbuf_, 0.0);  // central force: no torque
         pack_forces_into(bp_, c, false);
       } else {
         R_.hydro_rhs(bp_, c, false, RhsDashpot);
@@ -1083,12 +1134,13 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
     if (!cg.converged) ok = false;
     remove_drift(xp_, m);
     StressColumn cols[2];  // neither affine nor force terms: hydro group = -R_SU.U of the column
-    const StressSums ss = stress_sums<Exec, DIM>(R_, xp_, m, cols, Vec3View<Mem>(), Vec3View<Mem>());
+    const StressSums ss = stress_sums<Exec, DIM>(R_, xp_, m, cols, StressForces<Mem>());
     for (int c = 0; c < m; ++c)
       for (int k = 0; k < 6; ++k) gu[comp[c0 + c]][k] = ss.v[c][GroupHydro][k];
   }
-  if (rep_by_difference)
-    for (int k = 0; k < 6; ++k) gu[1][k] -= gu[0][k];  // U_repulsion = U_RI - U_springs
+  if (last_by_difference)
+    for (int q = 0; q < nterms - 1; ++q)
+      for (int k = 0; k < 6; ++k) gu[nterms - 1][k] -= gu[q][k];  // U_last = U_RI - the others
   if (!ok) {
     for (int g = 1; g < Observables::kStressGroups; ++g)
       for (int k = 0; k < 6; ++k) o.stress[g][k] = NAN;
@@ -1099,22 +1151,24 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
   // to the output units of evaluate(): stress x 6 pi X; rate-proportional parts x gamma_dot
   const double us = 6 * M_PI * u_.X / volume_;
   const double rp = u_.rate ? 1.0 : shear_rate_;
-  const int to_group[3] = {1, 3, 4};  // contact, repulsive, dashpot
   const int order[6] = {0, 1, 2, 4, 3, 5};  // stored xx, xy, xz, yz, yy, zz <- sums' xx, xy, xz, yy, yz, zz
-  for (int q = 0; q < 3; ++q) {
-    const double f = us * (q == 2 ? rp : 1.0);
+  for (int q = 0; q <= nterms; ++q) {
+    if (q == ndash && R_.dashpot_pairs() == 0) continue;
+    const int group = 1 + (q < nterms ? (int)active[q]->group() : (int)GroupDashpot);
+    const double f = us * (q == ndash ? rp : 1.0);
     for (int k = 0; k < 6; ++k) {
       const double d = f * gu[q][order[k]];
-      o.stress[to_group[q]][k] += d;
-      o.stress[2][k] -= d;
+      o.stress[group][k] += d;
+      o.stress[1 + GroupHydro][k] -= d;
     }
   }
   const double g = o.shear_rate;
-  o.viscosity_contact = o.stress[1][2] / g;
-  o.viscosity_hydro = o.stress[2][2] / g;
-  o.viscosity_repulsive = o.stress[3][2] / g;
-  o.viscosity_dashpot = o.stress[4][2] / g;
-  o.pressure_contact = -(o.stress[1][0] + o.stress[1][4] + o.stress[1][5]) / 3;
+  o.viscosity_contact = o.stress[1 + GroupContact][2] / g;
+  o.viscosity_hydro = o.stress[1 + GroupHydro][2] / g;
+  o.viscosity_repulsive = o.stress[1 + GroupRepulsive][2] / g;
+  o.viscosity_dashpot = o.stress[1 + GroupDashpot][2] / g;
+  const double* c = o.stress[1 + GroupContact];
+  o.pressure_contact = -(c[0] + c[4] + c[5]) / 3;
 }
 
 template <class Exec, int DIM>
@@ -1193,8 +1247,8 @@ void SimImpl<Exec, DIM>::snapshot(HostFrame& f) const {
   auto hp0 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.p0);
   auto hp1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.p1);
   auto him = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.image);
-  auto hfn = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pf_.fn);
-  auto hft = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pf_.ft);
+  auto hfn = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), springs_->pair_forces().fn);
+  auto hft = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), springs_->pair_forces().ft);
   const double fs = u_.X;  // internal force unit F_H = X F_R under rate control
   // in input indices with p0 < p1: a pair whose order flips is seen from the other particle
   // (tangential force on the new p0 and image of the new p1 change sign)
@@ -1458,7 +1512,7 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
                 : make_contact_history<Exec>(pt_.npairs, rolling_);
   resize_pair_buffers();
   // forces and resistance of the current state (needed by snapshot); velocities are restored
-  if (pt_.npairs > 0) contact_spring_forces<Exec, DIM>(pt_, parts_, hist_, cp_, pf_);
+  term_forces(/*only_springs=*/true);
   R_.build(parts_, pt_, hist_.state, hs_);
   Observables& o = obs_;
   if (s.reals.count("obs.strain")) {

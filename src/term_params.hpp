@@ -1,8 +1,8 @@
 #pragma once
-// The scene's parameters as each force term's own parameters: the kernels see only these
-// (ContactParams, RepulsionParams), never the whole SimParams.
+// The scene's [contacts] section as the contact mechanics' own parameters: the kernels see only
+// ContactParams, never the whole SimParams. (Terms with their own scene section get their
+// values through src/terms.hpp.)
 #include "kernels/contact.hpp"
-#include "kernels/repulsion.hpp"
 #include "src/params.hpp"
 
 namespace lfdem {
@@ -19,13 +19,5 @@ inline ContactParams contact_params(const SimParams& p) {
   return c;
 }
 
-inline RepulsionParams repulsion_params(const SimParams& p) {
-  RepulsionParams r;
-  r.amplitude = p.repulsion;
-  r.length = p.repulsive_length;
-  r.lub_max_gap = p.lub_max_gap;
-  r.lfdem_prefactor = p.repulsion_prefactor_lfdem;
-  return r;
-}
 
 }  // namespace lfdem

@@ -8,7 +8,7 @@
 
 #include "kernels/contact.hpp"
 #include "kernels/neighbor_list.hpp"
-#include "kernels/repulsion.hpp"
+#include "kernels/terms/repulsion.hpp"
 #include "tests/test_backend.hpp"
 #include "tests/test_backend_tol.hpp"
 

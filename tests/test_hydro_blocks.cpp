@@ -144,8 +144,7 @@ BACKEND_TEST_CASE("R_FE:E right-hand side identities and R_SU = R_FE^T with Y^H"
       for (int i = 0; i < 12; ++i) hu(i, 0) = uu[i];
       Kokkos::deep_copy(U, hu);
       StressColumn cols[2];
-      Vec3View<Mem> none;
-      auto ss = stress_sums<Exec, 3>(R, U, 1, cols, none, none);
+      auto ss = stress_sums<Exec, 3>(R, U, 1, cols, StressForces<Mem>());
       auto hb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), b);
       double uf = 0;
       for (int i = 0; i < 12; ++i) uf += uu[i] * hb(i, 0);

@@ -16,6 +16,7 @@
 #include "src/simulation.hpp"
 #include "tests/test_backend.hpp"
 #include "tests/test_paths.hpp"
+#include "src/terms.hpp"
 
 namespace {
 lfdem::SimParams lfdem_check_params(double sd) {
@@ -36,8 +37,8 @@ lfdem::SimParams lfdem_check_params(double sd) {
   p.kt = 2500;
   p.contact_relaxation_time = 2e-3;
   p.contact_relaxation_time_tan = 0;
-  p.repulsion = 1.0;
-  p.repulsive_length = 0.02;
+  set_term_value(p, "repulsion", "amplitude", 1.0);
+  set_term_value(p, "repulsion", "length", 0.02);
   p.integrator = lfdem::Integrator::PredictorCorrector;
   p.disp_max = 1e-3;
   p.cg_tol = 1e-10;

@@ -22,6 +22,7 @@
 #include "analysis/cli.hpp"
 #include "tests/test_io_util.hpp"
 #include "tests/test_paths.hpp"
+#include "src/terms.hpp"
 
 using Catch::Approx;
 using Catch::Matchers::ContainsSubstring;
@@ -166,7 +167,7 @@ TEST_CASE("convert: LF_DEM parameter file + -s 5r -> scene (docs/physics.md §12
   CHECK(p.sd_coeff == 1e-8);
   CHECK(p.contact_relaxation_time == 2e-3);
   CHECK(p.contact_relaxation_time_tan == 0.0);
-  CHECK(p.repulsive_length == 0.02);
+  CHECK(term_value(p, "repulsion", "length") == 0.02);
   CHECK(p.integrator == lfdem::Integrator::PredictorCorrector);
   CHECK(p.disp_max == 1e-3);
   CHECK(p.strain_end == 1e-2);

@@ -12,6 +12,7 @@
 #include "src/scene.hpp"
 #include "tests/test_io_util.hpp"
 #include "tests/test_paths.hpp"
+#include "src/terms.hpp"
 
 using Catch::Matchers::ContainsSubstring;
 using lfdem::InputError;
@@ -115,7 +116,7 @@ TEST_CASE("scene: embedded default = scenes/monolayer-2d.toml = SimParams defaul
   CHECK(p.large_share == 0.5);
   CHECK(p.phi == 0.76);
   CHECK(p.mu == 100.0);
-  CHECK(p.repulsive_length == 0.05);
+  CHECK(term_value(p, "repulsion", "length") == 0.05);
   CHECK(p.control == lfdem::Control::Stress);
   CHECK(p.control_value == 100.0);
   CHECK(p.kn == 1e4);

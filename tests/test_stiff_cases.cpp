@@ -34,6 +34,7 @@
 #include "src/params.hpp"
 #include "src/simulation.hpp"
 #include "tests/test_backend.hpp"
+#include "src/terms.hpp"
 
 using namespace lfdem;
 
@@ -243,8 +244,8 @@ void squeeze_case(int dim, double delta) {
       p.lubrication = LubModel::Normal;
       p.lub_delta = delta;
       p.friction = FrictionModel::None;
-      p.repulsion = 1.0;
-      p.repulsive_length = 1e4;
+      set_term_value(p, "repulsion", "amplitude", 1.0);
+      set_term_value(p, "repulsion", "length", 1e4);
       p.integrator = Integrator::PredictorCorrector;
       p.disp_max = 2e-4;
       p.cg_tol = 1e-13;
@@ -348,7 +349,7 @@ BACKEND_TEST_CASE("N=3: rigid triangle at contact rotates with Omega = gamma_dot
     p.control = Control::Stress;
     p.control_value = 10.0;
     p.friction = FrictionModel::Infinite;
-    p.repulsion = 0;
+    set_term_value(p, "repulsion", "amplitude", 0);
     p.cg_tol = 1e-13;
     p.integrator = Integrator::PredictorCorrector;
     const double L = 20, cx = 10, cz = 10, R = 2.0 / std::sqrt(3.0);  // side 2 = contact

@@ -2,6 +2,7 @@
 // Host-side snapshots: what I/O writes and analysis reads. Plain std::vector data.
 #include <string>
 #include <vector>
+#include "src/core/stress_groups.hpp"
 
 namespace lfdem {
 
@@ -36,7 +37,7 @@ struct Observables {
   double pressure = 0, pressure_contact = 0;
   // stress tensors in sigma0, components xx, xy, xz, yz, yy, zz (LF_DEM's order), of the total
   // and of each group: [0] total, [1] contact, [2] hydro, [3] repulsive, [4] dashpot (as above)
-  static constexpr int kStressGroups = 5;
+  static constexpr int kStressGroups = kNumStressGroups + 1;  // total, then src/core/stress_groups.hpp
   double stress[kStressGroups][6] = {};
   int cg_iterations = 0;   // total over the right-hand sides of this evaluation
   double cg_residual = 0;

@@ -67,14 +67,14 @@ std::vector<ObservableDef> make_registry() {
                                     "induces (0 with [output] stress_parts = \"total_velocity\")",
        "Viscosity(dashpot)", true, LFDEM_OBS(viscosity_dashpot)},
   };
-  static const char* const groups[Observables::kStressGroups] = {"total", "contact", "hydro", "repulsive", "dashpot"};
   static const char* const comps[6] = {"xx", "xy", "xz", "yz", "yy", "zz"};
   for (int g = 0; g < Observables::kStressGroups; ++g)
     for (int k = 0; k < 6; ++k) {
       ObservableDef d;
-      d.name = std::string("stress_") + groups[g] + "_" + comps[k];
+      const std::string group = g == 0 ? "total" : stress_group_name(g - 1);
+      d.name = "stress_" + group + "_" + comps[k];
       d.unit = "sigma0";
-      d.description = std::string(comps[k]) + " component of the " + groups[g] +
+      d.description = std::string(comps[k]) + " component of the " + group +
                       (g == 0 ? " stress" : " group's stress (docs/interfaces.md, Stress groups)");
       d.get = [g, k](const Observables& o) { return o.stress[g][k]; };
       d.set = [g, k](Observables& o, double v) { o.stress[g][k] = v; };

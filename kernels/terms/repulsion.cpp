@@ -1,5 +1,5 @@
 // Explicit instantiations of the repulsion kernel.
-#include "kernels/repulsion.hpp"
+#include "kernels/terms/repulsion.hpp"
 
 namespace lfdem {
 LFDEM_INSTANTIATE(LFDEM_REP_SIGNATURES, )

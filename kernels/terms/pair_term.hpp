@@ -1,0 +1,59 @@
+#pragma once
+// A pair force term: a rate-independent force between listed pairs (springs, repulsion, ...),
+// with its parameters, its stress group and its description. The simulation holds the terms
+// in a list (src/pair_terms.hpp) and, per evaluation, for every active term in list order:
+//   compute()                  the per-pair force on p0 (p1 gets -f0) and, if it has any, the
+//                              torques on p0 and p1, for the current pair table;
+//   gather into the right-hand side of the rate-independent solve (the first term overwrites,
+//   the others accumulate; gather_pair_forces, deterministic);
+//   book x.F in group() (stress_sums), split between the two particles a0/(a0+a1) : a1/(a0+a1)
+//   when share_by_radius(), else 1/2 : 1/2;
+//   with [output] stress_parts = "per_force", the stresslet of the velocity the term alone
+//   induces also moves from "hydro" to group() (LF_DEM's booking).
+// Adding a pair force: one file under kernels/terms/ (its kernel, this interface, and its scene
+// section, kernels/terms/term_section.hpp) and its entry in kernels/terms/term_list.hpp.
+#include <string>
+
+#include "kernels/contact.hpp"
+#include "src/core/stress_groups.hpp"
+
+namespace lfdem {
+
+// The per-pair output of a term: f0 the force on p0; t0, t1 the torques on p0 and p1 (empty
+// views for a central force). Sized to the pair table by compute().
+template <class Mem>
+struct PairTermForces {
+  Vec3View<Mem> f0, t0, t1;
+  bool torques() const { return t0.extent(0) > 0; }
+};
+
+template <class Exec, int DIM>
+class PairForceTerm {
+ public:
+  using Mem = typename Exec::memory_space;
+  virtual ~PairForceTerm() = default;
+  virtual const char* name() const = 0;
+  virtual StressGroup group() const = 0;
+  virtual bool share_by_radius() const = 0;
+  // false: off for this run (never launched, contributes exactly nothing)
+  virtual bool active() const = 0;
+  // "name(param=value, ...)" for the run header (Simulation::active_terms)
+  virtual std::string describe() const = 0;
+  // size the per-pair buffers to npairs (after a pair-table rebuild or a restore)
+  virtual void resize(int npairs) = 0;
+  // forces of every pair of pt; hist is the contact history (contact state of each pair)
+  virtual void compute(const PairTable<Mem>& pt, const Particles<Mem>& p, const ContactHistory<Mem>& hist) = 0;
+  virtual const PairTermForces<Mem>& forces() const = 0;
+};
+
+// Size a term's per-pair buffers to npairs (kept when already that size; zeroed when new).
+template <class Mem>
+void size_pair_term_forces(PairTermForces<Mem>& f, int npairs, bool torques) {
+  if ((int)f.f0.extent(0) != npairs) f.f0 = Vec3View<Mem>("lfdem::term_f0", npairs);
+  if (torques && (int)f.t0.extent(0) != npairs) {
+    f.t0 = Vec3View<Mem>("lfdem::term_t0", npairs);
+    f.t1 = Vec3View<Mem>("lfdem::term_t1", npairs);
+  }
+}
+
+}  // namespace lfdem

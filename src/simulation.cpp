@@ -25,6 +25,7 @@
 #include "kernels/resistance.hpp"
 #include "kernels/row_reduce.hpp"
 #include "kernels/stress.hpp"
+#include "kernels/view_helpers.hpp"
 #include "src/core/errors.hpp"
 #include "src/scene.hpp"
 #include "src/io/observables.hpp"
@@ -323,21 +324,6 @@ class SimImpl final : public SimulationBase {
   void import_state(const RestartState& s) override;
 
  // (everything public: nvcc forbids extended lambdas in private member functions)
-  struct Backup {
-    Vec3View<Mem> pos, vel, omega;
-    ContactHistory<Mem> hist;
-    PairTable<Mem> pt;
-    MultiVec<Mem> x, una;
-    Box box;
-    double strain, time, dt, rate, vmax, smax;
-    long step;
-    int jam_run;
-    long long jam_win_steps;
-    double jam_win_strain;
-    Observables obs;
-    int rebuilds;
-  };
-
   // Each kind of input is validated in one place: parameters by validate_params (the scene's
   // key table and rules, src/scene.cpp), configurations by validate_config
   // (src/initial_config.cpp); here only whether the two belong together.
@@ -353,78 +339,123 @@ class SimImpl final : public SimulationBase {
     for (auto& t : terms_) t->resize(pt_.npairs);
   }
 
-  // The backup buffers persist between steps (no allocation per step); restore() copies out
-  // of them, so they are never aliased by the live state.
-  Backup& save() {
-    Backup& b = bk_;
-    auto cp3 = [](Vec3View<Mem>& c, const Vec3View<Mem>& v) {
-      if (c.extent(0) != v.extent(0))
-        c = Vec3View<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::bk"), v.extent(0));
-      Kokkos::deep_copy(c, v);
-    };
-    cp3(b.pos, parts_.pos);
-    cp3(b.vel, parts_.vel);
-    cp3(b.omega, parts_.omega);
-    cp3(b.hist.ut, hist_.ut);
-    cp3(b.hist.ur, hist_.ur);
-    if (b.hist.state.extent(0) != hist_.state.extent(0))
-      b.hist.state = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::bk_st"), hist_.state.extent(0));
-    Kokkos::deep_copy(b.hist.state, hist_.state);
-    b.pt = pt_;
-    if (b.x.extent(0) != x_.extent(0)) {
-      b.x = MultiVec<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::bk_x"), x_.extent(0), x_.extent(1));
-      b.una = MultiVec<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::bk_u"), una_.extent(0), 1);
+  // ---- The evolving state, listed once ---------------------------------------------------
+  // Everything a step changes, in an order a restart can rebuild from (positions, box and
+  // clock before the pair table and its contact history). The step backup (save/restore of a
+  // diverged step) and checkpoints (export_state/import_state) visit this one list, so a new
+  // piece of state is one line here. A visitor V provides
+  //   particles(name, Vec3View&)           per-particle vectors, internal order
+  //   box(Box&)                            the Lees-Edwards box
+  //   reals(name, {double*, ...})          scalars stored together
+  //   integer(name, T&[, def]), real(name, double&[, def])
+  //                                        scalars; def: the value when a checkpoint lacks one
+  //   solver(name, MultiVec&)              solve vectors (row = particle dof)
+  //   contacts(PairTable&, ContactHistory&) the pair table and the contact history by pair key
+  //   observables(Observables&, double& max_wna)  those of the last evaluation
+  // S is SimImpl or const SimImpl (export).
+  template <class S, class V>
+  static void visit_state(S& s, V& v) {
+    v.particles("pos", s.parts_.pos);
+    v.particles("vel", s.parts_.vel);
+    v.particles("omega", s.parts_.omega);
+    v.box(s.box_);
+    v.reals("clock", {&s.strain_, &s.time_, &s.dt_, &s.shear_rate_, &s.max_vna_, &s.max_slide_, &s.stop_strain_});
+    v.integer("step", s.step_);
+    v.integer("jam_run", s.jam_run_, 0);  // absent in checkpoints written before jam_steps existed
+    v.integer("jam_window_steps", s.jam_win_steps_, 0LL);  // absent before the window test: a new window
+    v.real("jam_window_strain", s.jam_win_strain_, s.strain_);
+    v.solver("cg_warm_start", s.x_);
+    v.solver("u_nonaffine", s.una_);
+    v.contacts(s.pt_, s.hist_);
+    v.observables(s.obs_, s.max_wna_);
+  }
+
+  // The step backup: copies of the visited state in buffers that persist between steps (no
+  // allocation per step); restore() copies out of them, so they are never aliased by the live
+  // state. hist is the contact history at the start of the step (the corrector's u_t at t).
+  struct Backup {
+    std::vector<Vec3View<Mem>> particles;
+    std::vector<MultiVec<Mem>> solver;
+    std::vector<double> reals;
+    std::vector<long long> ints;
+    Box box;
+    ContactHistory<Mem> hist;
+    PairTable<Mem> pt;  // shallow: the step rebuilds it into new views or updates its geometry
+    int rebuilds = 0;
+    Observables obs;
+    double max_wna = 0;
+  };
+  struct SaveVisitor {
+    Backup& b;
+    size_t np = 0, ns = 0;
+    void particles(const char*, const Vec3View<Mem>& v) {
+      if (b.particles.size() <= np) b.particles.resize(np + 1);
+      copy_into(b.particles[np++], v, "lfdem::bk_particles");
     }
-    Kokkos::deep_copy(b.x, x_);
-    Kokkos::deep_copy(b.una, una_);
-    b.box = box_;
-    b.strain = strain_;
-    b.time = time_;
-    b.dt = dt_;
-    b.rate = shear_rate_;
-    b.vmax = max_vna_;
-    b.smax = max_slide_;
-    b.step = step_;
-    b.jam_run = jam_run_;
-    b.jam_win_steps = jam_win_steps_;
-    b.jam_win_strain = jam_win_strain_;
-    b.obs = obs_;
-    b.rebuilds = nl_.rebuild_count();
-    return b;
+    void solver(const char*, const MultiVec<Mem>& v) {
+      if (b.solver.size() <= ns) b.solver.resize(ns + 1);
+      copy_into(b.solver[ns++], v, "lfdem::bk_solver");
+    }
+    void box(const Box& x) { b.box = x; }
+    void reals(const char*, std::initializer_list<double*> ps) {
+      for (double* p : ps) b.reals.push_back(*p);
+    }
+    template <class T, class... D>
+    void integer(const char*, const T& x, D...) { b.ints.push_back((long long)x); }
+    template <class... D>
+    void real(const char*, const double& x, D...) { b.reals.push_back(x); }
+    void contacts(const PairTable<Mem>& pt, const ContactHistory<Mem>& h) {
+      copy_into(b.hist.ut, h.ut, "lfdem::bk_ut");
+      copy_into(b.hist.ur, h.ur, "lfdem::bk_ur");
+      copy_into(b.hist.state, h.state, "lfdem::bk_state");
+      b.pt = pt;
+    }
+    void observables(const Observables& o, const double& w) {
+      b.obs = o;
+      b.max_wna = w;
+    }
+  };
+  struct RestoreVisitor {
+    const Backup& b;
+    size_t np = 0, ns = 0, nr = 0, ni = 0;
+    void particles(const char*, const Vec3View<Mem>& v) { Kokkos::deep_copy(v, b.particles[np++]); }
+    void solver(const char*, const MultiVec<Mem>& v) { Kokkos::deep_copy(v, b.solver[ns++]); }
+    void box(Box& x) { x = b.box; }
+    void reals(const char*, std::initializer_list<double*> ps) {
+      for (double* p : ps) *p = b.reals[nr++];
+    }
+    template <class T, class... D>
+    void integer(const char*, T& x, D...) { x = (T)b.ints[ni++]; }
+    template <class... D>
+    void real(const char*, double& x, D...) { x = b.reals[nr++]; }
+    void contacts(PairTable<Mem>& pt, ContactHistory<Mem>& h) {  // fresh views: the backup stays private
+      h.ut = clone(b.hist.ut, "lfdem::hist_ut");
+      h.ur = clone(b.hist.ur, "lfdem::hist_ur");
+      h.state = clone(b.hist.state, "lfdem::hist_state");
+      pt = b.pt;
+    }
+    void observables(Observables& o, double& w) {
+      o = b.obs;
+      w = b.max_wna;
+    }
+  };
+
+  struct ExportVisitor;
+  struct ImportVisitor;
+
+  Backup& save() {
+    bk_.reals.clear();
+    bk_.ints.clear();
+    SaveVisitor v{bk_};
+    visit_state(*this, v);
+    bk_.rebuilds = nl_.rebuild_count();
+    return bk_;
   }
   Backup bk_;
 
   void restore(const Backup& b) {
-    Kokkos::deep_copy(parts_.pos, b.pos);
-    Kokkos::deep_copy(parts_.vel, b.vel);
-    Kokkos::deep_copy(parts_.omega, b.omega);
-    {  // fresh views: the backup buffers stay private
-      auto cp3 = [](const Vec3View<Mem>& v) {
-        Vec3View<Mem> c(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::hist_ut"), v.extent(0));
-        Kokkos::deep_copy(c, v);
-        return c;
-      };
-      hist_.ut = cp3(b.hist.ut);
-      hist_.ur = cp3(b.hist.ur);
-      hist_.state = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::hist_state"),
-                                 b.hist.state.extent(0));
-      Kokkos::deep_copy(hist_.state, b.hist.state);
-    }
-    pt_ = b.pt;
-    Kokkos::deep_copy(x_, b.x);
-    Kokkos::deep_copy(una_, b.una);
-    box_ = b.box;
-    strain_ = b.strain;
-    time_ = b.time;
-    dt_ = b.dt;
-    shear_rate_ = b.rate;
-    max_vna_ = b.vmax;
-    max_slide_ = b.smax;
-    step_ = b.step;
-    jam_run_ = b.jam_run;
-    jam_win_steps_ = b.jam_win_steps;
-    jam_win_strain_ = b.jam_win_strain;
-    obs_ = b.obs;
+    RestoreVisitor v{b};
+    visit_state(*this, v);
     if (nl_.rebuild_count() != b.rebuilds) force_rebuild_ = true;
     eval_current_ = false;  // R_, ic_ and the pair forces are those of the failed step
     parts_valid_ = false;
@@ -1289,22 +1320,70 @@ void from_host_vec(const std::vector<double>& o, const Vec3View<Mem>& v, const c
   Kokkos::deep_copy(v, h);
 }
 
+// Checkpoint entries of the visited state (docs/interfaces.md, checkpoints): particle vectors
+// as 3N reals in the internal order (perm maps it to the input order), solve vectors column
+// after column, scalars by name, the contact history of the pairs with state >= 1 keyed by
+// (p0, p1), the observables by name (obs.<name>).
+template <class Exec, int DIM>
+struct SimImpl<Exec, DIM>::ExportVisitor {
+  RestartState& s;
+  void particles(const char* name, const Vec3View<Mem>& v) { s.reals[name] = to_host_vec(v); }
+  void box(const Box& b) { s.reals["box"] = {b.lx, b.ly, b.lz, b.shear_disp}; }
+  void reals(const char* name, std::initializer_list<const double*> ps) {
+    auto& o = s.reals[name];
+    o.clear();
+    for (const double* p : ps) o.push_back(*p);
+  }
+  template <class T, class... D>
+  void integer(const char* name, const T& x, D...) { s.ints[name] = {(long long)x}; }
+  template <class... D>
+  void real(const char* name, const double& x, D...) { s.reals[name] = {x}; }
+  void solver(const char* name, const MultiVec<Mem>& v) {
+    auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
+    const size_t rows = h.extent(0), cols = h.extent(1);
+    std::vector<double> o(rows * cols);
+    for (size_t c = 0; c < cols; ++c)
+      for (size_t r = 0; r < rows; ++r) o[c * rows + r] = h(r, c);
+    s.reals[name] = o;
+  }
+  void contacts(const PairTable<Mem>& pt, const ContactHistory<Mem>& hist) {
+    auto hst = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist.state);
+    auto hp0 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt.p0);
+    auto hp1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt.p1);
+    auto hut = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist.ut);
+    auto hur = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist.ur);
+    std::vector<long long> keys, st;
+    std::vector<double> ut, ur;
+    for (int k = 0; k < pt.npairs; ++k) {  // only pairs with state >= 1 carry information
+      if (hst(k) < 1) continue;
+      keys.push_back(hp0(k));
+      keys.push_back(hp1(k));
+      st.push_back(hst(k));
+      for (int a = 0; a < 3; ++a) {
+        ut.push_back(hut(k, a));
+        ur.push_back(hur.extent(0) ? hur(k, a) : 0.0);
+      }
+    }
+    s.ints["contact_pairs"] = keys;
+    s.ints["contact_state"] = st;
+    s.reals["contact_ut"] = ut;
+    s.reals["contact_ur"] = ur;
+  }
+  void observables(const Observables& o, const double& max_wna) {
+    for (const auto& d : observable_registry()) s.reals["obs." + d.name] = {d.get(o)};
+    s.reals["max_wna"] = {max_wna};
+  }
+};
+
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
   s.reals.clear();
   s.ints.clear();
+  // what the state belongs to: dimension, size, control mode, particle order and constants
   s.ints["dim"] = {DIM};
   s.ints["N"] = {n_};
-  s.ints["step"] = {step_};
-  s.ints["jam_run"] = {jam_run_};
-  s.ints["jam_window_steps"] = {jam_win_steps_};
-  s.reals["jam_window_strain"] = {jam_win_strain_};
   s.ints["control_rate"] = {u_.rate ? 1 : 0};
-  // the arrays below are in the internal (spatial) order; perm maps it to the input order
   s.ints["perm"] = std::vector<long long>(perm_.begin(), perm_.end());
-  s.reals["pos"] = to_host_vec(parts_.pos);
-  s.reals["vel"] = to_host_vec(parts_.vel);
-  s.reals["omega"] = to_host_vec(parts_.omega);
   s.reals["radius"].resize(n_);
   s.ints["species"].resize(n_);
   {
@@ -1315,52 +1394,161 @@ void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
       s.ints["species"][i] = hs(i);
     }
   }
-  s.reals["box"] = {box_.lx, box_.ly, box_.lz, box_.shear_disp};
-  s.reals["clock"] = {strain_, time_, dt_, shear_rate_, max_vna_, max_slide_, stop_strain_};
-  {
-    auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x_);
-    auto hu = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), una_);
-    std::vector<double> xv(hx.extent(0) * 2), uv(hu.extent(0));
-    for (size_t r = 0; r < hx.extent(0); ++r) {
-      xv[r] = hx(r, 0);
-      xv[hx.extent(0) + r] = hx(r, 1);
-      uv[r] = hu(r, 0);
-    }
-    s.reals["cg_warm_start"] = xv;
-    s.reals["u_nonaffine"] = uv;
-  }
-  // contact history keyed by pair (p0, p1): only pairs with state >= 1 carry information
-  auto hst = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.state);
-  auto hp0 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.p0);
-  auto hp1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.p1);
-  auto hut = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.ut);
-  auto hur = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.ur);
-  std::vector<long long> keys, st;
-  std::vector<double> ut, ur;
-  for (int k = 0; k < pt_.npairs; ++k) {
-    if (hst(k) < 1) continue;
-    keys.push_back(hp0(k));
-    keys.push_back(hp1(k));
-    st.push_back(hst(k));
-    for (int a = 0; a < 3; ++a) {
-      ut.push_back(hut(k, a));
-      ur.push_back(hur.extent(0) ? hur(k, a) : 0.0);
-    }
-  }
-  s.ints["contact_pairs"] = keys;
-  s.ints["contact_state"] = st;
-  s.reals["contact_ut"] = ut;
-  s.reals["contact_ur"] = ur;
-  const Observables& o = obs_;
-  // the observables of the last evaluation by name (src/observables.hpp), obs.<name>
-  for (const auto& d : observable_registry()) s.reals["obs." + d.name] = {d.get(o)};
-  s.reals["max_wna"] = {max_wna_};
+  ExportVisitor v{s};
+  visit_state(*this, v);
 }
+
+// Reads the visited state back; map: stored particle index -> internal index. Entries added
+// since a checkpoint was written take their defaults; observables of checkpoints written
+// before they were stored by name are read from their fixed positions.
+template <class Exec, int DIM>
+struct SimImpl<Exec, DIM>::ImportVisitor {
+  const RestartState& s;
+  SimImpl& sim;
+  const std::vector<int>& map;
+  void particles(const char* name, const Vec3View<Mem>& v) {
+    const auto& o = state_reals(s, name);
+    const int n = sim.n_;
+    if (o.size() != 3 * (size_t)n) throw InputError(std::string("restart state: wrong size of ") + name);
+    std::vector<double> m(o.size());
+    for (int j = 0; j < n; ++j)
+      for (int a = 0; a < 3; ++a) m[3 * map[j] + a] = o[3 * j + a];
+    from_host_vec(m, v, name);
+  }
+  void box(Box& b) {
+    const auto& bx = state_reals(s, "box");
+    if (bx.size() != 4) throw InputError("restart state: box must have 4 entries");
+    b.lx = bx[0];
+    b.ly = bx[1];
+    b.lz = bx[2];
+    b.shear_disp = bx[3];
+    sim.volume_ = b.area_or_volume();
+  }
+  void reals(const char* name, std::initializer_list<double*> ps) {
+    const auto& o = state_reals(s, name);
+    if (o.size() != ps.size())
+      throw InputError(std::string("restart state: ") + name + " must have " + std::to_string(ps.size()) + " entries");
+    size_t q = 0;
+    for (double* p : ps) *p = o[q++];
+  }
+  template <class T>
+  void integer(const char* name, T& x) { x = (T)state_ints(s, name).at(0); }
+  template <class T, class D>
+  void integer(const char* name, T& x, D def) {
+    auto it = s.ints.find(name);
+    x = it != s.ints.end() && !it->second.empty() ? (T)it->second[0] : (T)def;
+  }
+  void real(const char* name, double& x, double def) {
+    auto it = s.reals.find(name);
+    x = it != s.reals.end() && !it->second.empty() ? it->second[0] : def;
+  }
+  void solver(const char* name, const MultiVec<Mem>& v) {
+    // column after column; a rate-controlled (one-column) state may hold a second, unused
+    // column (checkpoints written before the column count was stored exactly)
+    const auto& o = state_reals(s, name);
+    auto h = Kokkos::create_mirror_view(v);
+    const size_t rows = h.extent(0), cols = h.extent(1);
+    if (o.size() != rows * cols && !(cols == 1 && o.size() == 2 * rows))
+      throw InputError(std::string("restart state: wrong size of the solver vector ") + name);
+    for (size_t c = 0; c < cols; ++c)
+      for (size_t r = 0; r < rows; ++r) h((size_t)map[r / ND] * ND + r % ND, c) = o[c * rows + r];
+    Kokkos::deep_copy(v, h);
+  }
+  void contacts(PairTable<Mem>& pt, ContactHistory<Mem>& hist) {
+    // rebuild the pair table (results do not depend on when it was built), re-attach history
+    const int n = sim.n_;
+    sim.nl_ = NeighborList<Exec, DIM>(sim.q_.lub_max_gap);
+    sim.nl_.build(sim.parts_, sim.box_, sim.strain_, pt);
+    sim.force_rebuild_ = false;
+    const auto& keys = state_ints(s, "contact_pairs");
+    const auto& st = state_ints(s, "contact_state");
+    const auto& ut = state_reals(s, "contact_ut");
+    const auto& ur = state_reals(s, "contact_ur");
+    const size_t m = st.size();
+    if (keys.size() != 2 * m || ut.size() != 3 * m || ur.size() != 3 * m)
+      throw InputError("restart state: inconsistent contact history sizes");
+    PairTable<Mem> old;
+    old.npairs = (int)m;
+    old.p0 = IView1D<Mem>("lfdem::imp_p0", m);
+    old.p1 = IView1D<Mem>("lfdem::imp_p1", m);
+    ContactHistory<Mem> oh = make_contact_history<Exec>((int)m, sim.rolling_);
+    {
+      auto h0 = Kokkos::create_mirror_view(old.p0);
+      auto h1 = Kokkos::create_mirror_view(old.p1);
+      auto hs = Kokkos::create_mirror_view(oh.state);
+      auto hu = Kokkos::create_mirror_view(oh.ut);
+      auto hr = Kokkos::create_mirror_view(oh.ur);
+      // map the stored pair keys into the internal order; a pair whose order flips is seen
+      // from the other particle (u_t and u_r change sign); the table must be sorted by key
+      std::vector<long long> all(m);
+      for (size_t k = 0; k < m; ++k) {
+        const long long a = keys[2 * k], b = keys[2 * k + 1];
+        if (a < 0 || a >= n || b < 0 || b >= n || a == b)
+          throw InputError("restart state: contact pair index out of range");
+        all[k] = (long long)k;
+      }
+      const auto ord = map_pairs(
+          all, [&](long long k) { return keys[2 * k]; }, [&](long long k) { return keys[2 * k + 1]; },
+          [&](long long i) { return map[i]; });
+      for (size_t q = 0; q < m; ++q) {
+        const size_t k = (size_t)ord[q].k;
+        const double sg = ord[q].sign;
+        h0(q) = ord[q].p0;
+        h1(q) = ord[q].p1;
+        hs(q) = (int)st[k];
+        for (int a = 0; a < 3; ++a) {
+          hu(q, a) = sg * ut[3 * k + a];
+          if (hr.extent(0)) hr(q, a) = sg * ur[3 * k + a];
+        }
+      }
+      Kokkos::deep_copy(old.p0, h0);
+      Kokkos::deep_copy(old.p1, h1);
+      Kokkos::deep_copy(oh.state, hs);
+      Kokkos::deep_copy(oh.ut, hu);
+      if (hr.extent(0)) Kokkos::deep_copy(oh.ur, hr);
+    }
+    hist = m > 0 ? reattach_contact_history<Exec>(old, oh, pt, n, sim.rolling_)
+                 : make_contact_history<Exec>(pt.npairs, sim.rolling_);
+  }
+  void observables(Observables& o, double& max_wna) {
+    if (s.reals.count("obs.strain")) {
+      // by name; an entry the checkpoint lacks (added since it was written) keeps its default
+      o = Observables();
+      for (const auto& d : observable_registry()) {
+        auto it = s.reals.find("obs." + d.name);
+        if (it == s.reals.end()) continue;
+        if (it->second.size() != 1) throw InputError("restart state: obs." + d.name + " must hold one value");
+        d.set(o, it->second[0]);
+      }
+      auto w = s.reals.find("max_wna");
+      if (w != s.reals.end() && w->second.size() == 1) max_wna = w->second[0];
+      return;
+    }
+    // checkpoints written before observables were stored by name: fixed positions
+    const auto& orv = state_reals(s, "observables");
+    const auto& oi = state_ints(s, "observables");
+    if (orv.size() != 14 || oi.size() != 3) throw InputError("restart state: wrong observables size");
+    o.strain = orv[0]; o.time = orv[1]; o.dt = orv[2]; o.shear_rate = orv[3]; o.viscosity = orv[4];
+    o.viscosity_contact = orv[5]; o.viscosity_hydro = orv[6]; o.viscosity_repulsive = orv[7];
+    o.N1 = orv[8]; o.N2 = orv[9]; o.Z = orv[10]; o.min_gap = orv[11]; o.max_overlap = orv[12];
+    o.cg_residual = orv[13];
+    o.cg_iterations = (int)oi[0]; o.n_contacts = (int)oi[1]; o.step = oi[2];
+    auto ext = s.reals.find("observables_ext");  // absent in still older checkpoints
+    if (ext != s.reals.end()) {
+      const auto& e = ext->second;
+      if (e.size() != 10 + 24) throw InputError("restart state: wrong observables_ext size");
+      o.contact_number = e[0]; o.frictional_contact_number = e[1]; o.n_interactions = (int)e[2];
+      o.max_velocity = e[3]; o.max_angular_velocity = e[4]; o.max_tangential_displacement = e[5];
+      o.pressure = e[6]; o.pressure_contact = e[7]; max_wna = e[8]; o.energy = e[9];
+      for (int g = 0; g < 4; ++g)
+        for (int k = 0; k < 6; ++k) o.stress[g][k] = e[10 + 6 * g + k];
+    }
+  }
+};
 
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
   auto geti = [&](const char* k) -> const std::vector<long long>& { return state_ints(s, k); };
-  auto getr = [&](const char* k) -> const std::vector<double>& { return state_reals(s, k); };
   if (geti("dim").at(0) != DIM || geti("N").at(0) != n_)
     throw InputError("restart state: dimension or particle number differs from the simulation");
   if (geti("control_rate").at(0) != (u_.rate ? 1 : 0))
@@ -1404,150 +1592,13 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
       for (int j = 0; j < n_; ++j) map[j] = inv[j];
     }
   }
-  auto load3 = [&](const char* name, const Vec3View<Mem>& v) {
-    const auto& o = getr(name);
-    if (o.size() != 3 * (size_t)n_) throw InputError(std::string("restart state: wrong size of ") + name);
-    std::vector<double> m(o.size());
-    for (int j = 0; j < n_; ++j)
-      for (int a = 0; a < 3; ++a) m[3 * map[j] + a] = o[3 * j + a];
-    from_host_vec(m, v, name);
-  };
-  load3("pos", parts_.pos);
-  load3("vel", parts_.vel);
-  load3("omega", parts_.omega);
-  const auto& bx = getr("box");
-  if (bx.size() != 4) throw InputError("restart state: box must have 4 entries");
-  box_.lx = bx[0];
-  box_.ly = bx[1];
-  box_.lz = bx[2];
-  box_.shear_disp = bx[3];
-  volume_ = box_.area_or_volume();
-  const auto& ck = getr("clock");
-  if (ck.size() != 7) throw InputError("restart state: clock must have 7 entries");
-  strain_ = ck[0];
-  time_ = ck[1];
-  dt_ = ck[2];
-  shear_rate_ = ck[3];
-  max_vna_ = ck[4];
-  max_slide_ = ck[5];
-  stop_strain_ = ck[6];
-  step_ = geti("step").at(0);
-  {  // absent in checkpoints written before jam_steps existed
-    auto it = s.ints.find("jam_run");
-    jam_run_ = it != s.ints.end() && !it->second.empty() ? (int)it->second[0] : 0;
-    auto iw = s.ints.find("jam_window_steps");
-    auto rw = s.reals.find("jam_window_strain");  // absent before the window test: a new window
-    const bool have = iw != s.ints.end() && !iw->second.empty() && rw != s.reals.end() && !rw->second.empty();
-    jam_win_steps_ = have ? iw->second[0] : 0;
-    jam_win_strain_ = have ? rw->second[0] : strain_;
-  }
-  {
-    const auto& xv = getr("cg_warm_start");
-    const auto& uv = getr("u_nonaffine");
-    if (xv.size() != 2 * x_.extent(0) || uv.size() != una_.extent(0))
-      throw InputError("restart state: wrong size of the solver vectors");
-    auto hx = Kokkos::create_mirror_view(x_);
-    auto hu = Kokkos::create_mirror_view(una_);
-    for (size_t r = 0; r < hx.extent(0); ++r) {
-      const size_t q = (size_t)map[r / ND] * ND + r % ND;
-      hx(q, 0) = xv[r];
-      hx(q, 1) = xv[hx.extent(0) + r];
-      hu(q, 0) = uv[r];
-    }
-    Kokkos::deep_copy(x_, hx);
-    Kokkos::deep_copy(una_, hu);
-  }
-  // rebuild the pair table (results do not depend on when it was built) and re-attach history
-  nl_ = NeighborList<Exec, DIM>(q_.lub_max_gap);
-  nl_.build(parts_, box_, strain_, pt_);
-  force_rebuild_ = false;
-  const auto& keys = geti("contact_pairs");
-  const auto& st = geti("contact_state");
-  const auto& ut = getr("contact_ut");
-  const auto& ur = getr("contact_ur");
-  const size_t m = st.size();
-  if (keys.size() != 2 * m || ut.size() != 3 * m || ur.size() != 3 * m)
-    throw InputError("restart state: inconsistent contact history sizes");
-  PairTable<Mem> old;
-  old.npairs = (int)m;
-  old.p0 = IView1D<Mem>("lfdem::imp_p0", m);
-  old.p1 = IView1D<Mem>("lfdem::imp_p1", m);
-  ContactHistory<Mem> oh = make_contact_history<Exec>((int)m, rolling_);
-  {
-    auto h0 = Kokkos::create_mirror_view(old.p0);
-    auto h1 = Kokkos::create_mirror_view(old.p1);
-    auto hs = Kokkos::create_mirror_view(oh.state);
-    auto hu = Kokkos::create_mirror_view(oh.ut);
-    auto hr = Kokkos::create_mirror_view(oh.ur);
-    // map the stored pair keys into the internal order; a pair whose order flips is seen from
-    // the other particle (u_t and u_r change sign); the table must be sorted by key
-    std::vector<long long> all(m);
-    for (size_t k = 0; k < m; ++k) {
-      const long long a = keys[2 * k], b = keys[2 * k + 1];
-      if (a < 0 || a >= n_ || b < 0 || b >= n_ || a == b)
-        throw InputError("restart state: contact pair index out of range");
-      all[k] = (long long)k;
-    }
-    const auto ord = map_pairs(
-        all, [&](long long k) { return keys[2 * k]; }, [&](long long k) { return keys[2 * k + 1]; },
-        [&](long long i) { return map[i]; });
-    for (size_t q = 0; q < m; ++q) {
-      const size_t k = (size_t)ord[q].k;
-      const double sg = ord[q].sign;
-      h0(q) = ord[q].p0;
-      h1(q) = ord[q].p1;
-      hs(q) = (int)st[k];
-      for (int a = 0; a < 3; ++a) {
-        hu(q, a) = sg * ut[3 * k + a];
-        if (hr.extent(0)) hr(q, a) = sg * ur[3 * k + a];
-      }
-    }
-    Kokkos::deep_copy(old.p0, h0);
-    Kokkos::deep_copy(old.p1, h1);
-    Kokkos::deep_copy(oh.state, hs);
-    Kokkos::deep_copy(oh.ut, hu);
-    if (hr.extent(0)) Kokkos::deep_copy(oh.ur, hr);
-  }
-  hist_ = m > 0 ? reattach_contact_history<Exec>(old, oh, pt_, n_, rolling_)
-                : make_contact_history<Exec>(pt_.npairs, rolling_);
+  ImportVisitor v{s, *this, map};
+  visit_state(*this, v);
   resize_pair_buffers();
   // forces and resistance of the current state (needed by snapshot); velocities are restored
   term_forces(/*only_springs=*/true);
   R_.build(parts_, pt_, hist_.state, hs_);
-  Observables& o = obs_;
-  if (s.reals.count("obs.strain")) {
-    // by name; an entry the checkpoint lacks (added since it was written) keeps its default
-    o = Observables();
-    for (const auto& d : observable_registry()) {
-      auto it = s.reals.find("obs." + d.name);
-      if (it == s.reals.end()) continue;
-      if (it->second.size() != 1) throw InputError("restart state: obs." + d.name + " must hold one value");
-      d.set(o, it->second[0]);
-    }
-    auto w = s.reals.find("max_wna");
-    if (w != s.reals.end() && w->second.size() == 1) max_wna_ = w->second[0];
-  } else {
-    // checkpoints written before observables were stored by name: fixed positions
-    const auto& orv = getr("observables");
-    const auto& oi = geti("observables");
-    if (orv.size() != 14 || oi.size() != 3) throw InputError("restart state: wrong observables size");
-    o.strain = orv[0]; o.time = orv[1]; o.dt = orv[2]; o.shear_rate = orv[3]; o.viscosity = orv[4];
-    o.viscosity_contact = orv[5]; o.viscosity_hydro = orv[6]; o.viscosity_repulsive = orv[7];
-    o.N1 = orv[8]; o.N2 = orv[9]; o.Z = orv[10]; o.min_gap = orv[11]; o.max_overlap = orv[12];
-    o.cg_residual = orv[13];
-    o.cg_iterations = (int)oi[0]; o.n_contacts = (int)oi[1]; o.step = oi[2];
-    auto ext = s.reals.find("observables_ext");  // absent in still older checkpoints
-    if (ext != s.reals.end()) {
-      const auto& e = ext->second;
-      if (e.size() != 10 + 24) throw InputError("restart state: wrong observables_ext size");
-      o.contact_number = e[0]; o.frictional_contact_number = e[1]; o.n_interactions = (int)e[2];
-      o.max_velocity = e[3]; o.max_angular_velocity = e[4]; o.max_tangential_displacement = e[5];
-      o.pressure = e[6]; o.pressure_contact = e[7]; max_wna_ = e[8]; o.energy = e[9];
-      for (int g = 0; g < 4; ++g)
-        for (int k = 0; k < 6; ++k) o.stress[g][k] = e[10 + 6 * g + k];
-    }
-  }
-  eval_current_ = false;  // the repulsion forces and IC(0) factor are not restored
+  eval_current_ = false;  // the other terms' forces and the IC(0) factor are not restored
   parts_valid_ = false;
 }
 

@@ -3,6 +3,7 @@
 // default space.
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
+#include <catch2/matchers/catch_matchers_string.hpp>
 #include <cmath>
 #include <initializer_list>
 #include <string>
@@ -123,6 +124,37 @@ BACKEND_TEST_CASE("export_state / import_state continue bit-identically", "[hydr
   check_same_state(a, b);
   CHECK(a.strain() == b.strain());
   CHECK(a.time() == b.time());
+}
+
+BACKEND_TEST_CASE("rate control: the restart state holds one solve column and continues bit-identically",
+                  "[hydro][sim]") {
+  auto p = small_params();
+  p.control = Control::Rate;
+  p.control_value = 2.0;
+  auto c = small_config(p);
+  Simulation a(p, c);
+  RestartState st = state_after(a, 20);
+  const size_t rows = (size_t)p.N * 3;  // 2D: three unknowns per particle
+  REQUIRE(st.reals.at("cg_warm_start").size() == rows);  // one right-hand side under rate control
+  REQUIRE(st.reals.at("u_nonaffine").size() == rows);
+  for (int k = 0; k < 20; ++k) a.step();
+  {
+    Simulation b(p, st);
+    CHECK(b.steps() == 20);
+    for (int k = 0; k < 20; ++k) b.step();
+    check_same_state(a, b);
+    CHECK(a.strain() == b.strain());
+  }
+  // checkpoints written before held a second, unused column here: still read, same result
+  RestartState old = st;
+  auto& w = old.reals.at("cg_warm_start");
+  w.resize(2 * rows, 123.0);
+  Simulation b(p, old);
+  for (int k = 0; k < 20; ++k) b.step();
+  check_same_state(a, b);
+  // a wrong size is refused, naming the entry
+  w.resize(rows + 1);
+  CHECK_THROWS_WITH(Simulation(p, old), Catch::Matchers::ContainsSubstring("cg_warm_start"));
 }
 
 BACKEND_TEST_CASE("a simulation built from a restart state evaluates nothing and continues bit-identically",

@@ -57,7 +57,7 @@ target_link_libraries(lfdem_analysis PUBLIC lfdem_io)
 # Layers: src/core/ (headers) <- lfdem_io (src/io/) and lfdem_kernels <- lfdem_core (src/);
 # lfdem_io <- lfdem_analysis (analysis/); both <- lfdem_app (src/app/) <- lfdem. lfdem_core does
 # not link the analyses, and the analyses link neither Kokkos nor the engine.
-file(GLOB LFDEM_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp)
+file(GLOB LFDEM_CORE_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.cpp ${PROJECT_SOURCE_DIR}/src/sim/*.cpp)
 list(REMOVE_ITEM LFDEM_CORE_SOURCES ${PROJECT_SOURCE_DIR}/src/version.cpp)
 list(REMOVE_DUPLICATES LFDEM_CORE_SOURCES)
 # Host-only sources (no kernels). toml++ does not compile as CUDA, so with nvcc_wrapper these

@@ -118,7 +118,7 @@ void compare_with_lfdem(const std::string& traj, const std::string& data_path, b
   check_printed(v("frictional_contact_number"), L.at(0, "frictional contact number"), "frictional contact number");
   check_printed(v("n_interactions"), L.at(0, "number of interaction"), "number of interaction");
   check_printed(v("max_angular_velocity"), L.at(0, "max angular velocity"), "max angular velocity");
-  // with the CG solution's drag-weighted mean translation removed (src/simulation.cpp
+  // with the CG solution's drag-weighted mean translation removed (src/sim/evaluate.cpp
   // remove_drift): with sd_coeff = 1e-8 it was up to 17 % of max velocity
   check_printed(v("max_velocity"), L.at(0, "max velocity"), "max velocity");
   check_printed(v("max_tangential_displacement"), L.at(0, "max tangential displacement"), "max tangential displacement");

@@ -1,0 +1,568 @@
+#pragma once
+// SimImpl<Exec, DIM>: the simulation driver behind lfdem::Simulation (src/simulation.hpp).
+// Its parts, one file each:
+//   src/sim/sim_impl.hpp    the class: setup, buffers, the evolving state listed once
+//                           (visit_state) with the step backup, the run header
+//   src/sim/integrator.cpp  one time step: Euler or Heun predictor-corrector, adaptive dt,
+//                           pair-table refresh, shear-jamming and stall tests
+//   src/sim/evaluate.cpp    one velocity evaluation: pair force terms, resistance, solve,
+//                           stresses, velocities, observables; per-force stress groups
+//   src/sim/snapshot.cpp    host frames (particles and contacts in input order)
+//   src/sim/state.cpp       checkpoints: export/import of the visited state,
+//                           restart_configuration
+//   src/simulation.cpp      the Simulation facade and the backend/dimension factory
+// Explicit instantiations: each .cpp instantiates the members it defines for the execution
+// spaces and dimensions of kernels/instantiate.hpp (LFDEM_SIM_INSTANTIATE).
+//
+// The driver owns the device state and advances it. One velocity evaluation (docs/physics.md §7, §8.1):
+//   contact springs + repulsion -> F_RI;  R_FE:E^ - R_dash U^inf(E^) -> F_RP (unit rate);
+//   R_FU [U_RI, U_RP] = [F_RI, F_RP] by block-Jacobi PCG (one two-column pass), or a direct
+//   block-diagonal solve when no pair has a resistance;
+//   stress control: gamma_dot = (sigma_target - Sigma_RI,xz) / Sigma_RP,xz, U~ = U_RI + gamma_dot U_RP;
+//   rate control (internal F* = F_H, gamma_dot = 1): one right-hand side F_RI + F_RP.
+// Time integration: Euler or Heun predictor-corrector (docs/physics.md §9.1) with the adaptive dt of §9.2;
+// the Lees-Edwards offset advances with the same strain as the particles (PC: with the average
+// of the predictor and corrector rates).
+#include "src/simulation.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdio>
+#include <memory>
+#include <sstream>
+
+#include "kernels/cg.hpp"
+#include "kernels/contact.hpp"
+#include "kernels/ic0.hpp"
+#include "kernels/neighbor_list.hpp"
+#include "kernels/resistance.hpp"
+#include "kernels/row_reduce.hpp"
+#include "kernels/stress.hpp"
+#include "kernels/view_helpers.hpp"
+#include "src/core/errors.hpp"
+#include "src/scene.hpp"
+#include "src/io/observables.hpp"
+#include "src/pair_terms.hpp"
+#include "src/term_params.hpp"
+
+#include "kernels/instantiate.hpp"
+
+namespace lfdem {
+
+class SimulationBase {
+ public:
+  virtual ~SimulationBase() = default;
+  virtual void step() = 0;
+  virtual void set_next_stop_strain(double s) = 0;
+  virtual double strain() const = 0;
+  virtual double time() const = 0;
+  virtual long steps() const = 0;
+  virtual const Observables& observables() const = 0;
+  virtual Observables output_observables() = 0;
+  virtual void snapshot(HostFrame& f) const = 0;
+  virtual void export_state(RestartState& s) const = 0;
+  virtual void import_state(const RestartState& s) = 0;
+  virtual std::string active_terms() const = 0;
+  virtual const SimParams& params() const = 0;
+  virtual const PhaseTimes& phase_times() const = 0;
+  virtual void reset_phase_times() = 0;
+};
+
+namespace detail {
+
+inline std::string fmtg(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
+}
+
+// Parameters in internal units (docs/physics.md §1): under rate control F* = F_H, so forces scale by
+// 1/X, times by X (X = gammadot/gammadot0); under stress control nothing changes.
+struct Units {
+  double X = 1.0;  // rate control: gammadot/gammadot0; stress control: 1
+  bool rate = false;
+};
+
+// Pairs (i_k, j_k) renumbered through a particle map (new index of particle i = idx(i)),
+// re-oriented so that p0 < p1 and sorted by (p0, p1). A re-oriented pair is seen from the other
+// particle: quantities of p0 relative to p1 (tangential force or displacement, image) change
+// sign, which `sign` carries.
+struct MappedPair {
+  int p0, p1;
+  long long k;  // index of the pair in the input list
+  double sign;  // +1 kept, -1 re-oriented
+};
+template <class I, class J, class Idx>
+std::vector<MappedPair> map_pairs(const std::vector<long long>& ks, I i_of, J j_of, Idx idx) {
+  std::vector<MappedPair> out;
+  out.reserve(ks.size());
+  for (long long k : ks) {
+    const int a = idx(i_of(k)), b = idx(j_of(k));
+    out.push_back({std::min(a, b), std::max(a, b), k, a < b ? 1.0 : -1.0});
+  }
+  std::sort(out.begin(), out.end(), [](const MappedPair& x, const MappedPair& y) {
+    return x.p0 != y.p0 ? x.p0 < y.p0 : (x.p1 != y.p1 ? x.p1 < y.p1 : x.k < y.k);
+  });
+  return out;
+}
+
+// An entry of a restart state; InputError naming it when the state lacks it.
+inline const std::vector<long long>& state_ints(const RestartState& s, const char* k) {
+  auto it = s.ints.find(k);
+  if (it == s.ints.end()) throw InputError(std::string("restart state: missing integer entry ") + k);
+  return it->second;
+}
+inline const std::vector<double>& state_reals(const RestartState& s, const char* k) {
+  auto it = s.reals.find(k);
+  if (it == s.reals.end()) throw InputError(std::string("restart state: missing real entry ") + k);
+  return it->second;
+}
+
+inline HydroSettings make_hydro(const SimParams& q) {
+  HydroSettings h;
+  h.lub_model = q.lubrication == LubModel::None ? 0 : (q.lubrication == LubModel::Normal ? 1 : 2);
+  h.delta = q.lub_delta;
+  h.lub_max_gap = q.lub_max_gap;
+  h.sd = q.sd_coeff;
+  const bool lub = h.lub_model > 0;
+  // normal dashpot
+  if (q.contact_relaxation_time > 0) h.dash_cn = 4 * q.kn * q.contact_relaxation_time;
+  else h.dash_cn = lub ? 1.0 / q.lub_delta : 0.0;
+  // tangential dashpot
+  if (q.friction == FrictionModel::None && h.lub_model != 2) {
+    h.dash_ct = 0;
+  } else if (q.contact_relaxation_time_tan > 0 && !lub) {  // (with lubrication: validate_params refuses it)
+    h.dash_ct = 6 * q.kt * q.contact_relaxation_time_tan;
+  } else {
+    h.dash_ct = (lub && q.lub_delta < 1) ? std::log(1.0 / q.lub_delta) : 0.0;
+  }
+  h.approx_dashpot_torque = q.approx_dashpot_torque;
+  h.ym_in_su = q.ym_in_su;
+  return h;
+}
+
+
+template <class Exec, int DIM>
+class SimImpl final : public SimulationBase {
+ public:
+  using Mem = typename Exec::memory_space;
+  static constexpr int ND = DimTraits<DIM>::ndof;
+
+  // A new run from a configuration: the state at t = 0, evaluated once.
+  SimImpl(const SimParams& p, const InitialConfig& c) : p_(p) {
+    setup(c);
+    init_particles(c);
+    allocate_buffers();
+    nl_ = NeighborList<Exec, DIM>(q_.lub_max_gap);
+    nl_.build(parts_, box_, strain_, pt_);
+    hist_ = make_contact_history<Exec>(pt_.npairs, rolling_);
+    resize_pair_buffers();
+    coulomb_update<Exec, DIM>(pt_, parts_, hist_, cp_);  // contacts present at t = 0
+    evaluate();
+  }
+
+  // A continued run, built directly from a restart state (Simulation::export_state): the
+  // particles in the stored internal order, then import_state() restores the rest; nothing is
+  // evaluated (the next step's evaluation is the first). A state without "perm" (written before
+  // the spatial order existed) holds input order: the particles are ordered as a new run's.
+  SimImpl(const SimParams& p, const RestartState& s) : p_(p) {
+    const InitialConfig c = restart_configuration(s);
+    setup(c);
+    const auto pm = s.ints.find("perm");
+    if (pm == s.ints.end()) {
+      init_particles(c);
+    } else {
+      perm_.assign(pm->second.begin(), pm->second.end());
+      std::vector<int> sp(n_);
+      for (int i = 0; i < n_; ++i) sp[i] = c.species[perm_[i]];
+      parts_ = upload_particles<Mem>(n_, s.reals.at("pos").data(), s.reals.at("radius").data(), sp.data());
+    }
+    allocate_buffers();
+    import_state(s);
+  }
+
+  // Parameters in internal units, the box, strain and packing fraction of c (input order).
+  void setup(const InitialConfig& c) {
+    p_.apply_lfdem_compat();
+    validate(c);
+    q_ = p_;
+    if (p_.control == Control::Rate) {
+      u_.rate = true;
+      u_.X = p_.control_value;
+      const double X = u_.X;
+      q_.kn /= X;
+      q_.kt /= X;
+      q_.kr /= X;
+      q_.contact_relaxation_time *= X;
+      q_.contact_relaxation_time_tan *= X;
+      q_.dt_min *= X;
+      q_.dt_max *= X;
+      target_stress_ = 0;
+    } else {
+      target_stress_ = p_.control_value / (6 * M_PI);
+    }
+    hs_ = make_hydro(q_);
+    ic_.set_chunk_rows(p_.ic0_chunk);
+    use_ic0_ = p_.preconditioner == Preconditioner::IC0 ||
+               (p_.preconditioner == Preconditioner::Auto &&
+                Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible);
+    cp_ = contact_params(q_);
+    rolling_ = cp_.rolling();
+    // the pair force terms (src/pair_terms.hpp); their forces are in the internal unit
+    terms_ = make_pair_terms<Exec, DIM>(p_, q_, u_.X);
+    springs_ = static_cast<ContactSpringsTerm<Exec, DIM>*>(terms_.front().get());
+    for (const auto& t : terms_)  // the repulsion's parameters enter LF_DEM's potential energy
+      if (auto* r = dynamic_cast<RepulsionTerm<Exec, DIM>*>(t.get())) rp_ = r->params();
+
+    n_ = c.n();
+    box_.lx = c.lx;
+    box_.ly = DIM == 3 ? c.ly : 0.0;
+    box_.lz = c.lz;
+    box_.twod = DIM == 2;
+    box_.shear_disp = 0;
+    box_.advance_shear(c.shear_disp / c.lz);  // folds into [0, lx)
+    strain_ = c.strain;
+    jam_win_strain_ = c.strain;
+    volume_ = box_.area_or_volume();
+    double s = 0;
+    for (int i = 0; i < n_; ++i) {
+      const double a = c.radius[i];
+      s += DIM == 2 ? M_PI * a * a : 4.0 / 3 * M_PI * a * a * a;
+    }
+    phi_ = s / volume_;
+  }
+
+  // Particles of c in the internal order: spatial (src/initial_config.hpp), so that the
+  // operator gather, the IC(0) sweeps and the neighbour list read neighbours' data from nearby
+  // memory; positions wrapped into the box; species from c or, where c has none, by radius.
+  void init_particles(const InitialConfig& c) {
+    double amin = 1e300, amax = 0;
+    for (int i = 0; i < n_; ++i) {
+      amin = std::min(amin, c.radius[i]);
+      amax = std::max(amax, c.radius[i]);
+    }
+    perm_ = spatial_order(c, 2 * amax);
+    std::vector<double> pos(3 * (size_t)n_), rad(n_);
+    std::vector<int> sp(n_);
+    for (int i = 0; i < n_; ++i) {
+      const int o = perm_[i];
+      double x = c.pos[3 * o], y = DIM == 3 ? c.pos[3 * o + 1] : 0.0, z = c.pos[3 * o + 2];
+      box_.wrap(x, y, z);
+      pos[3 * i] = x;
+      pos[3 * i + 1] = y;
+      pos[3 * i + 2] = z;
+      rad[i] = c.radius[o];
+      sp[i] = (int)c.species.size() == n_ ? c.species[o] : (c.radius[o] > amin * (1 + 1e-9) ? 1 : 0);
+    }
+    parts_ = upload_particles<Mem>(n_, pos.data(), rad.data(), sp.data());
+  }
+
+  void allocate_buffers() {
+    const int nrows = n_ * ND;
+    // one column under rate control, two under stress control (rate-independent and
+    // rate-proportional parts, docs/physics.md §7)
+    const int ncols = u_.rate ? 1 : 2;
+    b_ = MultiVec<Mem>("lfdem::rhs", nrows, ncols);
+    x_ = MultiVec<Mem>("lfdem::sol", nrows, ncols);
+    una_ = MultiVec<Mem>("lfdem::u_na", nrows, 1);
+    fbuf_ = Vec3View<Mem>("lfdem::fbuf", n_);
+    tbuf_ = Vec3View<Mem>("lfdem::tbuf", n_);
+    vpred_ = Vec3View<Mem>("lfdem::vpred", n_);
+    wpred_ = Vec3View<Mem>("lfdem::wpred", n_);
+    cross_ = IView1D<Mem>("lfdem::cross", n_);
+    ws_.resize(nrows, ncols);
+  }
+
+  // ---------------------------------------------------------------------------------------
+  void step() override {
+    lap_start();
+    const Backup& bk = save();
+    lap(pht_.update);
+    try {
+      do_step();
+    } catch (DivergenceError&) {
+      restore(bk);
+      throw;
+    }
+  }
+
+  void set_next_stop_strain(double s) override { stop_strain_ = s; }
+  double strain() const override { return strain_; }
+  double time() const override { return time_ / u_.X; }
+  long steps() const override { return step_; }
+  const Observables& observables() const override { return obs_; }
+  Observables output_observables() override {
+    if (p_.stress_parts == StressParts::TotalVelocity) return obs_;
+    if (!parts_valid_) {  // cleared by every evaluation, import and restore
+      parts_obs_ = obs_;
+      Kokkos::Timer t;
+      stress_parts(parts_obs_);
+      Kokkos::fence();
+      pht_.stress_parts += t.seconds();
+      ++pht_.stress_parts_rows;
+      parts_valid_ = true;
+    }
+    return parts_obs_;
+  }
+  const SimParams& params() const override { return p_; }
+  const PhaseTimes& phase_times() const override { return pht_; }
+  void reset_phase_times() override { pht_ = PhaseTimes(); }
+
+  std::string active_terms() const override {
+    std::ostringstream o;
+    o << "dim=" << DIM << " backend=" << Exec::name() << " N=" << n_ << " phi=" << fmtg(phi_);
+    o << " control=" << (u_.rate ? "rate" : "stress") << "(" << fmtg(p_.control_value) << ")";
+    o << " | stokes_drag(sd=" << fmtg(hs_.sd) << ")";
+    if (hs_.lub_model == 0) o << " | lubrication=off";
+    else
+      o << " | lubrication=" << (hs_.lub_model == 1 ? "normal" : "tangential")
+        << "(delta=" << fmtg(hs_.delta) << ", xi_max=" << fmtg(hs_.lub_max_gap) << ")";
+    if (hs_.dashpots())
+      o << " | dashpot(c_n=" << fmtg(hs_.dash_cn) << ", c_t=" << fmtg(hs_.dash_ct)
+        << (hs_.approx_dashpot_torque ? ", LF_DEM approximate U_inf torque" : ", exact U_inf term")
+        << ")";
+    for (const auto& t : terms_)
+      if (t->active()) o << " | " << t->describe();
+    o << " | R_SU rotation uses " << (hs_.ym_in_su ? "Y^M (LF_DEM)" : "Y^H");
+    o << " | einstein_term=" << (p_.einstein_term ? "on" : "off");
+    o << " | integrator=" << (p_.integrator == Integrator::Euler ? "euler" : "predictor-corrector");
+    o << " | solver=" << (use_ic0_ ? "block-IC(0)(chunk=" + std::to_string(p_.ic0_chunk) + ")" : std::string("block-Jacobi"))
+      << " PCG(tol=" << fmtg(p_.cg_tol) << ", max_iter=" << p_.cg_max_iter
+      << ")";
+    return o.str();
+  }
+
+  void snapshot(HostFrame& f) const override;
+  void export_state(RestartState& s) const override;
+  void import_state(const RestartState& s) override;
+
+ // (everything public: nvcc forbids extended lambdas in private member functions)
+  // Each kind of input is validated in one place: parameters by validate_params (the scene's
+  // key table and rules, src/scene.cpp), configurations by validate_config
+  // (src/initial_config.cpp); here only whether the two belong together.
+  void validate(const InitialConfig& c) const {
+    validate_params(p_, "simulation parameters", /*with_configuration=*/true);
+    validate_config(c, "initial configuration");
+    if (c.dim != p_.dim)
+      throw InputError("the initial configuration is " + std::to_string(c.dim) + "D but dim = " +
+                       std::to_string(p_.dim));
+  }
+
+  void resize_pair_buffers() {
+    for (auto& t : terms_) t->resize(pt_.npairs);
+  }
+
+  // ---- The evolving state, listed once ---------------------------------------------------
+  // Everything a step changes, in an order a restart can rebuild from (positions, box and
+  // clock before the pair table and its contact history). The step backup (save/restore of a
+  // diverged step) and checkpoints (export_state/import_state) visit this one list, so a new
+  // piece of state is one line here. A visitor V provides
+  //   particles(name, Vec3View&)           per-particle vectors, internal order
+  //   box(Box&)                            the Lees-Edwards box
+  //   reals(name, {double*, ...})          scalars stored together
+  //   integer(name, T&[, def]), real(name, double&[, def])
+  //                                        scalars; def: the value when a checkpoint lacks one
+  //   solver(name, MultiVec&)              solve vectors (row = particle dof)
+  //   contacts(PairTable&, ContactHistory&) the pair table and the contact history by pair key
+  //   observables(Observables&, double& max_wna)  those of the last evaluation
+  // S is SimImpl or const SimImpl (export).
+  template <class S, class V>
+  static void visit_state(S& s, V& v) {
+    v.particles("pos", s.parts_.pos);
+    v.particles("vel", s.parts_.vel);
+    v.particles("omega", s.parts_.omega);
+    v.box(s.box_);
+    v.reals("clock", {&s.strain_, &s.time_, &s.dt_, &s.shear_rate_, &s.max_vna_, &s.max_slide_, &s.stop_strain_});
+    v.integer("step", s.step_);
+    v.integer("jam_run", s.jam_run_, 0);  // absent in checkpoints written before jam_steps existed
+    v.integer("jam_window_steps", s.jam_win_steps_, 0LL);  // absent before the window test: a new window
+    v.real("jam_window_strain", s.jam_win_strain_, s.strain_);
+    v.solver("cg_warm_start", s.x_);
+    v.solver("u_nonaffine", s.una_);
+    v.contacts(s.pt_, s.hist_);
+    v.observables(s.obs_, s.max_wna_);
+  }
+
+  // The step backup: copies of the visited state in buffers that persist between steps (no
+  // allocation per step); restore() copies out of them, so they are never aliased by the live
+  // state. hist is the contact history at the start of the step (the corrector's u_t at t).
+  struct Backup {
+    std::vector<Vec3View<Mem>> particles;
+    std::vector<MultiVec<Mem>> solver;
+    std::vector<double> reals;
+    std::vector<long long> ints;
+    Box box;
+    ContactHistory<Mem> hist;
+    PairTable<Mem> pt;  // shallow: the step rebuilds it into new views or updates its geometry
+    int rebuilds = 0;
+    Observables obs;
+    double max_wna = 0;
+  };
+  struct SaveVisitor {
+    Backup& b;
+    size_t np = 0, ns = 0;
+    void particles(const char*, const Vec3View<Mem>& v) {
+      if (b.particles.size() <= np) b.particles.resize(np + 1);
+      copy_into(b.particles[np++], v, "lfdem::bk_particles");
+    }
+    void solver(const char*, const MultiVec<Mem>& v) {
+      if (b.solver.size() <= ns) b.solver.resize(ns + 1);
+      copy_into(b.solver[ns++], v, "lfdem::bk_solver");
+    }
+    void box(const Box& x) { b.box = x; }
+    void reals(const char*, std::initializer_list<double*> ps) {
+      for (double* p : ps) b.reals.push_back(*p);
+    }
+    template <class T, class... D>
+    void integer(const char*, const T& x, D...) { b.ints.push_back((long long)x); }
+    template <class... D>
+    void real(const char*, const double& x, D...) { b.reals.push_back(x); }
+    void contacts(const PairTable<Mem>& pt, const ContactHistory<Mem>& h) {
+      copy_into(b.hist.ut, h.ut, "lfdem::bk_ut");
+      copy_into(b.hist.ur, h.ur, "lfdem::bk_ur");
+      copy_into(b.hist.state, h.state, "lfdem::bk_state");
+      b.pt = pt;
+    }
+    void observables(const Observables& o, const double& w) {
+      b.obs = o;
+      b.max_wna = w;
+    }
+  };
+  struct RestoreVisitor {
+    const Backup& b;
+    size_t np = 0, ns = 0, nr = 0, ni = 0;
+    void particles(const char*, const Vec3View<Mem>& v) { Kokkos::deep_copy(v, b.particles[np++]); }
+    void solver(const char*, const MultiVec<Mem>& v) { Kokkos::deep_copy(v, b.solver[ns++]); }
+    void box(Box& x) { x = b.box; }
+    void reals(const char*, std::initializer_list<double*> ps) {
+      for (double* p : ps) *p = b.reals[nr++];
+    }
+    template <class T, class... D>
+    void integer(const char*, T& x, D...) { x = (T)b.ints[ni++]; }
+    template <class... D>
+    void real(const char*, double& x, D...) { x = b.reals[nr++]; }
+    void contacts(PairTable<Mem>& pt, ContactHistory<Mem>& h) {  // fresh views: the backup stays private
+      h.ut = clone(b.hist.ut, "lfdem::hist_ut");
+      h.ur = clone(b.hist.ur, "lfdem::hist_ur");
+      h.state = clone(b.hist.state, "lfdem::hist_state");
+      pt = b.pt;
+    }
+    void observables(Observables& o, double& w) {
+      o = b.obs;
+      w = b.max_wna;
+    }
+  };
+
+  struct ExportVisitor;
+  struct ImportVisitor;
+
+  Backup& save() {
+    bk_.reals.clear();
+    bk_.ints.clear();
+    SaveVisitor v{bk_};
+    visit_state(*this, v);
+    bk_.rebuilds = nl_.rebuild_count();
+    return bk_;
+  }
+  Backup bk_;
+
+  void restore(const Backup& b) {
+    RestoreVisitor v{b};
+    visit_state(*this, v);
+    if (nl_.rebuild_count() != b.rebuilds) force_rebuild_ = true;
+    eval_current_ = false;  // R_, ic_ and the pair forces are those of the failed step
+    parts_valid_ = false;
+    update_pair_geometry<Exec, DIM>(parts_, box_, pt_);  // the step moved the geometry in place
+    resize_pair_buffers();
+  }
+
+
+
+
+
+
+
+  // the integrator (src/sim/integrator.cpp): Euler or Heun predictor-corrector with adaptive dt
+  double adapt_dt() const;
+  void move(double dt, double dtp, bool corrector, bool store_pred, double rate);
+  void shift_crossers(double dD);
+  void refresh_pairs();
+  std::string dt_diagnosis(double dt) const;
+  void do_step();
+  void evaluate();
+  void term_forces(bool only_springs = false);
+  void gather_term(const PairForceTerm<Exec, DIM>& t, bool accumulate, bool& torque_written);
+  StressForces<Mem> stress_forces() const;
+  void pack_forces(int col, bool accumulate) { pack_forces_into(b_, col, accumulate); }
+  void pack_forces_into(const MultiVec<Mem>& B, int col, bool accumulate);
+  void stress_parts(Observables& o);
+  void remove_drift(const MultiVec<Mem>& X, int ncols);
+  // per-force stress groups of the written rows (output_observables): the observables with
+  // the groups rebooked, valid until the next evaluation; eval_current_: R_, ic_, the pair
+  // forces belong to the current state (false after import/restore until the next evaluate)
+  Observables parts_obs_;
+  bool parts_valid_ = false, eval_current_ = false, ic_current_ = false;
+  MultiVec<Mem> bp_, xp_;
+  CGWorkspace<Exec> wsp_;
+
+  // phase timers: lap(slot) charges the time since the previous lap to slot
+  void lap_start() {
+    Kokkos::fence();
+    timer_.reset();
+  }
+  void lap(double& slot) {
+    Kokkos::fence();
+    slot += timer_.seconds();
+    timer_.reset();
+  }
+  Kokkos::Timer timer_;
+  PhaseTimes pht_;
+  std::vector<int> perm_;  // internal particle index -> index in the input configuration (I/O order)
+  bool use_ic0_ = false;
+  BlockIC0<Exec, DIM> ic_;
+
+  SimParams p_, q_;
+  Units u_;
+  HydroSettings hs_;
+  ContactParams cp_;      // contact mechanics (history, Coulomb update), internal units
+  RepulsionParams rp_;    // the repulsion term's parameters (LF_DEM's potential energy)
+  PairTermList<Exec, DIM> terms_;  // pair force terms in evaluation order, springs first
+  ContactSpringsTerm<Exec, DIM>* springs_ = nullptr;  // terms_.front()
+  bool rolling_ = false;
+  int n_ = 0;
+  Box box_;
+  double volume_ = 1, phi_ = 0;
+  double strain_ = 0, time_ = 0, dt_ = 0;
+  long step_ = 0;
+  double stop_strain_ = -1;
+  double target_stress_ = 0;
+  double shear_rate_ = 1;
+  double max_vna_ = 0, max_slide_ = 0;
+  double max_wna_ = 0;  // max |W~| of the last evaluation (an observable only)
+  int jam_run_ = 0;  // consecutive steps ending with gamma_dot <= 0 (stress control)
+  // net-progress window of the jamming test (stress control): steps in it, strain at its start
+  static constexpr double kJamNetStrain = 1e-5;
+  long long jam_win_steps_ = 0;
+  double jam_win_strain_ = 0;
+  int stall_run_ = 0;  // consecutive steps with gamma_dot > 0 that left the strain unchanged
+  bool force_rebuild_ = false;
+  Observables obs_;
+
+  Particles<Mem> parts_;
+  NeighborList<Exec, DIM> nl_;
+  PairTable<Mem> pt_;
+  ContactHistory<Mem> hist_;
+  ResistanceOperator<Exec, DIM> R_;
+  CGWorkspace<Exec> ws_;
+  MultiVec<Mem> b_, x_, una_;
+  Vec3View<Mem> fbuf_, tbuf_, vpred_, wpred_;
+  IView1D<Mem> cross_;
+};
+
+// Explicit instantiations of the members a file defines: MEMBERS(X, E, D) lists them as
+// `X template ... SimImpl<E, D>::member(...);` (kernels/instantiate.hpp).
+#define LFDEM_SIM_INSTANTIATE(MEMBERS) LFDEM_INSTANTIATE(MEMBERS, )
+
+}  // namespace detail
+}  // namespace lfdem

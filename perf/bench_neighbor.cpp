@@ -60,27 +60,7 @@ InitialConfig random_config(int dim, int N, double phi) {
       const double u = (double)(mix(((std::uint64_t)i << 2) + k) >> 11) / 9007199254740992.0;
       c.pos[3 * i + k] = (dim == 2 && k == 1) ? 0.0 : u * (k == 0 ? c.lx : k == 1 ? c.ly : c.lz);
     }
-  // index order as generate_bidisperse leaves it: spatial (cell rows) within each species
-  const double cw = 3.4;
-  int nc[3];
-  const double Lv[3] = {c.lx, c.ly, c.lz};
-  for (int d = 0; d < 3; ++d) nc[d] = Lv[d] > 0 ? std::max(1, (int)(Lv[d] / cw)) : 1;
-  std::vector<long long> key(N);
-  for (int i = 0; i < N; ++i) {
-    long long k = 0;
-    for (int d : {2, 1, 0}) {
-      const int q = Lv[d] > 0 ? std::min(nc[d] - 1, (int)(c.pos[3 * i + d] / Lv[d] * nc[d])) : 0;
-      k = k * nc[d] + q;
-    }
-    key[i] = (long long)c.species[i] * (1LL << 40) + k;
-  }
-  std::vector<int> order(N);
-  for (int i = 0; i < N; ++i) order[i] = i;
-  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
-  std::vector<double> p2(3 * N);
-  for (int k = 0; k < N; ++k)
-    for (int d = 0; d < 3; ++d) p2[3 * k + d] = c.pos[3 * order[k] + d];
-  c.pos.swap(p2);
+  order_within_species(c, 2 * 1.4 + 0.6);  // the index order generate_bidisperse leaves
   return c;
 }
 

@@ -188,14 +188,8 @@ Row run(int N, double phi, int reps, double tol, bool spatial) {
   row.t_spmv = mean_seconds(reps, [&] { KokkosSparse::spmv("N", 1.0, A, x, 0.0, z); });
   // check
   {
-    auto hy = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y);
-    auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
-    double d = 0, m = 0;
-    for (int r = 0; r < nr; ++r)
-      for (int k = 0; k < 2; ++k) {
-        d = std::max(d, std::fabs(hy(r, k) - hz(r, k)));
-        m = std::max(m, std::fabs(hy(r, k)));
-      }
+    double d, m;
+    lfdem_bench::max_difference(y, z, 2, d, m);
     if (d > 1e-12 * m) std::fprintf(stderr, "WARNING: matrix-free and spmv differ by %g (max %g)\n", d, m);
   }
   // PCG

@@ -134,17 +134,8 @@ struct Triad {
 };
 
 SimParams params_for(int dim, int N) {
-  SimParams p;  // the seed's 2D system
-  p.dim = dim;
-  p.N = N;
-  if (dim == 3) {  // scenes/bulk-3d.toml
-    p.phi = 0.56;
-    p.control_value = 50;
-    p.mu = 1;
-    p.contact_relaxation_time = 2e-3;
-    set_term_value(p, "repulsion", "length", 0.02);
-    p.integrator = Integrator::PredictorCorrector;
-  }
+  SimParams p = lfdem_bench::bench_params(dim, N);  // the seed's 2D system or bulk-3d
+  if (dim == 3) p.integrator = Integrator::PredictorCorrector;
   return p;
 }
 
@@ -229,14 +220,8 @@ void pieces(const InitialConfig& c, const SimParams& q, int reps, const Triad& t
   KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
   row.t_spmv = mean_seconds(reps, [&] { KokkosSparse::spmv("N", 1.0, A, x, 0.0, z); });
   {  // the two agree
-    auto hy = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y);
-    auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
-    double d = 0, m = 0;
-    for (int r = 0; r < nr; ++r)
-      for (int k = 0; k < 2; ++k) {
-        d = std::max(d, std::fabs(hy(r, k) - hz(r, k)));
-        m = std::max(m, std::fabs(hy(r, k)));
-      }
+    double d, m;
+    lfdem_bench::max_difference(y, z, 2, d, m);
     if (d > 1e-11 * m) {
       char b[128];
       std::snprintf(b, sizeof b, "matrix-free vs spmv differ by %.2g (max %.2g)", d, m);

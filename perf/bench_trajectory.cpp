@@ -28,6 +28,7 @@
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 #include "src/simulation.hpp"
+#include "perf/bench_util.hpp"
 #include "src/terms.hpp"
 
 using namespace lfdem;
@@ -62,20 +63,12 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  SimParams p;
-  p.dim = dim;
-  p.N = N;
-  p.cg_tol = cg_tol;
-  if (dim == 3) {  // scenes/bulk-3d.toml
-    p.phi = 0.56;
-    p.control_value = 50;
-    p.mu = 1;
-    p.contact_relaxation_time = 2e-3;
-    set_term_value(p, "repulsion", "length", 0.02);
-  } else if (dim != 2) {
+  if (dim != 2 && dim != 3) {
     std::fprintf(stderr, "bench_trajectory: --dim must be 2 or 3, got %d\n", dim);
     return 2;
   }
+  SimParams p = lfdem_bench::bench_params(dim, N);  // the seed's 2D system or bulk-3d
+  p.cg_tol = cg_tol;
   if (integrator == "euler") p.integrator = Integrator::Euler;
   else if (integrator == "pc") p.integrator = Integrator::PredictorCorrector;
   else {

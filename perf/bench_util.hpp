@@ -2,6 +2,11 @@
 // Small helpers shared by the perf/ benchmarks.
 #include "kernels/types.hpp"  // Kokkos_Core first
 #include "src/initial_config.hpp"
+#include "src/params.hpp"
+#include "src/terms.hpp"
+
+#include <algorithm>
+#include <cmath>
 
 #include <chrono>
 #include <string>
@@ -48,5 +53,34 @@ inline lfdem::Box box_from_config(const lfdem::InitialConfig& c) {
   box.lz = c.lz;
   box.twod = c.dim == 2;
   return box;
+}
+
+// The benchmarks' systems: the seed's 2D system (SimParams defaults), or in 3D the parameters
+// of scenes/bulk-3d.toml (phi 0.56, sigma/sigma0 50, mu 1, t_n 2e-3, lambda 0.02).
+inline lfdem::SimParams bench_params(int dim, int N) {
+  lfdem::SimParams p;
+  p.dim = dim;
+  p.N = N;
+  if (dim == 3) {
+    p.phi = 0.56;
+    p.control_value = 50;
+    p.mu = 1;
+    p.contact_relaxation_time = 2e-3;
+    lfdem::set_term_value(p, "repulsion", "length", 0.02);
+  }
+  return p;
+}
+
+// The largest |y - z| over the first ncols columns of two solve vectors, and the largest |y|.
+template <class V>
+void max_difference(const V& y, const V& z, int ncols, double& diff, double& max_y) {
+  auto hy = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), y);
+  auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
+  diff = max_y = 0;
+  for (size_t r = 0; r < hy.extent(0); ++r)
+    for (int k = 0; k < ncols; ++k) {
+      diff = std::max(diff, std::fabs(hy(r, k) - hz(r, k)));
+      max_y = std::max(max_y, std::fabs(hy(r, k)));
+    }
 }
 }  // namespace lfdem_bench

@@ -166,6 +166,34 @@ std::string fmt(double v) {
 
 }  // namespace
 
+// Particles re-indexed by cell rows (z, then y, then x; cells of about cell_width, at most
+// 4096 per side) within each species block, species 0 first (src/initial_config.hpp).
+void order_within_species(InitialConfig& c, double cell_width) {
+  const int N = c.n();
+  const double Lv[3] = {c.lx, c.dim == 3 ? c.ly : 0.0, c.lz};
+  const double cw = cell_width;
+  int nc[3];
+  for (int d = 0; d < 3; ++d) nc[d] = Lv[d] > 0 ? std::max(1, std::min(4096, (int)(Lv[d] / cw))) : 1;
+  std::vector<long long> key(N);
+  for (int i = 0; i < N; ++i) {
+    long long k = 0;
+    for (int d : {2, 1, 0}) {
+      int q = (int)(c.pos[3 * i + d] / Lv[d] * nc[d]);
+      if (Lv[d] <= 0) q = 0;
+      q = std::max(0, std::min(nc[d] - 1, q));
+      k = k * nc[d] + q;
+    }
+    key[i] = (long long)c.species[i] * (1LL << 40) + k;
+  }
+  std::vector<int> order(N);
+  for (int i = 0; i < N; ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
+  std::vector<double> p2(3 * N);
+  for (int k = 0; k < N; ++k)
+    for (int d = 0; d < 3; ++d) p2[3 * k + d] = c.pos[3 * order[k] + d];
+  c.pos.swap(p2);  // radii/species unchanged: the species blocks keep their places
+}
+
 InitialConfig generate_bidisperse(int dim, int N, double size_ratio, double large_share,
                                   double phi, std::uint64_t seed) {
   const std::string where = "generate_bidisperse: ";
@@ -225,29 +253,7 @@ InitialConfig generate_bidisperse(int dim, int N, double size_ratio, double larg
 
   // Spatial order within each species (small block first): particle i's neighbours are then
   // near i in memory, for the minimiser here and for the simulation's kernels later.
-  {
-    const double cw = 2.0 * amax + 0.6;
-    int nc[3];
-    for (int d = 0; d < 3; ++d) nc[d] = Lv[d] > 0 ? std::max(1, std::min(4096, (int)(Lv[d] / cw))) : 1;
-    std::vector<long long> key(N);
-    for (int i = 0; i < N; ++i) {
-      long long k = 0;
-      for (int d : {2, 1, 0}) {
-        int q = (int)(c.pos[3 * i + d] / Lv[d] * nc[d]);
-        if (Lv[d] <= 0) q = 0;
-        q = std::max(0, std::min(nc[d] - 1, q));
-        k = k * nc[d] + q;
-      }
-      key[i] = (long long)c.species[i] * (1LL << 40) + k;
-    }
-    std::vector<int> order(N);
-    for (int i = 0; i < N; ++i) order[i] = i;
-    std::stable_sort(order.begin(), order.end(), [&](int a, int b) { return key[a] < key[b]; });
-    std::vector<double> p2(3 * N);
-    for (int k = 0; k < N; ++k)
-      for (int d = 0; d < 3; ++d) p2[3 * k + d] = c.pos[3 * order[k] + d];
-    c.pos.swap(p2);  // radii/species unchanged: the species blocks keep their places
-  }
+  order_within_species(c, 2.0 * amax + 0.6);
 
   // FIRE on E = sum 1/2 (sigma - d)^2, sigma = (a_i + a_j)(1 + eps)
   const double phi_soft = dim == 2 ? 0.80 : 0.58;

@@ -32,6 +32,10 @@ InitialConfig generate_bidisperse(int dim, int N, double size_ratio, double larg
 // gradient keep their members under shear, so the order stays local without re-sorting.
 // Deterministic (ties by index). Returns perm: new index -> index in c.
 std::vector<int> spatial_order(const InitialConfig& c, double width);
+// The generator's index order: within each species block (species 0 first), by cell rows of
+// about cell_width (z, then y, then x). Re-indexes c.pos only (radii and species keep their
+// places). generate_bidisperse applies it with cell_width = 2 a_max + 0.6.
+void order_within_species(InitialConfig& c, double cell_width);
 // c with its particles in the order perm (new index -> index in c)
 InitialConfig reordered(const InitialConfig& c, const std::vector<int>& perm);
 

@@ -7,17 +7,11 @@
 #include <vector>
 
 #include "src/core/frame.hpp"
+#include "src/core/restart_state.hpp"
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 
 namespace lfdem {
-
-// Everything needed to continue a run bit-identically, as named arrays; I/O writes each
-// entry as one HDF5 dataset.
-struct RestartState {
-  std::map<std::string, std::vector<double>> reals;
-  std::map<std::string, std::vector<long long>> ints;
-};
 
 // The configuration a restart state holds, in input order: positions, radii, species, box,
 // shear offset and strain. InputError for a state that lacks them or sizes them wrongly.

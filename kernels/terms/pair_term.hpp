@@ -10,11 +10,22 @@
 //   when share_by_radius(), else 1/2 : 1/2;
 //   with [output] stress_parts = "per_force", the stresslet of the velocity the term alone
 //   induces also moves from "hydro" to group() (LF_DEM's booking).
+// A term may carry per-pair history from step to step (history_width() > 0: the contact
+// springs' tangential stretch and contact state). It owns it; the driver calls its hooks:
+//   pairs_rebuilt     after a pair-table rebuild: carry the history by pair key (new pairs empty)
+//   geometry_updated  after the pair geometry moved (e.g. contact states from the new overlaps)
+//   advance_history   over a step, from the history saved at its start (predictor-corrector)
+//                     or in place (Euler), with the velocities of the particles
+//   save_history / restore_history   the step backup (a diverged step is undone)
+//   export_history / import_history  its checkpoint entries, keyed by pair
+// Terms without history keep the defaults (nothing).
 // Adding a pair force: one file under kernels/terms/ (its kernel, this interface, and its scene
 // section, kernels/terms/term_section.hpp) and its entry in kernels/terms/term_list.hpp.
 #include <string>
+#include <vector>
 
 #include "kernels/contact.hpp"
+#include "src/core/restart_state.hpp"
 #include "src/core/stress_groups.hpp"
 
 namespace lfdem {
@@ -41,9 +52,22 @@ class PairForceTerm {
   virtual std::string describe() const = 0;
   // size the per-pair buffers to npairs (after a pair-table rebuild or a restore)
   virtual void resize(int npairs) = 0;
-  // forces of every pair of pt; hist is the contact history (contact state of each pair)
-  virtual void compute(const PairTable<Mem>& pt, const Particles<Mem>& p, const ContactHistory<Mem>& hist) = 0;
+  // forces of every pair of pt
+  virtual void compute(const PairTable<Mem>& pt, const Particles<Mem>& p) = 0;
   virtual const PairTermForces<Mem>& forces() const = 0;
+
+  // ---- per-pair history (see above) ----
+  virtual int history_width() const { return 0; }  // values per pair
+  virtual void pairs_rebuilt(const PairTable<Mem>& /*old_pt*/, const PairTable<Mem>& /*new_pt*/, int /*n*/) {}
+  virtual void geometry_updated(const PairTable<Mem>& /*pt*/, const Particles<Mem>& /*p*/) {}
+  virtual void advance_history(const PairTable<Mem>& /*pt*/, const Particles<Mem>& /*p*/, double /*dt*/,
+                               double /*shear_rate*/, const Box& /*box*/, bool /*from_saved*/) {}
+  virtual void save_history() {}
+  virtual void restore_history() {}
+  virtual void export_history(const PairTable<Mem>& /*pt*/, RestartState& /*s*/) const {}
+  // map: stored particle index -> internal index; pt: the rebuilt pair table (sorted by key)
+  virtual void import_history(const RestartState& /*s*/, const std::vector<int>& /*map*/,
+                              const PairTable<Mem>& /*pt*/, int /*n*/) {}
 };
 
 // Size a term's per-pair buffers to npairs (kept when already that size; zeroed when new).

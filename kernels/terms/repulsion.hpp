@@ -125,7 +125,7 @@ class RepulsionTerm final : public PairForceTerm<Exec, DIM>, public RepulsionInf
     return b;
   }
   void resize(int npairs) override { size_pair_term_forces(f_, npairs, false); }
-  void compute(const PairTable<Mem>& pt, const Particles<Mem>& p, const ContactHistory<Mem>&) override {
+  void compute(const PairTable<Mem>& pt, const Particles<Mem>& p) override {
     resize(pt.npairs);
     repulsive_pair_forces<Exec, DIM>(pt, p, rp_, f_.f0, false);
   }

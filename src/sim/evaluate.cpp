@@ -27,7 +27,7 @@ void SimImpl<Exec, DIM>::pack_forces_into(const MultiVec<Mem>& Bv, int col, bool
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::term_forces(bool only_springs) {
   for (auto& t : terms_) {
-    if (t->active()) t->compute(pt_, parts_, hist_);
+    if (t->active()) t->compute(pt_, parts_);
     if (only_springs) break;
   }
 }
@@ -73,7 +73,7 @@ void SimImpl<Exec, DIM>::evaluate() {
   pack_forces(0, false);
   lap(pht_.forces);
   // --- resistance and the rate-proportional right-hand side
-  R_.build(parts_, pt_, hist_.state, hs_);
+  R_.build(parts_, pt_, springs_->history().state, hs_);
   const int ncols = stress ? 2 : 1;
   R_.hydro_rhs(b_, stress ? 1 : 0, !stress);
   lap(pht_.resistance);
@@ -198,8 +198,9 @@ void SimImpl<Exec, DIM>::evaluate() {
     auto dist = pt_.dist;
     auto xiv = pt_.xi;
     auto image = pt_.image;
-    auto st = hist_.state;
-    auto ut = hist_.ut, ur = hist_.ur;
+    const ContactHistory<Mem>& hist = springs_->history();
+    auto st = hist.state;
+    auto ut = hist.ut, ur = hist.ur;
     auto vel = parts_.vel, om = parts_.omega;
     auto rad = parts_.radius;
     const double dv = rate * box_.lz, lmg = q_.lub_max_gap;
@@ -253,7 +254,7 @@ void SimImpl<Exec, DIM>::evaluate() {
   utmax2 = std::max(utmax2, 0.0);
   max_slide_ = std::sqrt(smax2);
   shear_rate_ = rate;
-  const ContactCounts cc = count_contacts<Exec>(hist_, pt_.npairs);
+  const ContactCounts cc = count_contacts<Exec>(springs_->history(), pt_.npairs);
   if (omax > p_.max_overlap_abort)
     throw DivergenceError("overlap " + fmtg(omax) + " beyond max_overlap_abort " + fmtg(p_.max_overlap_abort) +
                           " at strain " + fmtg(strain_));
@@ -374,7 +375,7 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
   if (n_ == 0 || !R_.has_pair_blocks()) return;  // no lubricated pair: no stresslet to move
   if (!eval_current_) {  // after a restart or a restore: the forces and operator of this state
     term_forces();
-    R_.build(parts_, pt_, hist_.state, hs_);
+    R_.build(parts_, pt_, springs_->history().state, hs_);
     ic_current_ = false;
     eval_current_ = true;
   }

@@ -66,6 +66,13 @@ void SimImpl<Exec, DIM>::shift_crossers(double dD) {
       });
 }
 
+// The pair force terms' per-pair histories over dt at rate (the contact springs' tangential
+// stretch), with the pair geometry at the start of the step.
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::advance_histories(double dt, double rate, bool from_saved) {
+  for (auto& t : terms_) t->advance_history(pt_, parts_, dt, rate, box_, from_saved);
+}
+
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::refresh_pairs() {
   PairTable<Mem> old = pt_;
@@ -78,12 +85,12 @@ void SimImpl<Exec, DIM>::refresh_pairs() {
     rebuilt = nl_.update(parts_, box_, strain_, pt_);
   }
   if (rebuilt) {
-    hist_ = reattach_contact_history<Exec>(old, hist_, pt_, n_, rolling_);
+    for (auto& t : terms_) t->pairs_rebuilt(old, pt_, n_);  // histories carried by pair key
     resize_pair_buffers();
   } else {
     update_pair_geometry<Exec, DIM>(parts_, box_, pt_);
   }
-  coulomb_update<Exec, DIM>(pt_, parts_, hist_, cp_);
+  for (auto& t : terms_) t->geometry_updated(pt_, parts_);  // contact states of the new geometry
 }
 
 template <class Exec, int DIM>
@@ -117,7 +124,7 @@ void SimImpl<Exec, DIM>::do_step() {
   }
   const double strain0 = strain_;
   if (p_.integrator == Integrator::Euler) {
-    tangential_increment<Exec, DIM>(pt_, parts_, hist_, hist_.ut, hist_.ur, dt, g0, box_, cp_);
+    advance_histories(dt, g0, /*from_saved=*/false);  // in place
     lap(pht_.forces);
     box_.advance_shear(g0 * dt);
     move(dt, 0, false, false, g0);
@@ -130,16 +137,15 @@ void SimImpl<Exec, DIM>::do_step() {
     evaluate();
   } else {
     // predictor
-    // u_t at t: the backup taken by step() holds exactly hist_.ut / ur (same pair table)
-    const Vec3View<Mem> ut0 = bk_.hist.ut, ur0 = bk_.hist.ur;
-    tangential_increment<Exec, DIM>(pt_, parts_, hist_, ut0, ur0, dt, g0, box_, cp_);
+    // from the histories at t: saved by step() (same pair table: no rebuild in between)
+    advance_histories(dt, g0, /*from_saved=*/true);
     lap(pht_.forces);
     box_.advance_shear(g0 * dt);
     move(dt, 0, false, true, g0);
     strain_ = strain0 + g0 * dt;
     lap(pht_.update);
     update_pair_geometry<Exec, DIM>(parts_, box_, pt_);
-    coulomb_update<Exec, DIM>(pt_, parts_, hist_, cp_);
+    for (auto& t : terms_) t->geometry_updated(pt_, parts_);
     lap(pht_.neighbor);
     evaluate();
     // corrector
@@ -164,7 +170,7 @@ void SimImpl<Exec, DIM>::do_step() {
           });
     }
     lap(pht_.update);
-    tangential_increment<Exec, DIM>(pt_, parts_, hist_, ut0, ur0, dtc, gav, box_, cp_);
+    advance_histories(dtc, gav, /*from_saved=*/true);
     lap(pht_.forces);
     move(dtc, dt, true, false, gav);
     strain_ = land ? stop_strain_ : strain0 + dgam;
@@ -220,6 +226,7 @@ void SimImpl<Exec, DIM>::do_step() {
   X template double SimImpl<E, D>::adapt_dt() const;                                      \
   X template void SimImpl<E, D>::move(double, double, bool, bool, double);                \
   X template void SimImpl<E, D>::shift_crossers(double);                                  \
+  X template void SimImpl<E, D>::advance_histories(double, double, bool);                 \
   X template void SimImpl<E, D>::refresh_pairs();                                         \
   X template std::string SimImpl<E, D>::dt_diagnosis(double) const;                       \
   X template void SimImpl<E, D>::do_step();

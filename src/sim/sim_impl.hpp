@@ -41,6 +41,7 @@
 #include "kernels/stress.hpp"
 #include "kernels/view_helpers.hpp"
 #include "src/core/errors.hpp"
+#include "src/core/pair_map.hpp"
 #include "src/scene.hpp"
 #include "src/io/observables.hpp"
 #include "src/pair_terms.hpp"
@@ -84,41 +85,6 @@ struct Units {
   bool rate = false;
 };
 
-// Pairs (i_k, j_k) renumbered through a particle map (new index of particle i = idx(i)),
-// re-oriented so that p0 < p1 and sorted by (p0, p1). A re-oriented pair is seen from the other
-// particle: quantities of p0 relative to p1 (tangential force or displacement, image) change
-// sign, which `sign` carries.
-struct MappedPair {
-  int p0, p1;
-  long long k;  // index of the pair in the input list
-  double sign;  // +1 kept, -1 re-oriented
-};
-template <class I, class J, class Idx>
-std::vector<MappedPair> map_pairs(const std::vector<long long>& ks, I i_of, J j_of, Idx idx) {
-  std::vector<MappedPair> out;
-  out.reserve(ks.size());
-  for (long long k : ks) {
-    const int a = idx(i_of(k)), b = idx(j_of(k));
-    out.push_back({std::min(a, b), std::max(a, b), k, a < b ? 1.0 : -1.0});
-  }
-  std::sort(out.begin(), out.end(), [](const MappedPair& x, const MappedPair& y) {
-    return x.p0 != y.p0 ? x.p0 < y.p0 : (x.p1 != y.p1 ? x.p1 < y.p1 : x.k < y.k);
-  });
-  return out;
-}
-
-// An entry of a restart state; InputError naming it when the state lacks it.
-inline const std::vector<long long>& state_ints(const RestartState& s, const char* k) {
-  auto it = s.ints.find(k);
-  if (it == s.ints.end()) throw InputError(std::string("restart state: missing integer entry ") + k);
-  return it->second;
-}
-inline const std::vector<double>& state_reals(const RestartState& s, const char* k) {
-  auto it = s.reals.find(k);
-  if (it == s.reals.end()) throw InputError(std::string("restart state: missing real entry ") + k);
-  return it->second;
-}
-
 inline HydroSettings make_hydro(const SimParams& q) {
   HydroSettings h;
   h.lub_model = q.lubrication == LubModel::None ? 0 : (q.lubrication == LubModel::Normal ? 1 : 2);
@@ -156,9 +122,9 @@ class SimImpl final : public SimulationBase {
     allocate_buffers();
     nl_ = NeighborList<Exec, DIM>(q_.lub_max_gap);
     nl_.build(parts_, box_, strain_, pt_);
-    hist_ = make_contact_history<Exec>(pt_.npairs, rolling_);
+    for (auto& t : terms_) t->pairs_rebuilt(PairTable<Mem>(), pt_, n_);  // empty histories
     resize_pair_buffers();
-    coulomb_update<Exec, DIM>(pt_, parts_, hist_, cp_);  // contacts present at t = 0
+    for (auto& t : terms_) t->geometry_updated(pt_, parts_);  // contacts present at t = 0
     evaluate();
   }
 
@@ -364,7 +330,7 @@ class SimImpl final : public SimulationBase {
   //   integer(name, T&[, def]), real(name, double&[, def])
   //                                        scalars; def: the value when a checkpoint lacks one
   //   solver(name, MultiVec&)              solve vectors (row = particle dof)
-  //   contacts(PairTable&, ContactHistory&) the pair table and the contact history by pair key
+  //   pair_terms(PairTable&, terms)        the pair table and the terms' per-pair histories
   //   observables(Observables&, double& max_wna)  those of the last evaluation
   // S is SimImpl or const SimImpl (export).
   template <class S, class V>
@@ -380,20 +346,19 @@ class SimImpl final : public SimulationBase {
     v.real("jam_window_strain", s.jam_win_strain_, s.strain_);
     v.solver("cg_warm_start", s.x_);
     v.solver("u_nonaffine", s.una_);
-    v.contacts(s.pt_, s.hist_);
+    v.pair_terms(s.pt_, s.terms_);
     v.observables(s.obs_, s.max_wna_);
   }
 
   // The step backup: copies of the visited state in buffers that persist between steps (no
   // allocation per step); restore() copies out of them, so they are never aliased by the live
-  // state. hist is the contact history at the start of the step (the corrector's u_t at t).
+  // state. The pair force terms save their per-pair histories themselves (save_history).
   struct Backup {
     std::vector<Vec3View<Mem>> particles;
     std::vector<MultiVec<Mem>> solver;
     std::vector<double> reals;
     std::vector<long long> ints;
     Box box;
-    ContactHistory<Mem> hist;
     PairTable<Mem> pt;  // shallow: the step rebuilds it into new views or updates its geometry
     int rebuilds = 0;
     Observables obs;
@@ -418,10 +383,8 @@ class SimImpl final : public SimulationBase {
     void integer(const char*, const T& x, D...) { b.ints.push_back((long long)x); }
     template <class... D>
     void real(const char*, const double& x, D...) { b.reals.push_back(x); }
-    void contacts(const PairTable<Mem>& pt, const ContactHistory<Mem>& h) {
-      copy_into(b.hist.ut, h.ut, "lfdem::bk_ut");
-      copy_into(b.hist.ur, h.ur, "lfdem::bk_ur");
-      copy_into(b.hist.state, h.state, "lfdem::bk_state");
+    void pair_terms(const PairTable<Mem>& pt, const PairTermList<Exec, DIM>& terms) {
+      for (const auto& t : terms) t->save_history();
       b.pt = pt;
     }
     void observables(const Observables& o, const double& w) {
@@ -442,10 +405,8 @@ class SimImpl final : public SimulationBase {
     void integer(const char*, T& x, D...) { x = (T)b.ints[ni++]; }
     template <class... D>
     void real(const char*, double& x, D...) { x = b.reals[nr++]; }
-    void contacts(PairTable<Mem>& pt, ContactHistory<Mem>& h) {  // fresh views: the backup stays private
-      h.ut = clone(b.hist.ut, "lfdem::hist_ut");
-      h.ur = clone(b.hist.ur, "lfdem::hist_ur");
-      h.state = clone(b.hist.state, "lfdem::hist_state");
+    void pair_terms(PairTable<Mem>& pt, PairTermList<Exec, DIM>& terms) {
+      for (auto& t : terms) t->restore_history();  // into fresh views: the saved copies stay private
       pt = b.pt;
     }
     void observables(Observables& o, double& w) {
@@ -490,6 +451,7 @@ class SimImpl final : public SimulationBase {
   void refresh_pairs();
   std::string dt_diagnosis(double dt) const;
   void do_step();
+  void advance_histories(double dt, double rate, bool from_saved);
   void evaluate();
   void term_forces(bool only_springs = false);
   void gather_term(const PairForceTerm<Exec, DIM>& t, bool accumulate, bool& torque_written);
@@ -552,7 +514,6 @@ class SimImpl final : public SimulationBase {
   Particles<Mem> parts_;
   NeighborList<Exec, DIM> nl_;
   PairTable<Mem> pt_;
-  ContactHistory<Mem> hist_;
   ResistanceOperator<Exec, DIM> R_;
   CGWorkspace<Exec> ws_;
   MultiVec<Mem> b_, x_, una_;

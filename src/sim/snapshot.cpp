@@ -52,7 +52,7 @@ void SimImpl<Exec, DIM>::snapshot(HostFrame& f) const {
     auto p0 = pt_.p0, p1 = pt_.p1;
     auto nvec = pt_.nvec;
     auto dist = pt_.dist;
-    auto st = hist_.state;
+    auto st = springs_->history().state;
     const double g = shear_rate_;
     const bool have = R_.npairs() == np;
     Kokkos::parallel_for(
@@ -77,7 +77,7 @@ void SimImpl<Exec, DIM>::snapshot(HostFrame& f) const {
         });
   }
   auto hd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), dash);
-  auto hst = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist_.state);
+  auto hst = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), springs_->history().state);
   auto hp0 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.p0);
   auto hp1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.p1);
   auto him = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt_.image);

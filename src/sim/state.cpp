@@ -48,28 +48,8 @@ struct SimImpl<Exec, DIM>::ExportVisitor {
       for (size_t r = 0; r < rows; ++r) o[c * rows + r] = h(r, c);
     s.reals[name] = o;
   }
-  void contacts(const PairTable<Mem>& pt, const ContactHistory<Mem>& hist) {
-    auto hst = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist.state);
-    auto hp0 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt.p0);
-    auto hp1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), pt.p1);
-    auto hut = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist.ut);
-    auto hur = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), hist.ur);
-    std::vector<long long> keys, st;
-    std::vector<double> ut, ur;
-    for (int k = 0; k < pt.npairs; ++k) {  // only pairs with state >= 1 carry information
-      if (hst(k) < 1) continue;
-      keys.push_back(hp0(k));
-      keys.push_back(hp1(k));
-      st.push_back(hst(k));
-      for (int a = 0; a < 3; ++a) {
-        ut.push_back(hut(k, a));
-        ur.push_back(hur.extent(0) ? hur(k, a) : 0.0);
-      }
-    }
-    s.ints["contact_pairs"] = keys;
-    s.ints["contact_state"] = st;
-    s.reals["contact_ut"] = ut;
-    s.reals["contact_ur"] = ur;
+  void pair_terms(const PairTable<Mem>& pt, const PairTermList<Exec, DIM>& terms) {
+    for (const auto& t : terms) t->export_history(pt, s);
   }
   void observables(const Observables& o, const double& max_wna) {
     for (const auto& d : observable_registry()) s.reals["obs." + d.name] = {d.get(o)};
@@ -156,61 +136,12 @@ struct SimImpl<Exec, DIM>::ImportVisitor {
       for (size_t r = 0; r < rows; ++r) h((size_t)map[r / ND] * ND + r % ND, c) = o[c * rows + r];
     Kokkos::deep_copy(v, h);
   }
-  void contacts(PairTable<Mem>& pt, ContactHistory<Mem>& hist) {
-    // rebuild the pair table (results do not depend on when it was built), re-attach history
-    const int n = sim.n_;
+  void pair_terms(PairTable<Mem>& pt, PairTermList<Exec, DIM>& terms) {
+    // rebuild the pair table (results do not depend on when it was built), re-attach histories
     sim.nl_ = NeighborList<Exec, DIM>(sim.q_.lub_max_gap);
     sim.nl_.build(sim.parts_, sim.box_, sim.strain_, pt);
     sim.force_rebuild_ = false;
-    const auto& keys = state_ints(s, "contact_pairs");
-    const auto& st = state_ints(s, "contact_state");
-    const auto& ut = state_reals(s, "contact_ut");
-    const auto& ur = state_reals(s, "contact_ur");
-    const size_t m = st.size();
-    if (keys.size() != 2 * m || ut.size() != 3 * m || ur.size() != 3 * m)
-      throw InputError("restart state: inconsistent contact history sizes");
-    PairTable<Mem> old;
-    old.npairs = (int)m;
-    old.p0 = IView1D<Mem>("lfdem::imp_p0", m);
-    old.p1 = IView1D<Mem>("lfdem::imp_p1", m);
-    ContactHistory<Mem> oh = make_contact_history<Exec>((int)m, sim.rolling_);
-    {
-      auto h0 = Kokkos::create_mirror_view(old.p0);
-      auto h1 = Kokkos::create_mirror_view(old.p1);
-      auto hs = Kokkos::create_mirror_view(oh.state);
-      auto hu = Kokkos::create_mirror_view(oh.ut);
-      auto hr = Kokkos::create_mirror_view(oh.ur);
-      // map the stored pair keys into the internal order; a pair whose order flips is seen
-      // from the other particle (u_t and u_r change sign); the table must be sorted by key
-      std::vector<long long> all(m);
-      for (size_t k = 0; k < m; ++k) {
-        const long long a = keys[2 * k], b = keys[2 * k + 1];
-        if (a < 0 || a >= n || b < 0 || b >= n || a == b)
-          throw InputError("restart state: contact pair index out of range");
-        all[k] = (long long)k;
-      }
-      const auto ord = map_pairs(
-          all, [&](long long k) { return keys[2 * k]; }, [&](long long k) { return keys[2 * k + 1]; },
-          [&](long long i) { return map[i]; });
-      for (size_t q = 0; q < m; ++q) {
-        const size_t k = (size_t)ord[q].k;
-        const double sg = ord[q].sign;
-        h0(q) = ord[q].p0;
-        h1(q) = ord[q].p1;
-        hs(q) = (int)st[k];
-        for (int a = 0; a < 3; ++a) {
-          hu(q, a) = sg * ut[3 * k + a];
-          if (hr.extent(0)) hr(q, a) = sg * ur[3 * k + a];
-        }
-      }
-      Kokkos::deep_copy(old.p0, h0);
-      Kokkos::deep_copy(old.p1, h1);
-      Kokkos::deep_copy(oh.state, hs);
-      Kokkos::deep_copy(oh.ut, hu);
-      if (hr.extent(0)) Kokkos::deep_copy(oh.ur, hr);
-    }
-    hist = m > 0 ? reattach_contact_history<Exec>(old, oh, pt, n, sim.rolling_)
-                 : make_contact_history<Exec>(pt.npairs, sim.rolling_);
+    for (auto& t : terms) t->import_history(s, map, pt, sim.n_);
   }
   void observables(Observables& o, double& max_wna) {
     if (s.reals.count("obs.strain")) {
@@ -299,7 +230,7 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
   resize_pair_buffers();
   // forces and resistance of the current state (needed by snapshot); velocities are restored
   term_forces(/*only_springs=*/true);
-  R_.build(parts_, pt_, hist_.state, hs_);
+  R_.build(parts_, pt_, springs_->history().state, hs_);
   eval_current_ = false;  // the other terms' forces and the IC(0) factor are not restored
   parts_valid_ = false;
 }
@@ -312,8 +243,8 @@ LFDEM_SIM_INSTANTIATE(LFDEM_SIM_STATE_MEMBERS)
 }  // namespace detail
 
 InitialConfig restart_configuration(const RestartState& s) {
-  auto ints = [&](const char* k) -> const std::vector<long long>& { return detail::state_ints(s, k); };
-  auto reals = [&](const char* k) -> const std::vector<double>& { return detail::state_reals(s, k); };
+  auto ints = [&](const char* k) -> const std::vector<long long>& { return state_ints(s, k); };
+  auto reals = [&](const char* k) -> const std::vector<double>& { return state_reals(s, k); };
   InitialConfig c;
   if (ints("dim").size() != 1 || ints("N").size() != 1) throw InputError("restart state: dim and N must hold one value");
   c.dim = (int)ints("dim")[0];

@@ -180,12 +180,7 @@ Row run(int N, double phi, int reps, double tol, bool spatial) {
   }
   R.apply(x, y, 2);
   row.t_mf = mean_seconds(reps, [&] { R.apply(x, y, 2); });
-  t0 = now();
-  auto A = R.assemble();
-  Kokkos::fence();
-  row.t_asm = now() - t0;
-  KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
-  row.t_spmv = mean_seconds(reps, [&] { KokkosSparse::spmv("N", 1.0, A, x, 0.0, z); });
+  auto A = lfdem_bench::assemble_and_time_spmv(R, x, z, reps, row.t_asm, row.t_spmv);
   // check
   {
     double d, m;

@@ -213,12 +213,7 @@ void pieces(const InitialConfig& c, const SimParams& q, int reps, const Triad& t
   const double blk = ND * ND * 8.0;
   row.bytes_apply = p.n * blk + 2.0 * row.active * (blk + 4.0) + (p.n + 1) * 4.0 + 2.0 * nr * 2 * 8.0;
   row.bw_apply = row.bytes_apply / row.t_apply_best;
-  t0 = now();
-  auto A = R.assemble();
-  Kokkos::fence();
-  row.t_asm = now() - t0;
-  KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
-  row.t_spmv = mean_seconds(reps, [&] { KokkosSparse::spmv("N", 1.0, A, x, 0.0, z); });
+  auto A = lfdem_bench::assemble_and_time_spmv(R, x, z, reps, row.t_asm, row.t_spmv);
   {  // the two agree
     double d, m;
     lfdem_bench::max_difference(y, z, 2, d, m);

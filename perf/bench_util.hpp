@@ -2,6 +2,7 @@
 // Small helpers shared by the perf/ benchmarks.
 #include "kernels/types.hpp"  // Kokkos_Core first
 #include "src/initial_config.hpp"
+#include <KokkosSparse_spmv.hpp>
 #include "src/params.hpp"
 #include "src/terms.hpp"
 
@@ -69,6 +70,19 @@ inline lfdem::SimParams bench_params(int dim, int N) {
     lfdem::set_term_value(p, "repulsion", "length", 0.02);
   }
   return p;
+}
+
+// The operator R assembled as a KokkosSparse::CrsMatrix (t_asm: its wall time) and z = A x
+// timed (t_spmv: mean of reps). Returns A.
+template <class Op, class V>
+auto assemble_and_time_spmv(const Op& R, const V& x, const V& z, int reps, double& t_asm, double& t_spmv) {
+  const double t0 = now();
+  auto A = R.assemble();
+  Kokkos::fence();
+  t_asm = now() - t0;
+  KokkosSparse::spmv("N", 1.0, A, x, 0.0, z);
+  t_spmv = mean_seconds(reps, [&] { KokkosSparse::spmv("N", 1.0, A, x, 0.0, z); });
+  return A;
 }
 
 // The largest |y - z| over the first ncols columns of two solve vectors, and the largest |y|.

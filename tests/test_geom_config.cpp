@@ -1,4 +1,4 @@
-// Issue 3: bidisperse generator and LF_DEM configuration files.
+// The bidisperse generator and LF_DEM configuration files.
 #include <catch2/catch_test_macros.hpp>
 #include <cmath>
 #include <cstdio>

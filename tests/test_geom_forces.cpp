@@ -1,4 +1,4 @@
-// Issue 3: contact springs, Coulomb friction, tangential history, repulsion.
+// Contact springs, Coulomb friction, tangential history, repulsion.
 #include <Kokkos_Core.hpp>
 #include <catch2/catch_test_macros.hpp>
 #include <cmath>

@@ -1,4 +1,4 @@
-// Issue 3: neighbour list vs brute force, Lees-Edwards wrapping / minimum image, Verlet skin
+// Neighbour list vs brute force, Lees-Edwards wrapping / minimum image, Verlet skin
 // (the list on the backend under test; the Box geometry, host code, once).
 #include <Kokkos_Core.hpp>
 #include <catch2/catch_test_macros.hpp>

@@ -211,46 +211,35 @@ int main(int argc, char** argv) {
                 Kokkos::DefaultExecutionSpace::name(), Kokkos::DefaultExecutionSpace().concurrency(), strain_b,
                 window);
     std::vector<Setting> all;
+    // a knob's values, tightest first: each a copy of the tightest numerics with one member set
+    auto values = [&](const std::string& k, std::initializer_list<double> vs, double SimParams::*member) {
+      for (double v : vs) {
+        Setting s{k, "", tight};
+        char b[32];
+        std::snprintf(b, sizeof b, "%.0e", v);
+        s.value = b;
+        s.p.*member = v;
+        all.push_back(s);
+      }
+    };
+    // two settings: the tightest numerics as `a`, and `b` = the same with one change
+    auto two = [&](const std::string& k, const char* a, const char* b, void (*change)(SimParams&)) {
+      Setting x{k, a, tight}, y{k, b, tight};
+      change(y.p);
+      all.push_back(x);
+      all.push_back(y);
+    };
     for (const std::string& k : split(knobs)) {
       if (k == "cg_tol")
-        for (double v : {1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-3}) {
-          Setting s{k, "", tight};
-          char b[32];
-          std::snprintf(b, sizeof b, "%.0e", v);
-          s.value = b;
-          s.p.cg_tol = v;
-          all.push_back(s);
-        }
+        values(k, {1e-12, 1e-10, 1e-8, 1e-6, 1e-4, 1e-3}, &SimParams::cg_tol);
       else if (k == "disp_max")
-        for (double v : {5e-4, 1e-3, 2e-3, 5e-3, 1e-2}) {
-          Setting s{k, "", tight};
-          char b[32];
-          std::snprintf(b, sizeof b, "%.0e", v);
-          s.value = b;
-          s.p.disp_max = v;
-          all.push_back(s);
-        }
+        values(k, {5e-4, 1e-3, 2e-3, 5e-3, 1e-2}, &SimParams::disp_max);
       else if (k == "integrator") {
-        Setting a{k, "pc", tight};
-        Setting e{k, "euler", tight};
-        e.p.integrator = Integrator::Euler;
-        all.push_back(a);
-        all.push_back(e);
-      } else if (k == "lub_delta")
-        for (double v : {1e-4, 3e-4, 1e-3, 3e-3, 1e-2}) {
-          Setting s{k, "", tight};
-          char b[32];
-          std::snprintf(b, sizeof b, "%.0e", v);
-          s.value = b;
-          s.p.lub_delta = v;
-          all.push_back(s);
-        }
-      else if (k == "preconditioner") {
-        Setting a{k, "ic0", tight};
-        Setting b{k, "bjacobi", tight};
-        b.p.preconditioner = Preconditioner::BlockJacobi;
-        all.push_back(a);
-        all.push_back(b);
+        two(k, "pc", "euler", [](SimParams& q) { q.integrator = Integrator::Euler; });
+      } else if (k == "lub_delta") {
+        values(k, {1e-4, 3e-4, 1e-3, 3e-3, 1e-2}, &SimParams::lub_delta);
+      } else if (k == "preconditioner") {
+        two(k, "ic0", "bjacobi", [](SimParams& q) { q.preconditioner = Preconditioner::BlockJacobi; });
       } else if (k == "defaults") {
         Setting a{k, "tightest", tight};
         Setting b{k, "scene", base};

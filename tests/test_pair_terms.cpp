@@ -139,3 +139,97 @@ BACKEND_TEST_CASE("stress sums: each term's x.F in its own group, summed in list
   for (int t = 0; t < StressForces<Mem>::kMax; ++t) full.add(fa, GroupContact, true);
   CHECK_THROWS_AS(full.add(fa, GroupContact, true), std::logic_error);
 }
+
+namespace {
+template <class V>
+auto on_host(const V& v) {
+  return Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v);
+}
+// (state, u_t) of every pair, on the host
+template <class Mem>
+std::vector<double> history_values(const ContactHistory<Mem>& h) {
+  auto st = on_host(h.state);
+  auto ut = on_host(h.ut);
+  std::vector<double> v;
+  for (size_t k = 0; k < st.extent(0); ++k) {
+    v.push_back(st(k));
+    for (int c = 0; c < 3; ++c) v.push_back(ut(k, c));
+  }
+  return v;
+}
+}  // namespace
+
+BACKEND_TEST_CASE("the contact term owns its history: by pair key across rebuilds, saved, restored, checkpointed",
+                  "[terms][contact]") {
+  using Mem = typename Exec::memory_space;
+  auto s = hydro_test::jittered_scene<Exec>(2, 3);
+  const int n = s.parts.n, np = s.pt.npairs;
+  REQUIRE(np > 4);
+  {  // relative motion, so that sticking contacts accumulate tangential stretch
+    auto hv = Kokkos::create_mirror_view(s.parts.vel);
+    unsigned long long q = 9;
+    for (int i = 0; i < n; ++i) {
+      hv(i, 0) = hydro_test::urand(q) - 0.5;
+      hv(i, 2) = hydro_test::urand(q) - 0.5;
+    }
+    Kokkos::deep_copy(s.parts.vel, hv);
+  }
+  ContactParams cp;
+  cp.mu_s = cp.mu_d = 10.0;
+  ContactSpringsTerm<Exec, 2> t(cp, cp);
+  CHECK(t.history_width() == 7);
+  t.pairs_rebuilt(PairTable<Mem>(), s.pt, n);  // a new table: empty history
+  t.geometry_updated(s.pt, s.parts);            // contact states of the overlaps
+  {
+    auto st = on_host(t.history().state);
+    auto xi = on_host(s.pt.xi);
+    int contacts = 0;
+    for (int k = 0; k < np; ++k) {
+      CHECK((st(k) >= 1) == (xi(k) <= 0));
+      contacts += st(k) >= 1;
+    }
+    REQUIRE(contacts > 0);
+  }
+  t.advance_history(s.pt, s.parts, 0.01, 0.0, s.box, false);
+  const auto h1 = history_values(t.history());
+  double stretch = 0;
+  for (size_t q = 0; q < h1.size(); q += 4) stretch += std::fabs(h1[q + 1]) + std::fabs(h1[q + 3]);
+  REQUIRE(stretch > 0);
+  // step backup: advance, restore -> the saved values; the saved copy is not aliased
+  t.save_history();
+  t.advance_history(s.pt, s.parts, 0.01, 0.0, s.box, false);
+  CHECK(history_values(t.history()) != h1);
+  t.restore_history();
+  CHECK(history_values(t.history()) == h1);
+  t.advance_history(s.pt, s.parts, 0.01, 0.0, s.box, false);
+  t.restore_history();
+  CHECK(history_values(t.history()) == h1);
+  // predictor-corrector: from the saved history, twice the same
+  t.advance_history(s.pt, s.parts, 0.02, 0.0, s.box, true);
+  const auto pc = history_values(t.history());
+  t.advance_history(s.pt, s.parts, 0.02, 0.0, s.box, true);
+  CHECK(history_values(t.history()) == pc);
+  t.restore_history();
+  // checkpoint: export, import into a new term -> the same history
+  RestartState st;
+  t.export_history(s.pt, st);
+  ContactSpringsTerm<Exec, 2> u(cp, cp);
+  std::vector<int> identity(n);
+  for (int i = 0; i < n; ++i) identity[i] = i;
+  u.import_history(st, identity, s.pt, n);
+  CHECK(history_values(u.history()) == h1);
+  // a rebuild that drops the first pair: every other pair keeps its history by key
+  PairTable<Mem> sub;
+  sub.npairs = np - 1;
+  sub.p0 = IView1D<Mem>("p0", np - 1);
+  sub.p1 = IView1D<Mem>("p1", np - 1);
+  Kokkos::deep_copy(sub.p0, Kokkos::subview(s.pt.p0, std::make_pair(1, np)));
+  Kokkos::deep_copy(sub.p1, Kokkos::subview(s.pt.p1, std::make_pair(1, np)));
+  t.pairs_rebuilt(s.pt, sub, n);
+  const auto h2 = history_values(t.history());
+  REQUIRE(h2.size() == h1.size() - 4);
+  CHECK(std::vector<double>(h1.begin() + 4, h1.end()) == h2);
+  // a checkpoint with a contact index out of range is refused, naming the problem
+  st.ints["contact_pairs"][0] = n + 5;
+  CHECK_THROWS_AS(u.import_history(st, identity, s.pt, n), InputError);
+}

@@ -273,7 +273,7 @@ TEST_CASE("Lees-Edwards wrap and minimum image give the right separations and im
     // minimum-image separation to a fixed partner is unchanged by the wrap
     double px = 5.0, py = 0, pz = b.lz + 0.05;
     const double qx = 5.5, qz = b.lz - 0.4;
-    double d1x = px - qx, d1y = 0, d1z = pz - qz;
+    const double d1x = px - qx, d1z = pz - qz;
     int cross = b.wrap(px, py, pz);
     CHECK(cross == 1);
     CHECK(std::fabs(pz - 0.05) < 1e-12);

@@ -23,13 +23,11 @@ void SimImpl<Exec, DIM>::pack_forces_into(const MultiVec<Mem>& Bv, int col, bool
       });
 }
 
-// Per-pair forces of every active pair force term (only the springs': what snapshots need).
+// Per-pair forces of every active pair force term.
 template <class Exec, int DIM>
-void SimImpl<Exec, DIM>::term_forces(bool only_springs) {
-  for (auto& t : terms_) {
+void SimImpl<Exec, DIM>::term_forces() {
+  for (auto& t : terms_)
     if (t->active()) t->compute(pt_, parts_);
-    if (only_springs) break;
-  }
 }
 
 // A term's per-pair forces (and torques, if it has any) summed per particle into fbuf_/tbuf_.
@@ -121,11 +119,7 @@ void SimImpl<Exec, DIM>::evaluate() {
   }
   const StressSums ss = stress_sums<Exec, DIM>(R_, x_, ncols, cols, stress_forces());
   lap(pht_.stress);
-  // the groups an evaluation books: contact (springs' and dashpots' x.F), hydro, and each
-  // term's group; the dashpot group is filled by stress_parts() only
-  bool used[kNumStressGroups] = {};
-  used[GroupContact] = used[GroupHydro] = true;
-  for (const auto& t : terms_) used[t->group()] = true;
+  const bool* used = groups_used_;
   double S[2][kNumStressGroups][6] = {};
   for (int c = 0; c < 2; ++c)
     for (int g = 0; g < kNumStressGroups; ++g)
@@ -204,13 +198,14 @@ void SimImpl<Exec, DIM>::evaluate() {
     auto vel = parts_.vel, om = parts_.omega;
     auto rad = parts_.radius;
     const double dv = rate * box_.lz, lmg = q_.lub_max_gap;
-    const bool fr = cp_.frictional();
+    const ContactParams& cp = springs_->params();
+    const bool fr = cp.frictional();
     // LF_DEM's potential energy (its getPotentialEnergy, internal units): per contact
     // kn abar^2 xi^2 / 2 (+ kt abar |u_t|^2 / 2 and kr abar |u_r|^2 / 2 when state >= 2), per
     // interaction with repulsion G lambda exp(-h/lambda) (h > 0) or G lambda (1 - h) (h <= 0),
     // G = a0 a1/(a0 + a1), without the amplitude (LF_DEM's RepulsiveForce::calcEnergy)
-    const double ekn = cp_.kn, ekt = cp_.kt, ekr = cp_.kr, elam = rp_.length;
-    const bool erep = rp_.active(), eroll = rolling_ && ur.extent(0) > 0;
+    const double ekn = cp.kn, ekt = cp.kt, ekr = cp.kr, elam = rp_.length;
+    const bool erep = rp_.active(), eroll = cp.rolling() && ur.extent(0) > 0;
     Kokkos::parallel_reduce(
         "lfdem::contact_stats", Kokkos::RangePolicy<Exec>(0, pt_.npairs),
         KOKKOS_LAMBDA(const int k, double& s2, double& gm, double& om_, double& u2, int& ni, double& en) {
@@ -474,7 +469,7 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
 
 #define LFDEM_SIM_EVALUATE_MEMBERS(X, E, D)                                                    \
   X template void SimImpl<E, D>::pack_forces_into(const MultiVec<E::memory_space>&, int, bool); \
-  X template void SimImpl<E, D>::term_forces(bool);                                           \
+  X template void SimImpl<E, D>::term_forces();                                               \
   X template void SimImpl<E, D>::gather_term(const PairForceTerm<E, D>&, bool, bool&);        \
   X template StressForces<E::memory_space> SimImpl<E, D>::stress_forces() const;              \
   X template void SimImpl<E, D>::evaluate();                                                  \

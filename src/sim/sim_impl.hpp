@@ -45,7 +45,6 @@
 #include "src/scene.hpp"
 #include "src/io/observables.hpp"
 #include "src/pair_terms.hpp"
-#include "src/term_params.hpp"
 
 #include "kernels/instantiate.hpp"
 
@@ -173,13 +172,15 @@ class SimImpl final : public SimulationBase {
     use_ic0_ = p_.preconditioner == Preconditioner::IC0 ||
                (p_.preconditioner == Preconditioner::Auto &&
                 Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible);
-    cp_ = contact_params(q_);
-    rolling_ = cp_.rolling();
     // the pair force terms (src/pair_terms.hpp); their forces are in the internal unit
     terms_ = make_pair_terms<Exec, DIM>(p_, q_, u_.X);
     springs_ = static_cast<ContactSpringsTerm<Exec, DIM>*>(terms_.front().get());
-    for (const auto& t : terms_)  // the repulsion's parameters enter LF_DEM's potential energy
+    groups_used_[GroupContact] = groups_used_[GroupHydro] = true;
+    for (const auto& t : terms_) {
+      // the repulsion's parameters enter LF_DEM's potential energy
       if (auto* r = dynamic_cast<RepulsionTerm<Exec, DIM>*>(t.get())) rp_ = r->params();
+      groups_used_[t->group()] = true;
+    }
 
     n_ = c.n();
     box_.lx = c.lx;
@@ -453,7 +454,7 @@ class SimImpl final : public SimulationBase {
   void do_step();
   void advance_histories(double dt, double rate, bool from_saved);
   void evaluate();
-  void term_forces(bool only_springs = false);
+  void term_forces();
   void gather_term(const PairForceTerm<Exec, DIM>& t, bool accumulate, bool& torque_written);
   StressForces<Mem> stress_forces() const;
   void pack_forces(int col, bool accumulate) { pack_forces_into(b_, col, accumulate); }
@@ -487,11 +488,12 @@ class SimImpl final : public SimulationBase {
   SimParams p_, q_;
   Units u_;
   HydroSettings hs_;
-  ContactParams cp_;      // contact mechanics (history, Coulomb update), internal units
   RepulsionParams rp_;    // the repulsion term's parameters (LF_DEM's potential energy)
+  // the stress groups an evaluation books: contact (springs' and dashpots' x.F), hydro, and each
+  // term's group; the dashpot group is filled by stress_parts() only
+  bool groups_used_[kNumStressGroups] = {};
   PairTermList<Exec, DIM> terms_;  // pair force terms in evaluation order, springs first
   ContactSpringsTerm<Exec, DIM>* springs_ = nullptr;  // terms_.front()
-  bool rolling_ = false;
   int n_ = 0;
   Box box_;
   double volume_ = 1, phi_ = 0;

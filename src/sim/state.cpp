@@ -229,7 +229,7 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
   visit_state(*this, v);
   resize_pair_buffers();
   // forces and resistance of the current state (needed by snapshot); velocities are restored
-  term_forces(/*only_springs=*/true);
+  springs_->compute(pt_, parts_);
   R_.build(parts_, pt_, springs_->history().state, hs_);
   eval_current_ = false;  // the other terms' forces and the IC(0) factor are not restored
   parts_valid_ = false;

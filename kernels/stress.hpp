@@ -2,7 +2,7 @@
 // Particle stresslets and the box stress (docs/physics.md §4.8, §8.2).
 //
 // PUBLIC API. Mem = typename Exec::memory_space.
-//   StressSums s = stress_sums<Exec, DIM>(R, U, ncols, cols, forces)
+//   StressSums s = stress_sums<Exec, DIM>(R, U, ncols, cols, forces[, xz_only])
 //     Sum over particles of the per-particle stresslets, per solve column and stress group
 //     (src/core/stress_groups.hpp):
 //       each entry of forces (the pair force terms, cols[c].forces): xF in the entry's group,
@@ -18,6 +18,10 @@
 //     view is not sized to the pair table is skipped). Deterministic: a gather per particle,
 //     then a reduction over particles; within a pair the entries are added in list order.
 //   R_SU uses Y^H (default) or Y^M (HydroSettings::ym_in_su, LF_DEM) in the rotation part.
+//   xz_only: only the xz components (what the shear rate under stress control needs), the
+//     others NaN; the xz sums are bitwise those of the full tensor (the same expressions in
+//     the same order), at about half the cost (perf/README.md).
+#include <cmath>
 #include <stdexcept>
 
 #include "kernels/resistance.hpp"
@@ -68,6 +72,13 @@ KOKKOS_INLINE_FUNCTION void add_sym(double* s, double w, const double a[3], cons
   s[4] += w * 0.5 * (a[1] * b[2] + a[2] * b[1]);
   s[5] += w * a[2] * b[2];
 }
+// add_sym, or only its xz component (stress_sums with xz_only): the same expression, so the
+// xz sums are bitwise those of the full tensor
+template <bool XZ>
+KOKKOS_INLINE_FUNCTION void add_t(double* s, double w, const double a[3], const double b[3]) {
+  if (XZ) s[2] += w * 0.5 * (a[0] * b[2] + a[2] * b[0]);
+  else add_sym(s, w, a, b);
+}
 KOKKOS_INLINE_FUNCTION double dot3(const double a[3], const double b[3]) {
   return a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
 }
@@ -107,7 +118,7 @@ KOKKOS_INLINE_FUNCTION void dashpot_force_p0(const BlockView& D0, const BlockVie
 }
 
 namespace stress_detail {
-template <class Exec, int DIM>
+template <class Exec, int DIM, bool XZ>
 struct StressFunctor {
   using Mem = typename Exec::memory_space;
   using value_type = Acc;
@@ -150,7 +161,7 @@ struct StressFunctor {
         if (frc[c]) {
           for (int t = 0; t < nf; ++t) {
             const double f[3] = {tf[t](k, 0), tf[t](k, 1), tf[t](k, 2)};
-            add_sym(sc + 6 * tg[t], tr[t] ? share : 0.5, dr, f);
+            add_t<XZ>(sc + 6 * tg[t], tr[t] ? share : 0.5, dr, f);
           }
         }
         if (kk == PairNone) continue;
@@ -160,7 +171,7 @@ struct StressFunctor {
         if (kk == PairDashpot) {
           double f0[3], t0[3];
           dashpot_force_p0<DIM>(D0, OF, k, u0, w0, u1, w1, aff[c] != 0, 0.5, dr[2], f0, t0);
-          add_sym(sc + 6 * GroupContact, share, dr, f0);
+          add_t<XZ>(sc + 6 * GroupContact, share, dr, f0);
           continue;
         }
         // lubrication stresslets of particle alpha = (first ? 1 : 2)
@@ -171,42 +182,41 @@ struct StressFunctor {
         double* sh = sc + 6 * GroupHydro;
         const double nu0 = dot3(n, u0), nu1 = dot3(n, u1);
         const double xg = -(s.XG[qa] * nu0 + s.XG[qa + 1] * nu1) * cX;
-        add_sym(sh, xg, n, n);
+        add_t<XZ>(sh, xg, n, n);
         if (tang) {
           const double g0 = -2 * s.YG[qa] * cY, g1 = -2 * s.YG[qa + 1] * cY;
-          add_sym(sh, g0, n, u0);
-          add_sym(sh, -g0 * nu0, n, n);
-          add_sym(sh, g1, n, u1);
-          add_sym(sh, -g1 * nu1, n, n);
+          add_t<XZ>(sh, g0, n, u0);
+          add_t<XZ>(sh, -g0 * nu0, n, n);
+          add_t<XZ>(sh, g1, n, u1);
+          add_t<XZ>(sh, -g1 * nu1, n, n);
           const double* cr = ym ? s.YM : s.YH;
           double wn0[3], wn1[3];
           cross3(w0, n, wn0);
           cross3(w1, n, wn1);
-          add_sym(sh, -2 * cr[qa] * cY, n, wn0);
-          add_sym(sh, -2 * cr[qa + 1] * cY, n, wn1);
+          add_t<XZ>(sh, -2 * cr[qa] * cY, n, wn0);
+          add_t<XZ>(sh, -2 * cr[qa + 1] * cY, n, wn1);
         }
         if (aff[c]) {
           const double En[3] = {0.5 * n[2], 0.0, 0.5 * n[0]};
           const double nEn = n[0] * n[2];
-          add_sym(sh, 1.5 * nEn * (s.XM[qa] + s.XM[qa + 1]) * cX, n, n);
+          add_t<XZ>(sh, 1.5 * nEn * (s.XM[qa] + s.XM[qa + 1]) * cX, n, n);
           if (tang) {
             const double ym2 = 2 * (s.YM[qa] + s.YM[qa + 1]) * cY;
-            add_sym(sh, ym2, n, En);
-            add_sym(sh, -ym2 * nEn, n, n);
+            add_t<XZ>(sh, ym2, n, En);
+            add_t<XZ>(sh, -ym2 * nEn, n, n);
           }
         }
       }
     }
   }
 };
-}  // namespace stress_detail
 
-template <class Exec, int DIM>
-StressSums stress_sums(const ResistanceOperator<Exec, DIM>& R,
-                       const MultiVec<typename Exec::memory_space>& U, int ncols,
-                       const StressColumn cols[2],
-                       const StressForces<typename Exec::memory_space>& forces) {
-  stress_detail::StressFunctor<Exec, DIM> f;
+template <class Exec, int DIM, bool XZ>
+StressSums stress_sums_impl(const ResistanceOperator<Exec, DIM>& R,
+                            const MultiVec<typename Exec::memory_space>& U, int ncols,
+                            const StressColumn cols[2],
+                            const StressForces<typename Exec::memory_space>& forces) {
+  stress_detail::StressFunctor<Exec, DIM, XZ> f;
   const auto& pt = R.pt;
   f.offs = pt.full_offsets;
   f.fp = pt.full_pairs;
@@ -243,15 +253,26 @@ StressSums stress_sums(const ResistanceOperator<Exec, DIM>& R,
   StressSums out;
   for (int c = 0; c < 2; ++c)
     for (int g = 0; g < kNumStressGroups; ++g)
-      for (int k = 0; k < 6; ++k) out.v[c][g][k] = a.v[c * stress_detail::kColStride + g * 6 + k];
+      for (int k = 0; k < 6; ++k) out.v[c][g][k] = XZ && k != 2 ? NAN : a.v[c * stress_detail::kColStride + g * 6 + k];
   return out;
 }
+}  // namespace stress_detail
+
+template <class Exec, int DIM>
+StressSums stress_sums(const ResistanceOperator<Exec, DIM>& R,
+                       const MultiVec<typename Exec::memory_space>& U, int ncols,
+                       const StressColumn cols[2],
+                       const StressForces<typename Exec::memory_space>& forces, bool xz_only = false) {
+  if (xz_only) return stress_detail::stress_sums_impl<Exec, DIM, true>(R, U, ncols, cols, forces);
+  return stress_detail::stress_sums_impl<Exec, DIM, false>(R, U, ncols, cols, forces);
+}
+
 
 // Explicit instantiations (kernels/instantiate.hpp): declared here, defined in stress.cpp.
 #define LFDEM_STRESS_SIGNATURES(X, E, D)                                                     \
   X template StressSums stress_sums<E, D>(                                                   \
       const ResistanceOperator<E, D>&, const MultiVec<E::memory_space>&, int,                \
-      const StressColumn[2], const StressForces<E::memory_space>&);
+      const StressColumn[2], const StressForces<E::memory_space>&, bool);
 LFDEM_INSTANTIATE(LFDEM_STRESS_SIGNATURES, extern)
 
 }  // namespace lfdem

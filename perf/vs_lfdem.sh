@@ -2,7 +2,8 @@
 # Wall time of LF_DEM and of lfdem-kokkos on the same state, alternated, LF_DEM configured as
 # it should be on a shared-memory machine (OMP_THREAD_LIMIT=1 OPENBLAS_NUM_THREADS=1: without
 # the first LF_DEM's OpenMP regions oversubscribe the cores and it runs ~2.5x slower here).
-#   perf/vs_lfdem.sh LFDEM_BIN CONF.dat PARAMS.txt "-s 100r" [REPS] [WORKDIR] [LFDEM_KOKKOS]
+#   [OURS_SET="--set solver.cg_tol=1e-5 ..."] perf/vs_lfdem.sh LFDEM_BIN CONF.dat PARAMS.txt "-s 100r" [REPS] [WORKDIR] [LFDEM_KOKKOS]
+# OURS_SET: scene overrides for our runs (numerics we compare, e.g. a tolerance), printed.
 # CONF.dat: an LF_DEM configuration (e.g. `lfdem convert TRAJ.h5 CONF.dat` of a steady-state
 # frame); PARAMS.txt: LF_DEM parameters (its time_end is the window; perf/lfdem_seed_params.txt
 # is the seed scene); the control in LF_DEM's syntax. Ours runs `lfdem convert PARAMS -s|-r X
@@ -33,10 +34,12 @@ run_lfdem() {
 run_ours() {
   local t0 t1
   t0=$(date +%s.%N)
-  env -i PATH=/usr/bin:/bin OMP_NUM_THREADS="$1" "$OURS" run ours.toml -o ours.h5 --force > /dev/null 2> ours.log
+  # shellcheck disable=SC2086
+  env -i PATH=/usr/bin:/bin OMP_NUM_THREADS="$1" "$OURS" run ours.toml -o ours.h5 --force ${OURS_SET:-} > /dev/null 2> ours.log
   t1=$(date +%s.%N)
   echo "$t1 - $t0" | bc
 }
+echo "# ours: ours.toml ${OURS_SET:-(no overrides)}"
 {
   echo "program,threads,rep,wall_s,strain"
   for r in $(seq 1 "$REPS"); do

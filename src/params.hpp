@@ -14,6 +14,10 @@ namespace lfdem {
 enum class Control { Stress, Rate };
 enum class LubModel { None, Normal, Tangential };
 enum class Integrator { Euler, PredictorCorrector };
+// How dt is chosen (docs/physics.md §9.2): DispMax = the largest non-affine displacement per step
+// is disp_max; LocalError = the Euler step's local position error estimate is local_error_tol
+// (disp_max still caps the displacement per step).
+enum class DtRule { DispMax, LocalError };
 // CG preconditioner: Auto = block IC(0) on host backends (OpenMP, Serial), block Jacobi on GPUs
 enum class Preconditioner { Auto, BlockJacobi, IC0 };
 
@@ -74,6 +78,8 @@ struct SimParams {
   // integration
   Integrator integrator = Integrator::Euler;
   double disp_max = 1e-3;
+  DtRule dt_rule = DtRule::DispMax;
+  double local_error_tol = 1e-5;  // a_s, DtRule::LocalError only
   double dt_min = 0.0;   // 0 = no clamp
   double dt_max = 0.0;   // 0 = no clamp
   double max_overlap_abort = 0.5;  // |xi| beyond this (max reduced overlap) stops the run

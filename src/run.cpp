@@ -598,6 +598,9 @@ int run(const RunOptions& opt) {
       }
       if (ph.ic0_shifted || ph.ic0_failed)
         o << "; IC(0) shifted " << ph.ic0_shifted << "x, failed (block Jacobi used) " << ph.ic0_failed << "x";
+      if (p.dt_rule == DtRule::LocalError && ph.steps > 0)
+        o << "\n  dt_rule local_error: local error per step mean " << format_real(ph.local_error_sum / ph.steps) << " max "
+          << format_real(ph.local_error_max) << " a_s; " << ph.rejected_steps << " steps taken again with a smaller dt";
     }
     std::cerr << o.str() << "\n";
   }

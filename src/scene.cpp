@@ -286,6 +286,14 @@ const std::vector<KeyDef>& key_table() {
                   "\"euler\" or \"predictor_corrector\""));
     v.push_back(R("integration", "disp_max", &P::disp_max, 0, true, 1, false,
                   "largest non-affine displacement per step (a_s), in (0, 1]"));
+    v.push_back(E("integration", "dt_rule", {"disp_max", "local_error"},
+                  [](const P& p) { return p.dt_rule == DtRule::DispMax ? 0 : 1; },
+                  [](P& p, int i) { p.dt_rule = i == 0 ? DtRule::DispMax : DtRule::LocalError; },
+                  "\"disp_max\" (dt = disp_max / fastest non-affine velocity) or \"local_error\" "
+                  "(Euler only: dt keeps the step's local position error near local_error_tol, "
+                  "disp_max still caps the displacement per step)"));
+    v.push_back(R("integration", "local_error_tol", &P::local_error_tol, 0, true, 1, false,
+                  "dt_rule = \"local_error\": target local position error per step (a_s), in (0, 1]"));
     v.push_back(R("integration", "dt_min", &P::dt_min, 0, false, kInf, true,
                   "lower clamp of dt, >= 0 (0 = none)"));
     v.push_back(R("integration", "dt_max", &P::dt_max, 0, false, kInf, true,
@@ -533,6 +541,9 @@ void validate_impl(const SimParams& p, const std::string& source, const KeyLines
   if (p.dt_max > 0 && p.dt_min > p.dt_max)
     throw InputError(at("[integration].dt_min") + "[integration].dt_min = " + format_real(p.dt_min) +
                      " exceeds dt_max = " + format_real(p.dt_max));
+  if (p.dt_rule == DtRule::LocalError && p.integrator != Integrator::Euler)
+    throw InputError(at("[integration].dt_rule") + "[integration].dt_rule = \"local_error\" needs "
+                     "[integration].method = \"euler\" (its error estimate is the Euler step's)");
   if (p.mu_dynamic >= 0 && p.mu_dynamic > p.mu && p.friction == FrictionModel::Coulomb)
     throw InputError(at("[contacts].mu_dynamic") + "[contacts].mu_dynamic = " + format_real(p.mu_dynamic) +
                      " exceeds mu = " + format_real(p.mu));

@@ -475,3 +475,51 @@ BACKEND_TEST_CASE("no lubrication and no dashpot: a direct block-diagonal solve"
   q.contact_relaxation_time_tan = 1e-3;
   CHECK_THROWS_AS(Simulation(q, c), InputError);
 }
+
+// dt_rule local_error (src/sim/integrator.cpp control_local_error): the kept steps' error
+// estimate stays within the rejection bound and near the tolerance, a tighter tolerance takes
+// more steps over the same strain, rejected steps are taken again, and the controller's next
+// dt is restart state (without it a restarted run would start again from the disp_max rule).
+BACKEND_TEST_CASE("dt_rule local_error: the error estimate follows the tolerance and restarts bit-identically",
+                  "[hydro][sim]") {
+  auto p = euler_params();
+  p.dt_rule = DtRule::LocalError;
+  p.disp_max = 1e-2;  // the cap: the controller, not the displacement rule, sets dt
+  auto c = small_config(p);
+  auto steps_to = [&](double tol, double strain, double* mean, double* mx, long* rejected) {
+    auto q = p;
+    q.local_error_tol = tol;
+    Simulation s(q, c);
+    s.set_next_stop_strain(strain);
+    while (s.strain() < strain) s.step();
+    const PhaseTimes& ph = s.phase_times();
+    *mean = ph.local_error_sum / ph.steps;
+    *mx = ph.local_error_max;
+    *rejected = ph.rejected_steps;
+    return s.steps();
+  };
+  double m4, x4, m6, x6;
+  long r4, r6;
+  const long n4 = steps_to(1e-4, 0.05, &m4, &x4, &r4);
+  const long n6 = steps_to(1e-6, 0.05, &m6, &x6, &r6);
+  INFO("tol 1e-4: " << n4 << " steps, mean " << m4 << " max " << x4 << " rejected " << r4);
+  INFO("tol 1e-6: " << n6 << " steps, mean " << m6 << " max " << x6 << " rejected " << r6);
+  CHECK(n6 > 3 * n4);  // Euler: error ~ dt^2, so ~10x fewer steps per 100x tolerance
+  CHECK(x4 <= 4e-4);   // kRejectFactor x tol: larger errors are taken again
+  CHECK(x6 <= 4e-6);
+  CHECK(m4 > 1e-5);  // the controller uses the tolerance, not far below it
+  CHECK(m4 < 2e-4);
+  CHECK(m6 > 1e-7);
+  CHECK(m6 < 2e-6);
+  // bitwise restart with the controller's state
+  auto q = p;
+  q.local_error_tol = 1e-5;
+  Simulation a(q, c);
+  const RestartState st = state_after(a, 40);
+  for (int k = 0; k < 40; ++k) a.step();
+  Simulation b(q, c);
+  b.import_state(st);
+  for (int k = 0; k < 40; ++k) b.step();
+  check_same_state(a, b);
+  CHECK(a.strain() == b.strain());
+}

@@ -82,6 +82,10 @@ TEST_CASE("scene: bad choices and inconsistent keys", "[io][scene]") {
   CHECK(lfdem::parse_scene("", "s.toml").sample_from == 2.0);  // the paper's window by default
   check_error("[integration]\ndt_min = 1e-3\ndt_max = 1e-4\n",
               {"[integration].dt_min = 0.001 exceeds dt_max = 1e-04"});
+  check_error("[integration]\nmethod = \"predictor_corrector\"\ndt_rule = \"local_error\"\n",
+              {"bad.toml:3:", "[integration].dt_rule = \"local_error\" needs [integration].method = \"euler\""});
+  check_error("[integration]\ndt_rule = \"local\"\n",
+              {"bad.toml:2:", "is not one of \"disp_max\", \"local_error\""});
   check_error("[system]\ninit_file = \"/nonexistent/conf.dat\"\n",
               {"bad.toml:2:", "[system].init_file", "cannot open"});
   try {

@@ -59,6 +59,8 @@ struct PhaseTimes {
   long cg_iterations = 0;  // summed over right-hand sides
   long ic0_shifted = 0;    // IC(0) factorisations that needed a diagonal shift
   long ic0_failed = 0;     // ... that failed even shifted (block Jacobi used instead)
+  long rejected_steps = 0; // dt_rule local_error: steps taken again with a smaller dt
+  double local_error_sum = 0, local_error_max = 0;  // ... the kept steps' error estimates (a_s)
   // outside step(): the per-force stress groups of written rows (Simulation::output_observables,
   // [output] stress_parts = "per_force"): seconds, rows, CG iterations
   double stress_parts = 0;

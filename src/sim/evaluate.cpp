@@ -53,6 +53,98 @@ StressForces<typename Exec::memory_space> SimImpl<Exec, DIM>::stress_forces() co
   return sf;
 }
 
+// What each solve column's stress sums book: under stress control column 0 = the
+// rate-independent part (the pair force terms' x.F), column 1 = the unit-rate affine part;
+// under rate control the one column holds both.
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::stress_columns(StressColumn cols[2]) const {
+  if (!u_.rate) {
+    cols[0].affine = 0; cols[0].forces = 1;
+    cols[1].affine = 1; cols[1].forces = 0;
+  } else {
+    cols[0].affine = 1; cols[0].forces = 1;
+  }
+}
+
+// The stress sums in internal stress units: / volume, with the solvent 2 eta0 E^ and the
+// Einstein term in the column holding the unit-rate affine part.
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::scaled_stress(const StressSums& ss, double S[2][kNumStressGroups][6]) const {
+  for (int c = 0; c < 2; ++c)
+    for (int g = 0; g < kNumStressGroups; ++g)
+      for (int k = 0; k < 6; ++k) S[c][g][k] = ss.v[c][g][k] / volume_;
+  const int cp = u_.rate ? 0 : 1;  // the column holding the unit-rate affine part
+  S[cp][GroupHydro][2] += 1.0 / (6 * M_PI);  // solvent 2 eta0 E^ (E^_xz = 1/2)
+  if (p_.einstein_term) S[cp][GroupHydro][2] += 5 * phi_ / (6 * M_PI) * 0.5;
+}
+
+// The stress observables of one evaluation (viscosities, N1, N2, the group tensors, pressures)
+// from its stress sums at shear rate `rate` (stress control; 1 under rate control). With xz-only
+// sums every value that needs another component is NaN.
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::stress_observables(const StressSums& ss, double rate, Observables& o) const {
+  const bool stress = !u_.rate;
+  const bool* used = groups_used_;
+  double S[2][kNumStressGroups][6];
+  scaled_stress(ss, S);
+  double tot[kNumStressGroups][6] = {};
+  for (int g = 0; g < kNumStressGroups; ++g)
+    for (int k = 0; k < 6; ++k) tot[g][k] = stress ? S[0][g][k] + rate * S[1][g][k] : S[0][g][k];
+  const double f = 6 * M_PI / rate;
+  double sxz = 0, sxx = 0, syy = 0, szz = 0;
+  for (int g = 0; g < kNumStressGroups; ++g) {
+    if (!used[g]) continue;
+    sxz += tot[g][2];
+    sxx += tot[g][0];
+    syy += tot[g][3];
+    szz += tot[g][5];
+  }
+  o.viscosity = f * sxz;
+  o.viscosity_contact = f * tot[GroupContact][2];
+  o.viscosity_hydro = f * tot[GroupHydro][2];
+  o.viscosity_repulsive = f * tot[GroupRepulsive][2];
+  o.N1 = f * (sxx - szz);
+  o.N2 = f * (szz - syy);
+  // stresses in sigma0: internal stress x 6 pi (x X under rate control, where F* = F_H)
+  {
+    const double us = 6 * M_PI * u_.X;
+    for (int k = 0; k < 6; ++k) {
+      bool any = false;
+      for (int g = 0; g < kNumStressGroups; ++g) {
+        if (!used[g]) continue;
+        o.stress[1 + g][k] = us * tot[g][k];
+        o.stress[0][k] = any ? o.stress[0][k] + o.stress[1 + g][k] : o.stress[1 + g][k];
+        any = true;
+      }
+    }
+    // stored order xx, xy, xz, yz, yy, zz (LF_DEM's) from the sums' xx, xy, xz, yy, yz, zz
+    for (int g = 0; g < Observables::kStressGroups; ++g) std::swap(o.stress[g][3], o.stress[g][4]);
+    auto trace = [](const double* t) { return t[0] + t[4] + t[5]; };
+    o.pressure = -trace(o.stress[0]) / 3;
+    o.pressure_contact = -trace(o.stress[1]) / 3;
+  }
+}
+
+// Fills the stress observables an evaluation between output strains left out (xz-only sums):
+// the full sums of the same state (its operator and solution; rebuilt after an import or a
+// restore, as stress_parts does).
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::complete_observables() {
+  if (!stress_light_ || n_ == 0) return;
+  if (!eval_current_) {
+    term_forces();
+    R_.build(parts_, pt_, springs_->history().state, hs_);
+    ic_current_ = false;
+    eval_current_ = true;
+  }
+  const bool stress = !u_.rate;
+  StressColumn cols[2];
+  stress_columns(cols);
+  const StressSums ss = stress_sums<Exec, DIM>(R_, x_, stress ? 2 : 1, cols, stress_forces(), false);
+  stress_observables(ss, stress ? shear_rate_ : 1.0, obs_);
+  stress_light_ = false;
+}
+
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::evaluate() {
   const bool stress = !u_.rate;
@@ -111,27 +203,21 @@ void SimImpl<Exec, DIM>::evaluate() {
   lap(pht_.solve);
   // --- stresses
   StressColumn cols[2];
-  if (stress) {
-    cols[0].affine = 0; cols[0].forces = 1;
-    cols[1].affine = 1; cols[1].forces = 0;
-  } else {
-    cols[0].affine = 1; cols[0].forces = 1;
-  }
-  const StressSums ss = stress_sums<Exec, DIM>(R_, x_, ncols, cols, stress_forces());
+  stress_columns(cols);
+  // between output strains only the xz sums (what the shear rate needs); the step that lands
+  // on the next stop strain (an output row, frame or checkpoint of the run loop), or every step
+  // when no stop strain is set, sums the full tensor (complete_observables fills it later)
+  const bool light = stop_strain_ > 0 && strain_ != stop_strain_;
+  const StressSums ss = stress_sums<Exec, DIM>(R_, x_, ncols, cols, stress_forces(), light);
+  stress_light_ = light;
   lap(pht_.stress);
-  const bool* used = groups_used_;
-  double S[2][kNumStressGroups][6] = {};
-  for (int c = 0; c < 2; ++c)
-    for (int g = 0; g < kNumStressGroups; ++g)
-      for (int k = 0; k < 6; ++k) S[c][g][k] = ss.v[c][g][k] / volume_;
-  const int cp = stress ? 1 : 0;  // the column holding the unit-rate affine part
-  S[cp][GroupHydro][2] += 1.0 / (6 * M_PI);  // solvent 2 eta0 E^ (E^_xz = 1/2)
-  if (p_.einstein_term) S[cp][GroupHydro][2] += 5 * phi_ / (6 * M_PI) * 0.5;
   double rate = 1.0;
   if (stress) {
+    double S[2][kNumStressGroups][6];
+    scaled_stress(ss, S);
     double ri = 0, rpz = 0;
     for (int g = 0; g < kNumStressGroups; ++g) {
-      if (!used[g]) continue;
+      if (!groups_used_[g]) continue;
       ri += S[0][g][2];
       rpz += S[1][g][2];
     }
@@ -142,9 +228,6 @@ void SimImpl<Exec, DIM>::evaluate() {
       throw DivergenceError("shear jammed: gamma_dot <= 0 at strain " + fmtg(strain_) + " (gamma_dot = " +
                             fmtg(rate) + ")");
   }
-  double tot[kNumStressGroups][6] = {};
-  for (int g = 0; g < kNumStressGroups; ++g)
-    for (int k = 0; k < 6; ++k) tot[g][k] = stress ? S[0][g][k] + rate * S[1][g][k] : S[0][g][k];
   // --- velocities: U~ = U_RI + rate U_RP; lab v = U~ + rate z x^, w = W~ + rate/2 y^
   {
     auto X = x_;
@@ -259,44 +342,12 @@ void SimImpl<Exec, DIM>::evaluate() {
   o.time = time_ / u_.X;
   o.dt = dt_ / u_.X;
   o.shear_rate = u_.rate ? u_.X : rate;
-  const double f = 6 * M_PI / rate;
-  double sxz = 0, sxx = 0, syy = 0, szz = 0;
-  for (int g = 0; g < kNumStressGroups; ++g) {
-    if (!used[g]) continue;
-    sxz += tot[g][2];
-    sxx += tot[g][0];
-    syy += tot[g][3];
-    szz += tot[g][5];
-  }
-  o.viscosity = f * sxz;
-  o.viscosity_contact = f * tot[GroupContact][2];
-  o.viscosity_hydro = f * tot[GroupHydro][2];
-  o.viscosity_repulsive = f * tot[GroupRepulsive][2];
-  o.N1 = f * (sxx - szz);
-  o.N2 = f * (szz - syy);
   o.Z = 2.0 * cc.frictional / n_;
   o.contact_number = 2.0 * cc.contacts / n_;
   o.frictional_contact_number = o.Z;
   o.n_interactions = ninter;
   o.n_contacts = cc.contacts;
-  // stresses in sigma0: internal stress x 6 pi (x X under rate control, where F* = F_H)
-  {
-    const double us = 6 * M_PI * u_.X;
-    for (int k = 0; k < 6; ++k) {
-      bool any = false;
-      for (int g = 0; g < kNumStressGroups; ++g) {
-        if (!used[g]) continue;
-        o.stress[1 + g][k] = us * tot[g][k];
-        o.stress[0][k] = any ? o.stress[0][k] + o.stress[1 + g][k] : o.stress[1 + g][k];
-        any = true;
-      }
-    }
-    // stored order xx, xy, xz, yz, yy, zz (LF_DEM's) from the sums' xx, xy, xz, yy, yz, zz
-    for (int g = 0; g < Observables::kStressGroups; ++g) std::swap(o.stress[g][3], o.stress[g][4]);
-    auto trace = [](const double* t) { return t[0] + t[4] + t[5]; };
-    o.pressure = -trace(o.stress[0]) / 3;
-    o.pressure_contact = -trace(o.stress[1]) / 3;
-  }
+  stress_observables(ss, rate, o);
   o.max_velocity = max_vna_ * u_.X;   // input units: v_in = v_internal X (rate control)
   o.max_angular_velocity = max_wna_ * u_.X;
   o.max_tangential_displacement = std::sqrt(utmax2);
@@ -473,6 +524,10 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
   X template void SimImpl<E, D>::gather_term(const PairForceTerm<E, D>&, bool, bool&);        \
   X template StressForces<E::memory_space> SimImpl<E, D>::stress_forces() const;              \
   X template void SimImpl<E, D>::evaluate();                                                  \
+  X template void SimImpl<E, D>::scaled_stress(const StressSums&, double[2][kNumStressGroups][6]) const; \
+  X template void SimImpl<E, D>::stress_observables(const StressSums&, double, Observables&) const; \
+  X template void SimImpl<E, D>::complete_observables();                                      \
+  X template void SimImpl<E, D>::stress_columns(StressColumn[2]) const;                       \
   X template void SimImpl<E, D>::remove_drift(const MultiVec<E::memory_space>&, int);         \
   X template void SimImpl<E, D>::stress_parts(Observables&);
 LFDEM_SIM_INSTANTIATE(LFDEM_SIM_EVALUATE_MEMBERS)

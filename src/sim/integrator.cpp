@@ -12,9 +12,50 @@ double SimImpl<Exec, DIM>::adapt_dt() const {
   const double vm = std::max(max_vna_, max_slide_);
   double dt = vm > 0 ? p_.disp_max / vm : (g > 0 ? p_.disp_max / g : p_.disp_max);
   if (dt * g > p_.disp_max) dt = p_.disp_max / g;
+  // local_error: the controller's proposal, capped by the displacement rule above
+  if (p_.dt_rule == DtRule::LocalError && dt_next_ > 0 && dt_next_ < dt) dt = dt_next_;
   if (q_.dt_max > 0 && dt > q_.dt_max) dt = q_.dt_max;
   if (q_.dt_min > 0 && dt < q_.dt_min) dt = q_.dt_min;
   return dt;
+}
+
+// dt_rule local_error (docs/physics.md §9.2). The Euler step x' = x + v(x) dt has the local
+// error (dt^2/2) dv/dt ~ (dt/2)(v(x') - v(x)), which the evaluation at x' gives for free (it is
+// the next step's velocity; Heun's corrector would remove exactly this). Per particle the
+// estimate is (dt/2)(|dU| + a |dW| + 2 a |d gamma_dot|): the change of its non-affine
+// translation, of its rotation at its surface (what the contact springs' tangential stretch
+// integrates), and of the affine velocity difference across a pair. The next dt is
+// dt * clamp(kSafety sqrt(tol / e), kShrinkMin, kGrowMax) of the largest e; a step with
+// e > kRejectFactor tol is taken again from the step backup (SimImpl::step).
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::control_local_error(double dt, double g0) {
+  auto U = una_, P = una_prev_;
+  auto rad = parts_.radius;
+  const double dg = std::fabs(shear_rate_ - g0);
+  double m = 0;
+  Kokkos::parallel_reduce(
+      "lfdem::local_error", Kokkos::RangePolicy<Exec>(0, n_),
+      KOKKOS_LAMBDA(const int i, double& mx) {
+        double d[ND];
+        for (int a = 0; a < ND; ++a) d[a] = U(i * ND + a, 0) - P(i * ND + a, 0);
+        double f[3], t[3];
+        unpack_ft<DIM>(d, f, t);
+        const double a = rad(i);
+        const double e = kx::sqrt(f[0] * f[0] + f[1] * f[1] + f[2] * f[2]) +
+                         a * kx::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]) + 2 * a * dg;
+        if (e > mx) mx = e;
+      },
+      Kokkos::Max<double>(m));
+  const double e = 0.5 * dt * std::max(m, 0.0);
+  last_error_ = e;
+  const double tol = p_.local_error_tol;
+  const double f = e > 0 ? std::min(kGrowMax, std::max(kShrinkMin, kSafety * std::sqrt(tol / e))) : kGrowMax;
+  dt_next_ = f * dt;
+  step_rejected_ = e > kRejectFactor * tol;
+  if (!step_rejected_) {
+    pht_.local_error_sum += e;
+    pht_.local_error_max = std::max(pht_.local_error_max, e);
+  }
 }
 
 template <class Exec, int DIM>
@@ -134,7 +175,13 @@ void SimImpl<Exec, DIM>::do_step() {
     lap(pht_.update);
     refresh_pairs();
     lap(pht_.neighbor);
+    const bool ctl = p_.dt_rule == DtRule::LocalError;
+    if (ctl) {
+      if (una_prev_.extent(0) != una_.extent(0)) una_prev_ = MultiVec<Mem>("lfdem::u_na_prev", una_.extent(0), 1);
+      Kokkos::deep_copy(una_prev_, una_);
+    }
     evaluate();
+    if (ctl) control_local_error(dt, g0);
   } else {
     // predictor
     // from the histories at t: saved by step() (same pair table: no rebuild in between)
@@ -224,6 +271,7 @@ void SimImpl<Exec, DIM>::do_step() {
 
 #define LFDEM_SIM_INTEGRATOR_MEMBERS(X, E, D)                                              \
   X template double SimImpl<E, D>::adapt_dt() const;                                      \
+  X template void SimImpl<E, D>::control_local_error(double, double);                     \
   X template void SimImpl<E, D>::move(double, double, bool, bool, double);                \
   X template void SimImpl<E, D>::shift_crossers(double);                                  \
   X template void SimImpl<E, D>::advance_histories(double, double, bool);                 \

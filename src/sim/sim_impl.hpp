@@ -247,7 +247,18 @@ class SimImpl final : public SimulationBase {
     const Backup& bk = save();
     lap(pht_.update);
     try {
-      do_step();
+      // dt_rule local_error: a step whose error estimate exceeds kRejectFactor x the tolerance
+      // is taken again from the backup with the smaller dt the controller proposes (dt_next_
+      // survives the restore); after kMaxRejects the step is kept
+      for (int tries = 0;; ++tries) {
+        step_rejected_ = false;
+        do_step();
+        if (!step_rejected_ || tries >= kMaxRejects) break;
+        const double dn = dt_next_;
+        restore(bk);
+        dt_next_ = dn;
+        ++pht_.rejected_steps;
+      }
     } catch (DivergenceError&) {
       restore(bk);
       throw;
@@ -260,6 +271,7 @@ class SimImpl final : public SimulationBase {
   long steps() const override { return step_; }
   const Observables& observables() const override { return obs_; }
   Observables output_observables() override {
+    complete_observables();
     if (p_.stress_parts == StressParts::TotalVelocity) return obs_;
     if (!parts_valid_) {  // cleared by every evaluation, import and restore
       parts_obs_ = obs_;
@@ -345,6 +357,8 @@ class SimImpl final : public SimulationBase {
     v.integer("jam_run", s.jam_run_, 0);  // absent in checkpoints written before jam_steps existed
     v.integer("jam_window_steps", s.jam_win_steps_, 0LL);  // absent before the window test: a new window
     v.real("jam_window_strain", s.jam_win_strain_, s.strain_);
+    v.real("dt_next", s.dt_next_, 0.0);
+    v.integer("stress_light", s.stress_light_, false);  // absent before xz-only sums: full observables  // dt_rule local_error; absent before it existed: the disp_max rule starts
     v.solver("cg_warm_start", s.x_);
     v.solver("u_nonaffine", s.una_);
     v.pair_terms(s.pt_, s.terms_);
@@ -447,6 +461,7 @@ class SimImpl final : public SimulationBase {
 
   // the integrator (src/sim/integrator.cpp): Euler or Heun predictor-corrector with adaptive dt
   double adapt_dt() const;
+  void control_local_error(double dt, double g0);
   void move(double dt, double dtp, bool corrector, bool store_pred, double rate);
   void shift_crossers(double dD);
   void refresh_pairs();
@@ -460,6 +475,13 @@ class SimImpl final : public SimulationBase {
   void pack_forces(int col, bool accumulate) { pack_forces_into(b_, col, accumulate); }
   void pack_forces_into(const MultiVec<Mem>& B, int col, bool accumulate);
   void stress_parts(Observables& o);
+  void stress_columns(StressColumn cols[2]) const;
+  void scaled_stress(const StressSums& ss, double S[2][kNumStressGroups][6]) const;
+  void stress_observables(const StressSums& ss, double rate, Observables& o) const;
+  void complete_observables();
+  // the last evaluation summed only the xz stresses (between output strains): obs_ holds NaN
+  // for the other components until complete_observables()
+  bool stress_light_ = false;
   void remove_drift(const MultiVec<Mem>& X, int ncols);
   // per-force stress groups of the written rows (output_observables): the observables with
   // the groups rebooked, valid until the next evaluation; eval_current_: R_, ic_, the pair
@@ -509,6 +531,15 @@ class SimImpl final : public SimulationBase {
   static constexpr double kJamNetStrain = 1e-5;
   long long jam_win_steps_ = 0;
   double jam_win_strain_ = 0;
+  // dt_rule local_error (control_local_error): the next step's dt (internal time; 0 = not yet
+  // known: the disp_max rule), whether the last do_step() asks to be taken again, and the
+  // non-affine velocities at the start of the step (its error estimate compares them)
+  double dt_next_ = 0;
+  bool step_rejected_ = false;
+  static constexpr double kRejectFactor = 4.0, kGrowMax = 1.5, kShrinkMin = 0.2, kSafety = 0.9;
+  static constexpr int kMaxRejects = 4;
+  MultiVec<Mem> una_prev_;
+  double last_error_ = 0;  // the last step's error estimate (a_s)
   int stall_run_ = 0;  // consecutive steps with gamma_dot > 0 that left the strain unchanged
   bool force_rebuild_ = false;
   Observables obs_;

@@ -38,11 +38,16 @@ class Simulation {
   double strain() const;
   double time() const;
   long steps() const;
-  const Observables& observables() const;  // of the current state
-  // The same with the stress groups as [output] stress_parts books them: for "per_force" (the
-  // default) the lubrication stresslet of the velocity each force alone induces moves from
-  // hydro to that force's group (extra solves of the current operator, once per step however
-  // often it is called). The total and every non-group observable are observables()'s.
+  // Of the current state. Once a stop strain is set (set_next_stop_strain), a step that does
+  // not land on it sums only the xz stresses: the viscosities, the shear rate and the xz
+  // stress components are exact, N1, N2, the pressures and the other stress components NaN
+  // (output_observables() completes them). Without a stop strain every step sums them all.
+  const Observables& observables() const;
+  // The same, complete, with the stress groups as [output] stress_parts books them: for
+  // "per_force" (the default) the lubrication stresslet of the velocity each force alone
+  // induces moves from hydro to that force's group (extra solves of the current operator, once
+  // per step however often it is called). The total and every non-group observable are
+  // observables()'s.
   Observables output_observables();
   void snapshot(HostFrame& f) const;       // copy the state to the host
   void export_state(RestartState& s) const;

@@ -523,3 +523,48 @@ BACKEND_TEST_CASE("dt_rule local_error: the error estimate follows the tolerance
   check_same_state(a, b);
   CHECK(a.strain() == b.strain());
 }
+
+// Between output strains an evaluation sums only the xz stresses (what the shear rate needs):
+// the trajectory and every xz-derived observable are bitwise those of full sums, the other
+// stress observables are NaN until output_observables() completes them (then bitwise equal).
+BACKEND_TEST_CASE("xz-only stress sums between output strains: same trajectory, completed for output",
+                  "[hydro][sim]") {
+  auto p = euler_params();
+  p.stress_parts = StressParts::TotalVelocity;  // the completion alone (per-force groups: below)
+  auto c = small_config(p);
+  Simulation full(p, c), light(p, c);
+  light.set_next_stop_strain(10.0);  // far ahead: every step here is between outputs
+  for (int k = 0; k < 40; ++k) {
+    full.step();
+    light.step();
+    const Observables &a = full.observables(), &b = light.observables();
+    REQUIRE(a.viscosity == b.viscosity);
+    REQUIRE(a.shear_rate == b.shear_rate);
+    REQUIRE(a.viscosity_contact == b.viscosity_contact);
+    REQUIRE(a.stress[0][2] == b.stress[0][2]);
+    REQUIRE(std::isfinite(a.N1));
+    REQUIRE(std::isnan(b.N1));
+    REQUIRE(std::isnan(b.pressure));
+  }
+  check_same_state(full, light);
+  const Observables a = full.output_observables(), b = light.output_observables();
+  CHECK(a.N1 == b.N1);
+  CHECK(a.N2 == b.N2);
+  CHECK(a.pressure == b.pressure);
+  CHECK(a.pressure_contact == b.pressure_contact);
+  for (int g = 0; g < Observables::kStressGroups; ++g)
+    for (int k = 0; k < 6; ++k) CHECK(a.stress[g][k] == b.stress[g][k]);
+  // per-force groups on top of a completed row
+  auto q = p;
+  q.stress_parts = StressParts::PerForce;
+  Simulation fq(q, c), lq(q, c);
+  lq.set_next_stop_strain(10.0);
+  for (int k = 0; k < 20; ++k) {
+    fq.step();
+    lq.step();
+  }
+  const Observables x = fq.output_observables(), y = lq.output_observables();
+  CHECK(x.N1 == y.N1);
+  for (int g = 0; g < Observables::kStressGroups; ++g)
+    for (int k = 0; k < 6; ++k) CHECK(x.stress[g][k] == y.stress[g][k]);
+}

@@ -1,0 +1,120 @@
+#!/usr/bin/env python3
+"""Bias of a numerical knob against its tightest value, from a bias sweep (perf/bias/README.md).
+
+    /usr/bin/python3 perf/bias/summarize.py SWEEP_DIR KNOB [--ref VALUE] [--md]
+
+SWEEP_DIR: a folder of `lfdem sweep` whose axes are KNOB (e.g. solver.cg_tol) and the replicas
+(system.init_file or system.seed), after `lfdem sweep collect SWEEP_DIR`. Per knob value: the
+replica mean of eta_r, Z, m_rig (member and interior readings) with the standard error from
+the spread of the replicas (std / sqrt(n)); the difference to the reference value (default the
+tightest = smallest) with the combined error sqrt(se^2 + se_ref^2), and |diff| / err; cost
+from each point's log (ms per step, CG iterations per step, steps per unit strain, wall time).
+A difference is "within noise" when |diff| <= 2 err.
+"""
+import csv
+import math
+import os
+import re
+import sys
+
+MEASURES = [("eta_r", "eta_r"), ("Z", "Z"), ("m_rig_member", "m_rig(member)"),
+            ("m_rig_interior", "m_rig(interior)"), ("N_C", "N_C")]
+
+
+def cost(point_dir):
+    """ms/step, CG it/step, steps/strain from the point's log.txt summary lines."""
+    out = {}
+    try:
+        text = open(os.path.join(point_dir, "log.txt")).read()
+    except OSError:
+        return out
+    done = re.findall(r"done: strain ([0-9.e+-]+) -> ([0-9.e+-]+) in .*? wall, (\d+) steps", text)
+    if done:
+        steps = sum(int(d[2]) for d in done)
+        strain = sum(float(d[1]) - float(d[0]) for d in done)
+        out["steps_per_strain"] = steps / strain if strain > 0 else float("nan")
+    ms = re.findall(r"= ([0-9.e+-]+) ms/step;.*?CG ([0-9.]+) it/step", text)
+    if ms:
+        out["ms_per_step"] = sum(float(m[0]) for m in ms) / len(ms)
+        out["cg_per_step"] = sum(float(m[1]) for m in ms) / len(ms)
+    return out
+
+
+def mean_se(xs):
+    xs = [x for x in xs if x == x]
+    n = len(xs)
+    if n == 0:
+        return float("nan"), float("nan"), 0
+    m = sum(xs) / n
+    if n < 2:
+        return m, float("nan"), n
+    sd = math.sqrt(sum((x - m) ** 2 for x in xs) / (n - 1))
+    return m, sd / math.sqrt(n), n
+
+
+def main():
+    args = sys.argv[1:]
+    md = "--md" in args
+    args = [a for a in args if a != "--md"]
+    ref = None
+    if "--ref" in args:
+        i = args.index("--ref")
+        ref = float(args[i + 1])
+        del args[i:i + 2]
+    if len(args) != 2:
+        sys.exit(__doc__)
+    sweep, knob = args
+    rows = list(csv.DictReader(open(os.path.join(sweep, "sweep.csv"))))
+    if not rows or knob not in rows[0]:
+        sys.exit(f"{sweep}/sweep.csv has no column {knob}")
+    groups = {}
+    for r in rows:
+        if r["state"] != "done":
+            continue
+        v = float(r[knob])
+        c = cost(os.path.join(sweep, "points", r["name"]))
+        r.update({k: str(x) for k, x in c.items()})
+        groups.setdefault(v, []).append(r)
+    if not groups:
+        sys.exit("no finished point")
+    ref = min(groups) if ref is None else ref
+    if ref not in groups:
+        sys.exit(f"no finished point at the reference {knob} = {ref}")
+
+    def stat(v, col):
+        return mean_se([float(r[col]) if r.get(col, "") not in ("", "nan") else float("nan") for r in groups[v]])
+
+    head = [knob, "n", "steps/strain", "ms/step", "CG it/step", "s/strain (wall)"]
+    for _, name in MEASURES:
+        head += [name, f"diff {name}", "|diff|/err"]
+    lines = []
+    for v in sorted(groups):
+        n = len(groups[v])
+        cells = [f"{v:g}", str(n)]
+        for col, fmt in (("steps_per_strain", "{:.0f}"), ("ms_per_step", "{:.2f}"), ("cg_per_step", "{:.1f}"),
+                         ("s_per_strain", "{:.0f}")):
+            m, _, _ = stat(v, col)
+            cells.append(fmt.format(m) if m == m else "")
+        for col, _ in MEASURES:
+            m, se, _ = stat(v, col)
+            mr, ser, _ = stat(ref, col)
+            cells.append(f"{m:.4g} ± {se:.2g}")
+            if v == ref:
+                cells += ["(ref)", ""]
+            else:
+                d, e = m - mr, math.sqrt(se * se + ser * ser)
+                cells += [f"{d:+.3g} ± {e:.2g}", f"{abs(d) / e:.1f}" if e > 0 else ""]
+        lines.append(cells)
+    if md:
+        print("| " + " | ".join(head) + " |")
+        print("|" + "---|" * len(head))
+        for c in lines:
+            print("| " + " | ".join(c) + " |")
+    else:
+        w = csv.writer(sys.stdout)
+        w.writerow(head)
+        w.writerows(lines)
+
+
+if __name__ == "__main__":
+    main()

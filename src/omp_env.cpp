@@ -36,6 +36,37 @@ int planned_threads(int argc, char** argv, int cpus) {
       if (std::atoi(s) > 0) return std::atoi(s);
   return cpus;
 }
+// Other runnable work now: the median over 5 samples 10 ms apart of the kernel's count of
+// runnable tasks (/proc/stat procs_running) less this process. Not the 1-minute load average:
+// it lags, so a job that has just ended (e.g. the previous run of a benchmark) still counted
+// for a minute and made a 2-thread run wait passively on an idle machine, 2x slower at N = 500
+// (perf/README.md). Without /proc/stat: the load average.
+double other_runnable() {
+  int v[5];
+  int n = 0;
+  for (int k = 0; k < 5; ++k) {
+    if (k) ::usleep(10000);
+    FILE* f = std::fopen("/proc/stat", "r");
+    if (!f) break;
+    char line[256];
+    int r = -1;
+    while (std::fgets(line, sizeof line, f))
+      if (std::sscanf(line, "procs_running %d", &r) == 1) break;
+    std::fclose(f);
+    if (r < 1) break;
+    v[n++] = r - 1;
+  }
+  if (n == 5) {
+    std::sort(v, v + n);
+    return v[2];
+  }
+  double load1 = 0;
+  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
+    if (std::fscanf(f, "%lf", &load1) != 1) load1 = 0;
+    std::fclose(f);
+  }
+  return load1;
+}
 }  // namespace
 
 void apply_omp_env_defaults(int argc, char** argv) {
@@ -46,13 +77,8 @@ void apply_omp_env_defaults(int argc, char** argv) {
   if (!std::getenv("OMP_PROC_BIND")) ::setenv("OMP_PROC_BIND", "false", 1);  // read by Kokkos later
   if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;
   if (!force) {
-    double load1 = 0;
-    if (FILE* f = std::fopen("/proc/loadavg", "r")) {
-      if (std::fscanf(f, "%lf", &load1) != 1) load1 = 0;
-      std::fclose(f);
-    }
     const int cpus = usable_cpus();
-    if (!omp_oversubscribed(load1, planned_threads(argc, argv, cpus), cpus)) return;
+    if (!omp_oversubscribed(other_runnable(), planned_threads(argc, argv, cpus), cpus)) return;
   }
   ::setenv("OMP_WAIT_POLICY", "passive", 1);
   ::execv("/proc/self/exe", argv);  // libgomp reads its environment again at load

@@ -20,8 +20,9 @@ namespace lfdem {
 // Call first thing in main(). May not return (execv); on any failure it carries on as is.
 void apply_omp_env_defaults(int argc, char** argv);
 
-// The decision: other runnable work (the 1-minute load average) plus our threads exceeds the
-// cores we may run on by more than half a core.
+// The decision: other runnable work (runnable tasks now, the median of a few samples; not
+// the lagging 1-minute load average) plus our threads exceeds the cores we may run on by more
+// than half a core.
 bool omp_oversubscribed(double load1, int threads, int cpus);
 
 }  // namespace lfdem

@@ -85,7 +85,8 @@ struct SimParams {
   double max_overlap_abort = 0.5;  // |xi| beyond this (max reduced overlap) stops the run
 
   // solver
-  double cg_tol = 1e-8;       // relative residual
+  double cg_tol = 1e-4;       // relative residual (perf/bias/README.md: no bias against 1e-10)
+  double cg_tol_start = 1e-10;  // ... of the starting configuration's evaluation (no warm start; its strain-0 row)
   int cg_max_iter = 2000;
   Preconditioner preconditioner = Preconditioner::Auto;
   int ic0_chunk = 16384;      // particles per independently factored IC(0) chunk (parallelism)

@@ -69,7 +69,8 @@ method = "euler"
 disp_max = 1e-3
 
 [solver]
-cg_tol = 1e-8
+cg_tol = 1e-4
+cg_tol_start = 1e-10
 cg_max_iter = 2000
 preconditioner = "auto"
 ic0_chunk = 16384
@@ -303,6 +304,9 @@ const std::vector<KeyDef>& key_table() {
     // solver
     v.push_back(R("solver", "cg_tol", &P::cg_tol, 0, true, 1, true,
                   "CG relative residual tolerance, in (0, 1)"));
+    v.push_back(R("solver", "cg_tol_start", &P::cg_tol_start, 0, true, 1, true,
+                  "CG tolerance of the starting configuration's evaluation (its strain-0 row, no "
+                  "warm start), in (0, 1); the tighter of it and cg_tol is used"));
     v.push_back(I("solver", "cg_max_iter", &P::cg_max_iter, 1, 100000000,
                   "CG iteration limit, >= 1"));
     v.push_back(E("solver", "preconditioner", {"auto", "block_jacobi", "ic0"},

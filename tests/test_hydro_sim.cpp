@@ -72,6 +72,7 @@ void check_same_state(const Simulation& a, const Simulation& b) {
   CHECK(fa.c_p0 == fb.c_p0);
   CHECK(fa.c_ft == fb.c_ft);
   CHECK(a.observables().viscosity == b.observables().viscosity);
+  CHECK(a.observables().energy == b.observables().energy);  // a sum over pairs (rounding: see evaluate.cpp)
 }
 double maxdiff(const std::vector<double>& a, const std::vector<double>& b) {
   double m = 0;

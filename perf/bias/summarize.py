@@ -7,7 +7,7 @@ SWEEP_DIR: a folder of `lfdem sweep` whose axes are KNOB (e.g. solver.cg_tol) an
 (system.init_file or system.seed), after `lfdem sweep collect SWEEP_DIR`. Per knob value: the
 replica mean of eta_r, Z, m_rig (member and interior readings) with the standard error from
 the spread of the replicas (std / sqrt(n)); the difference to the reference value (default the
-tightest = smallest) with the combined error sqrt(se^2 + se_ref^2), and |diff| / err; cost
+tightest = smallest) with the combined error sqrt(se^2 + se_ref^2), and z = |diff| / err; cost
 from each point's log (ms per step, CG iterations per step, steps per unit strain, wall time).
 A difference is "within noise" when |diff| <= 2 err.
 """
@@ -86,7 +86,7 @@ def main():
 
     head = [knob, "n", "steps/strain", "ms/step", "CG it/step", "s/strain (wall)"]
     for _, name in MEASURES:
-        head += [name, f"diff {name}", "|diff|/err"]
+        head += [name, f"diff {name}", "z"]
     lines = []
     for v in sorted(groups):
         n = len(groups[v])

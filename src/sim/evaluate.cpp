@@ -146,7 +146,8 @@ void SimImpl<Exec, DIM>::complete_observables() {
 }
 
 template <class Exec, int DIM>
-void SimImpl<Exec, DIM>::evaluate() {
+void SimImpl<Exec, DIM>::evaluate(double tol) {
+  const double cg_tol = tol > 0 ? tol : p_.cg_tol;
   const bool stress = !u_.rate;
   // --- rate-independent forces: the pair force terms (springs with their torques, repulsion, ...)
   term_forces();
@@ -181,10 +182,10 @@ void SimImpl<Exec, DIM>::evaluate() {
       lap(pht_.precond);
     }
     if (ic)
-      cg = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, b_, x_, ncols, p_.cg_tol,
+      cg = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, b_, x_, ncols, cg_tol,
                            p_.cg_max_iter, ws_);
     else
-      cg = pcg_solve<Exec>(R_, b_, x_, ncols, p_.cg_tol, p_.cg_max_iter, ws_);
+      cg = pcg_solve<Exec>(R_, b_, x_, ncols, cg_tol, p_.cg_max_iter, ws_);
     pht_.cg_iterations += cg.total_iterations();
     if (!cg.converged) {
       std::ostringstream m;
@@ -192,7 +193,7 @@ void SimImpl<Exec, DIM>::evaluate() {
       for (int c = 0; c < ncols; ++c)
         m << (c ? ", " : "") << (ncols == 2 ? (c == 0 ? "rate-independent" : "rate-proportional") : "rhs")
           << " column " << cg.iterations[c] << " iterations, relative residual " << fmtg(cg.residual[c]);
-      m << " (tol " << fmtg(p_.cg_tol) << ", max_iter " << p_.cg_max_iter << (cg.breakdown ? ", breakdown" : "")
+      m << " (tol " << fmtg(cg_tol) << ", max_iter " << p_.cg_max_iter << (cg.breakdown ? ", breakdown" : "")
         << ") at strain " << fmtg(strain_);
       throw DivergenceError(m.str());
     }
@@ -291,28 +292,16 @@ void SimImpl<Exec, DIM>::evaluate() {
     const bool erep = rp_.active(), eroll = cp.rolling() && ur.extent(0) > 0;
     Kokkos::parallel_reduce(
         "lfdem::contact_stats", Kokkos::RangePolicy<Exec>(0, pt_.npairs),
-        KOKKOS_LAMBDA(const int k, double& s2, double& gm, double& om_, double& u2, int& ni, double& en) {
+        KOKKOS_LAMBDA(const int k, double& s2, double& gm, double& om_, double& u2, int& ni) {
           const int i = p0(k), j = p1(k);
           const double xi = xiv(k);
           const bool in_range = pair_in_range(dist(k), rad(i), rad(j), lmg);
           if (in_range && xi < gm) gm = xi;
-          if (in_range || st(k) >= 1) {
-            ++ni;
-            if (erep) {
-              const double a0 = rad(i), a1 = rad(j), h = dist(k) - a0 - a1, G = a0 * a1 / (a0 + a1);
-              en += h > 0 ? G * elam * kx::exp(-h / elam) : G * elam * (1 - h);
-            }
-          }
+          if (in_range || st(k) >= 1) ++ni;
           if (st(k) >= 1) {
             if (-xi > om_) om_ = -xi;
             const double t2 = ut(k, 0) * ut(k, 0) + ut(k, 1) * ut(k, 1) + ut(k, 2) * ut(k, 2);
             if (t2 > u2) u2 = t2;
-            const double ab = 0.5 * (rad(i) + rad(j));
-            en += 0.5 * ekn * ab * ab * xi * xi;
-            if (st(k) >= 2) {
-              en += 0.5 * ekt * ab * t2;
-              if (eroll) en += 0.5 * ekr * ab * (ur(k, 0) * ur(k, 0) + ur(k, 1) * ur(k, 1) + ur(k, 2) * ur(k, 2));
-            }
             if (fr) {
               const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
               double wt[3];
@@ -324,7 +313,42 @@ void SimImpl<Exec, DIM>::evaluate() {
           }
         },
         Kokkos::Max<double>(smax2), Kokkos::Min<double>(gmin), Kokkos::Max<double>(omax),
-        Kokkos::Max<double>(utmax2), Kokkos::Sum<int>(ninter), Kokkos::Sum<double>(energy));
+        Kokkos::Max<double>(utmax2), Kokkos::Sum<int>(ninter));
+    // The energy is a sum of doubles: gathered per particle over its sorted pair row (half of
+    // each pair from either side), then summed over particles, so that neither the pair
+    // table's length nor its skin pairs (a table rebuilt at a restart holds other ones) change
+    // the rounding. A flat sum over pairs split between threads did, at 2 threads.
+    auto offs = pt_.full_offsets;
+    auto fp = pt_.full_pairs;
+    if (offs.extent(0) > 0)
+      Kokkos::parallel_reduce(
+          "lfdem::contact_energy", Kokkos::RangePolicy<Exec>(0, n_),
+          KOKKOS_LAMBDA(const int r, double& en) {
+            double e = 0;
+            for (int q = offs(r); q < offs(r + 1); ++q) {
+              const int k = fp(q);
+              const int i = p0(k), j = p1(k);
+              const double xi = xiv(k);
+              const bool in_range = pair_in_range(dist(k), rad(i), rad(j), lmg);
+              double ek = 0;
+              if ((in_range || st(k) >= 1) && erep) {
+                const double a0 = rad(i), a1 = rad(j), h = dist(k) - a0 - a1, G = a0 * a1 / (a0 + a1);
+                ek += h > 0 ? G * elam * kx::exp(-h / elam) : G * elam * (1 - h);
+              }
+              if (st(k) >= 1) {
+                const double t2 = ut(k, 0) * ut(k, 0) + ut(k, 1) * ut(k, 1) + ut(k, 2) * ut(k, 2);
+                const double ab = 0.5 * (rad(i) + rad(j));
+                ek += 0.5 * ekn * ab * ab * xi * xi;
+                if (st(k) >= 2) {
+                  ek += 0.5 * ekt * ab * t2;
+                  if (eroll) ek += 0.5 * ekr * ab * (ur(k, 0) * ur(k, 0) + ur(k, 1) * ur(k, 1) + ur(k, 2) * ur(k, 2));
+                }
+              }
+              e += 0.5 * ek;
+            }
+            en += e;
+          },
+          Kokkos::Sum<double>(energy));
   }
   // Kokkos reducers start from their identity (-DBL_MAX for Max), not from the initial value
   smax2 = std::max(smax2, 0.0);
@@ -455,6 +479,8 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
     xp_ = MultiVec<Mem>("lfdem::parts_sol", nrows, 2);
   }
   if (use_ic0_ && !ic_current_ && nc > 0) ic_current_ = ic_.factor(R_);
+  // the starting configuration's row at the tolerance of its evaluation (cg_tol_start)
+  const double tol = step_ == 0 ? std::min(p_.cg_tol, p_.cg_tol_start) : p_.cg_tol;
   bool ok = true;
   for (int c0 = 0; c0 < nc; c0 += 2) {
     const int m = std::min(2, nc - c0);
@@ -473,10 +499,10 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
     wsp_.resize(nrows, m);
     CGResult cg;
     if (use_ic0_ && ic_current_)
-      cg = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, bp_, xp_, m, p_.cg_tol, p_.cg_max_iter,
+      cg = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, bp_, xp_, m, tol, p_.cg_max_iter,
                            wsp_);
     else
-      cg = pcg_solve<Exec>(R_, bp_, xp_, m, p_.cg_tol, p_.cg_max_iter, wsp_);
+      cg = pcg_solve<Exec>(R_, bp_, xp_, m, tol, p_.cg_max_iter, wsp_);
     pht_.stress_parts_cg_iterations += cg.total_iterations();
     if (!cg.converged) ok = false;
     remove_drift(xp_, m);
@@ -523,7 +549,7 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
   X template void SimImpl<E, D>::term_forces();                                               \
   X template void SimImpl<E, D>::gather_term(const PairForceTerm<E, D>&, bool, bool&);        \
   X template StressForces<E::memory_space> SimImpl<E, D>::stress_forces() const;              \
-  X template void SimImpl<E, D>::evaluate();                                                  \
+  X template void SimImpl<E, D>::evaluate(double);                                               \
   X template void SimImpl<E, D>::scaled_stress(const StressSums&, double[2][kNumStressGroups][6]) const; \
   X template void SimImpl<E, D>::stress_observables(const StressSums&, double, Observables&) const; \
   X template void SimImpl<E, D>::complete_observables();                                      \

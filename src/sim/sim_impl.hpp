@@ -124,7 +124,7 @@ class SimImpl final : public SimulationBase {
     for (auto& t : terms_) t->pairs_rebuilt(PairTable<Mem>(), pt_, n_);  // empty histories
     resize_pair_buffers();
     for (auto& t : terms_) t->geometry_updated(pt_, parts_);  // contacts present at t = 0
-    evaluate();
+    evaluate(std::min(p_.cg_tol, p_.cg_tol_start));  // from x = 0: the strain-0 row
   }
 
   // A continued run, built directly from a restart state (Simulation::export_state): the
@@ -468,7 +468,8 @@ class SimImpl final : public SimulationBase {
   std::string dt_diagnosis(double dt) const;
   void do_step();
   void advance_histories(double dt, double rate, bool from_saved);
-  void evaluate();
+  // one evaluation at the state; tol: the CG tolerance (default [solver].cg_tol)
+  void evaluate(double tol = -1);
   void term_forces();
   void gather_term(const PairForceTerm<Exec, DIM>& t, bool accumulate, bool& torque_written);
   StressForces<Mem> stress_forces() const;

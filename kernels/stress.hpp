@@ -156,6 +156,9 @@ struct StressFunctor {
       const double dr[3] = {r * n[0], r * n[1], r * n[2]};
       const double a0 = rad(j0), a1 = rad(j1);
       const double share = (first ? a0 : a1) / (a0 + a1);
+      // lubrication pair: particle alpha's strain coefficients, once for both columns
+      lub::StrainCoeffs s;
+      if (kk == PairLub) lub::strain_coeffs_row(a0, a1, first, s);  // the entries of alpha only
       for (int c = 0; c < ncols; ++c) {
         double* sc = acc.v + c * kColStride;  // group g at sc + 6 g
         if (frc[c]) {
@@ -175,8 +178,6 @@ struct StressFunctor {
           continue;
         }
         // lubrication stresslets of particle alpha = (first ? 1 : 2)
-        lub::StrainCoeffs s;
-        lub::strain_coeffs(a0, a1, s);
         const double cX = vx(k), cY = tang ? vy(k) : 0.0;
         const int qa = first ? 0 : 2;  // (alpha,1) entry; (alpha,2) is qa + 1
         double* sh = sc + 6 * GroupHydro;

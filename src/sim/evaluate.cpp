@@ -79,14 +79,13 @@ void SimImpl<Exec, DIM>::scaled_stress(const StressSums& ss, double S[2][kNumStr
 }
 
 // The stress observables of one evaluation (viscosities, N1, N2, the group tensors, pressures)
-// from its stress sums at shear rate `rate` (stress control; 1 under rate control). With xz-only
-// sums every value that needs another component is NaN.
+// from its scaled stress sums S (scaled_stress) at shear rate `rate` (stress control; 1 under
+// rate control). With xz-only sums every value that needs another component is NaN.
 template <class Exec, int DIM>
-void SimImpl<Exec, DIM>::stress_observables(const StressSums& ss, double rate, Observables& o) const {
+void SimImpl<Exec, DIM>::stress_observables(const double S[2][kNumStressGroups][6], double rate,
+                                            Observables& o) const {
   const bool stress = !u_.rate;
   const bool* used = groups_used_;
-  double S[2][kNumStressGroups][6];
-  scaled_stress(ss, S);
   double tot[kNumStressGroups][6] = {};
   for (int g = 0; g < kNumStressGroups; ++g)
     for (int k = 0; k < 6; ++k) tot[g][k] = stress ? S[0][g][k] + rate * S[1][g][k] : S[0][g][k];
@@ -131,18 +130,24 @@ void SimImpl<Exec, DIM>::stress_observables(const StressSums& ss, double rate, O
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::complete_observables() {
   if (!stress_light_ || n_ == 0) return;
-  if (!eval_current_) {
-    term_forces();
-    R_.build(parts_, pt_, springs_->history().state, hs_);
-    ic_current_ = false;
-    eval_current_ = true;
-  }
+  make_operator_current();
   const bool stress = !u_.rate;
   StressColumn cols[2];
   stress_columns(cols);
   const StressSums ss = stress_sums<Exec, DIM>(R_, x_, stress ? 2 : 1, cols, stress_forces(), false);
-  stress_observables(ss, stress ? shear_rate_ : 1.0, obs_);
+  double S[2][kNumStressGroups][6];
+  scaled_stress(ss, S);
+  stress_observables(S, stress ? shear_rate_ : 1.0, obs_);
   stress_light_ = false;
+}
+
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::make_operator_current() {
+  if (eval_current_) return;
+  term_forces();
+  R_.build(parts_, pt_, springs_->history().state, hs_);
+  ic_current_ = false;
+  eval_current_ = true;
 }
 
 template <class Exec, int DIM>
@@ -212,10 +217,10 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
   const StressSums ss = stress_sums<Exec, DIM>(R_, x_, ncols, cols, stress_forces(), light);
   stress_light_ = light;
   lap(pht_.stress);
+  double S[2][kNumStressGroups][6];
+  scaled_stress(ss, S);
   double rate = 1.0;
   if (stress) {
-    double S[2][kNumStressGroups][6];
-    scaled_stress(ss, S);
     double ri = 0, rpz = 0;
     for (int g = 0; g < kNumStressGroups; ++g) {
       if (!groups_used_[g]) continue;
@@ -371,7 +376,7 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
   o.frictional_contact_number = o.Z;
   o.n_interactions = ninter;
   o.n_contacts = cc.contacts;
-  stress_observables(ss, rate, o);
+  stress_observables(S, rate, o);
   o.max_velocity = max_vna_ * u_.X;   // input units: v_in = v_internal X (rate control)
   o.max_angular_velocity = max_wna_ * u_.X;
   o.max_tangential_displacement = std::sqrt(utmax2);
@@ -443,12 +448,7 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
   for (int k = 0; k < 6; ++k) o.stress[1 + GroupDashpot][k] = 0;
   o.viscosity_dashpot = 0;
   if (n_ == 0 || !R_.has_pair_blocks()) return;  // no lubricated pair: no stresslet to move
-  if (!eval_current_) {  // after a restart or a restore: the forces and operator of this state
-    term_forces();
-    R_.build(parts_, pt_, springs_->history().state, hs_);
-    ic_current_ = false;
-    eval_current_ = true;
-  }
+  make_operator_current();  // after a restart or a restore: the forces and operator of this state
   if (R_.lubricated_pairs() == 0) return;
   // components: the active pair force terms in list order (each to its group), then the
   // dashpots (group dashpot). Under stress control the solve of this state already holds
@@ -480,7 +480,7 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
   }
   if (use_ic0_ && !ic_current_ && nc > 0) ic_current_ = ic_.factor(R_);
   // the starting configuration's row at the tolerance of its evaluation (cg_tol_start)
-  const double tol = step_ == 0 ? std::min(p_.cg_tol, p_.cg_tol_start) : p_.cg_tol;
+  const double tol = step_ == 0 ? start_cg_tol() : p_.cg_tol;
   bool ok = true;
   for (int c0 = 0; c0 < nc; c0 += 2) {
     const int m = std::min(2, nc - c0);
@@ -551,7 +551,8 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
   X template StressForces<E::memory_space> SimImpl<E, D>::stress_forces() const;              \
   X template void SimImpl<E, D>::evaluate(double);                                               \
   X template void SimImpl<E, D>::scaled_stress(const StressSums&, double[2][kNumStressGroups][6]) const; \
-  X template void SimImpl<E, D>::stress_observables(const StressSums&, double, Observables&) const; \
+  X template void SimImpl<E, D>::stress_observables(const double[2][kNumStressGroups][6], double, Observables&) const; \
+  X template void SimImpl<E, D>::make_operator_current();                                     \
   X template void SimImpl<E, D>::complete_observables();                                      \
   X template void SimImpl<E, D>::stress_columns(StressColumn[2]) const;                       \
   X template void SimImpl<E, D>::remove_drift(const MultiVec<E::memory_space>&, int);         \

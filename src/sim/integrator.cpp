@@ -29,7 +29,8 @@ double SimImpl<Exec, DIM>::adapt_dt() const {
 // e > kRejectFactor tol is taken again from the step backup (SimImpl::step).
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::control_local_error(double dt, double g0) {
-  auto U = una_, P = una_prev_;
+  auto U = una_;
+  auto P = bk_.solver[bk_.una];  // the non-affine velocities at the step's start (step backup)
   auto rad = parts_.radius;
   const double dg = std::fabs(shear_rate_ - g0);
   double m = 0;
@@ -47,7 +48,6 @@ void SimImpl<Exec, DIM>::control_local_error(double dt, double g0) {
       },
       Kokkos::Max<double>(m));
   const double e = 0.5 * dt * std::max(m, 0.0);
-  last_error_ = e;
   const double tol = p_.local_error_tol;
   const double f = e > 0 ? std::min(kGrowMax, std::max(kShrinkMin, kSafety * std::sqrt(tol / e))) : kGrowMax;
   dt_next_ = f * dt;
@@ -175,13 +175,8 @@ void SimImpl<Exec, DIM>::do_step() {
     lap(pht_.update);
     refresh_pairs();
     lap(pht_.neighbor);
-    const bool ctl = p_.dt_rule == DtRule::LocalError;
-    if (ctl) {
-      if (una_prev_.extent(0) != una_.extent(0)) una_prev_ = MultiVec<Mem>("lfdem::u_na_prev", una_.extent(0), 1);
-      Kokkos::deep_copy(una_prev_, una_);
-    }
     evaluate();
-    if (ctl) control_local_error(dt, g0);
+    if (p_.dt_rule == DtRule::LocalError) control_local_error(dt, g0);
   } else {
     // predictor
     // from the histories at t: saved by step() (same pair table: no rebuild in between)

@@ -29,6 +29,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <memory>
 #include <sstream>
 
@@ -124,7 +125,7 @@ class SimImpl final : public SimulationBase {
     for (auto& t : terms_) t->pairs_rebuilt(PairTable<Mem>(), pt_, n_);  // empty histories
     resize_pair_buffers();
     for (auto& t : terms_) t->geometry_updated(pt_, parts_);  // contacts present at t = 0
-    evaluate(std::min(p_.cg_tol, p_.cg_tol_start));  // from x = 0: the strain-0 row
+    evaluate(start_cg_tol());  // from x = 0: the strain-0 row
   }
 
   // A continued run, built directly from a restart state (Simulation::export_state): the
@@ -378,6 +379,7 @@ class SimImpl final : public SimulationBase {
     int rebuilds = 0;
     Observables obs;
     double max_wna = 0;
+    int una = -1;  // index in solver of the non-affine velocities at the step's start (local_error)
   };
   struct SaveVisitor {
     Backup& b;
@@ -386,8 +388,9 @@ class SimImpl final : public SimulationBase {
       if (b.particles.size() <= np) b.particles.resize(np + 1);
       copy_into(b.particles[np++], v, "lfdem::bk_particles");
     }
-    void solver(const char*, const MultiVec<Mem>& v) {
+    void solver(const char* name, const MultiVec<Mem>& v) {
       if (b.solver.size() <= ns) b.solver.resize(ns + 1);
+      if (!std::strcmp(name, "u_nonaffine")) b.una = (int)ns;
       copy_into(b.solver[ns++], v, "lfdem::bk_solver");
     }
     void box(const Box& x) { b.box = x; }
@@ -478,8 +481,13 @@ class SimImpl final : public SimulationBase {
   void stress_parts(Observables& o);
   void stress_columns(StressColumn cols[2]) const;
   void scaled_stress(const StressSums& ss, double S[2][kNumStressGroups][6]) const;
-  void stress_observables(const StressSums& ss, double rate, Observables& o) const;
+  void stress_observables(const double S[2][kNumStressGroups][6], double rate, Observables& o) const;
   void complete_observables();
+  // the forces and operator of the current state, rebuilt after an import or a restore (the
+  // evaluation's own otherwise); what stress_parts and complete_observables work on
+  void make_operator_current();
+  // the CG tolerance of the starting configuration (its evaluation and its row's stress groups)
+  double start_cg_tol() const { return std::min(p_.cg_tol, p_.cg_tol_start); }
   // the last evaluation summed only the xz stresses (between output strains): obs_ holds NaN
   // for the other components until complete_observables()
   bool stress_light_ = false;
@@ -533,14 +541,12 @@ class SimImpl final : public SimulationBase {
   long long jam_win_steps_ = 0;
   double jam_win_strain_ = 0;
   // dt_rule local_error (control_local_error): the next step's dt (internal time; 0 = not yet
-  // known: the disp_max rule), whether the last do_step() asks to be taken again, and the
-  // non-affine velocities at the start of the step (its error estimate compares them)
+  // known: the disp_max rule) and whether the last do_step() asks to be taken again; the
+  // non-affine velocities at the step's start it compares with are the step backup's
   double dt_next_ = 0;
   bool step_rejected_ = false;
   static constexpr double kRejectFactor = 4.0, kGrowMax = 1.5, kShrinkMin = 0.2, kSafety = 0.9;
   static constexpr int kMaxRejects = 4;
-  MultiVec<Mem> una_prev_;
-  double last_error_ = 0;  // the last step's error estimate (a_s)
   int stall_run_ = 0;  // consecutive steps with gamma_dot > 0 that left the strain unchanged
   bool force_rebuild_ = false;
   Observables obs_;

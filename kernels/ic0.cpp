@@ -5,15 +5,192 @@
 
 namespace lfdem {
 
+namespace ic0_detail {
+// The m domains are contiguous index ranges: i is in domain floor(i m / n), domain d starts at
+// ceil(d n / m).
+KOKKOS_INLINE_FUNCTION int domain_of(int i, int n, int m) { return (int)(((long long)i * m) / n); }
+KOKKOS_INLINE_FUNCTION int domain_begin(int d, int n, int m) { return (int)(((long long)d * n + m - 1) / m); }
+// elimination rank: interior particles by index (domain by domain), then the separator by index
+template <class SV>
+KOKKOS_INLINE_FUNCTION int rank_key(const SV& sep, const int j, const int n, const bool has_sep) {
+  return has_sep && sep(j) ? n + j : j;
+}
+
+// One row of the left-looking factorisation (kernels/ic0.hpp). The row's lower blocks are
+// sorted by elimination rank key(j) = j for interior particles, n + j for separator ones.
+template <int ND, class IV, class BV, class SV>
+struct RowFactor {
+  IV lo, col, pr, p1;
+  BV DG, OF, WW, DI;
+  SV sep;
+  int n;
+  bool has_sep;
+  double sc;
+  KOKKOS_INLINE_FUNCTION int key(int j) const { return rank_key(sep, j, n, has_sep); }
+  KOKKOS_INLINE_FUNCTION bool operator()(const int i, const bool pairs) const {
+    double D[ND][ND];
+    for (int a = 0; a < ND; ++a)
+      for (int b = 0; b < ND; ++b) D[a][b] = DG(i, a, b);
+    for (int a = 0; a < ND; ++a) D[a][a] *= sc;
+    if (pairs) {
+      for (int e = lo(i); e < lo(i + 1); ++e) {
+        const int k = col(e);
+        double w[ND][ND];
+        // A_ik: the pair block at (row p1, column p0) is off, at (row p0, column p1) off^T
+        if (p1(pr(e)) == i) {
+          for (int a = 0; a < ND; ++a)
+            for (int b = 0; b < ND; ++b) w[a][b] = OF(pr(e), a, b);
+        } else {
+          for (int a = 0; a < ND; ++a)
+            for (int b = 0; b < ND; ++b) w[a][b] = OF(pr(e), b, a);
+        }
+        // w -= W_im Dinv_m W_km^T over common lower neighbours m before k (sorted merge)
+        int f = lo(k);
+        const int fe = lo(k + 1);
+        for (int e2 = lo(i); e2 < e; ++e2) {
+          const int m = col(e2), km = key(m);
+          while (f < fe && key(col(f)) < km) ++f;
+          if (f >= fe) break;
+          if (col(f) != m) continue;
+          double T[ND][ND];
+          for (int a = 0; a < ND; ++a)
+            for (int b = 0; b < ND; ++b) {
+              double s = 0;
+              for (int c = 0; c < ND; ++c) s += WW(e2, a, c) * DI(m, c, b);
+              T[a][b] = s;
+            }
+          for (int a = 0; a < ND; ++a)
+            for (int b = 0; b < ND; ++b) {
+              double s = 0;
+              for (int c = 0; c < ND; ++c) s += T[a][c] * WW(f, b, c);
+              w[a][b] -= s;
+            }
+        }
+        for (int a = 0; a < ND; ++a)
+          for (int b = 0; b < ND; ++b) WW(e, a, b) = w[a][b];
+        // D -= w Dinv_k w^T
+        double T[ND][ND];
+        for (int a = 0; a < ND; ++a)
+          for (int b = 0; b < ND; ++b) {
+            double s = 0;
+            for (int c = 0; c < ND; ++c) s += w[a][c] * DI(k, c, b);
+            T[a][b] = s;
+          }
+        for (int a = 0; a < ND; ++a)
+          for (int b = 0; b < ND; ++b) {
+            double s = 0;
+            for (int c = 0; c < ND; ++c) s += T[a][c] * w[b][c];
+            D[a][b] -= s;
+          }
+      }
+    }
+    for (int a = 0; a < ND; ++a)
+      for (int b = 0; b < a; ++b) {
+        const double s = 0.5 * (D[a][b] + D[b][a]);
+        D[a][b] = s;
+        D[b][a] = s;
+      }
+    double Di[ND][ND];
+    if (!spd_inverse<ND>(D, Di)) return false;
+    for (int a = 0; a < ND; ++a)
+      for (int b = 0; b < ND; ++b) DI(i, a, b) = Di[a][b];
+    return true;
+  }
+};
+
+// The sweeps' row operations on columns c0 .. c0+nc-1.
+template <int ND, class IV, class BV, class RV, class ZV, class TV>
+struct RowSweep {
+  IV lo, col;
+  BV WW, DI;
+  RV R;
+  ZV Z;
+  TV T;
+  // forward: u_i = D_i^-1 (r_i - sum_k W_ik u_k)   (u stored in z)
+  KOKKOS_INLINE_FUNCTION void forward(const int i, const int c0, const int nc, const bool pairs) const {
+    double s[2][ND];
+    for (int c = 0; c < nc; ++c)
+      for (int a = 0; a < ND; ++a) s[c][a] = R(i * ND + a, c0 + c);
+    if (pairs)
+      for (int e = lo(i); e < lo(i + 1); ++e) {
+        const int rj = col(e) * ND;
+        double u[2][ND];
+        for (int c = 0; c < nc; ++c)
+          for (int b = 0; b < ND; ++b) u[c][b] = Z(rj + b, c0 + c);
+        for (int a = 0; a < ND; ++a)
+          for (int b = 0; b < ND; ++b) {
+            const double wab = WW(e, a, b);
+            for (int c = 0; c < nc; ++c) s[c][a] -= wab * u[c][b];
+          }
+      }
+    for (int a = 0; a < ND; ++a) {
+      double acc[2] = {0, 0};
+      for (int b = 0; b < ND; ++b) {
+        const double d = DI(i, a, b);
+        for (int c = 0; c < nc; ++c) acc[c] += d * s[c][b];
+      }
+      for (int c = 0; c < nc; ++c) Z(i * ND + a, c0 + c) = acc[c];
+    }
+  }
+  // backward: z_i = u_i - D_i^-1 t_i with t_i = sum_{j after i} W_ji^T z_j, scattered from row
+  // j to its lower neighbours once z_j is final
+  KOKKOS_INLINE_FUNCTION void backward(const int i, const int c0, const int nc) const {
+    double zi[2][ND];
+    for (int a = 0; a < ND; ++a) {
+      double acc[2] = {0, 0};
+      for (int b = 0; b < ND; ++b) {
+        const double d = DI(i, a, b);
+        for (int c = 0; c < nc; ++c) acc[c] += d * T(i * ND + b, c0 + c);
+      }
+      for (int c = 0; c < nc; ++c) {
+        zi[c][a] = Z(i * ND + a, c0 + c) - acc[c];
+        Z(i * ND + a, c0 + c) = zi[c][a];
+      }
+    }
+    for (int e = lo(i); e < lo(i + 1); ++e) {
+      const int rj = col(e) * ND;
+      for (int b = 0; b < ND; ++b) {
+        double acc[2] = {0, 0};
+        for (int a = 0; a < ND; ++a) {
+          const double wab = WW(e, a, b);
+          for (int c = 0; c < nc; ++c) acc[c] += wab * zi[c][a];
+        }
+        for (int c = 0; c < nc; ++c) T(rj + b, c0 + c) += acc[c];
+      }
+    }
+  }
+  KOKKOS_INLINE_FUNCTION void zero_t(const int i_beg, const int i_end, const int c0, const int nc) const {
+    for (int c = 0; c < nc; ++c)
+      for (int r = i_beg * ND; r < i_end * ND; ++r) T(r, c0 + c) = 0;
+  }
+  KOKKOS_INLINE_FUNCTION double dot(const int i_beg, const int i_end, const int c) const {
+    double d = 0;
+    for (int r = i_beg * ND; r < i_end * ND; ++r) d += R(r, c) * Z(r, c);
+    return d;
+  }
+};
+}  // namespace ic0_detail
+
+template <class Exec, int DIM>
+int BlockIC0<Exec, DIM>::domains_for(int n, int chunk_rows) {
+  int m = 1;
+  while (2 * m <= kMaxDomains && n / (2 * m) >= chunk_rows) m *= 2;
+  return m;
+}
+
 template <class Exec, int DIM>
 void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) {
   const int n = R.n();
   n_ = n;
+  m_ = n > 0 ? domains_for(n, chunk_rows_) : 1;
+  nsep_ = 0;
   if ((int)lo_offsets.extent(0) != n + 1) lo_offsets = IView1D<Mem>("lfdem::ic0_offsets", n + 1);
   if ((int)Dinv.extent(0) != n) Dinv = BlockView("lfdem::ic0_dinv", n);
+  if ((int)sep.extent(0) != n) sep = IView1D<Mem>("lfdem::ic0_sep", n);
   const bool pairs = R.has_pair_blocks() && R.pt.full_offsets.extent(0) > 0;
   if (!pairs || n == 0) {
     Kokkos::deep_copy(lo_offsets, 0);
+    Kokkos::deep_copy(sep, 0);
     nnz_ = 0;
     return;
   }
@@ -22,19 +199,52 @@ void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) 
   auto p0 = R.pt.p0, p1 = R.pt.p1;
   auto kd = R.kind;
   auto lo = lo_offsets;
-  const int cr = chunk_rows_;
-  // count -> scan: row i keeps the active pairs whose other particle has a lower index in
-  // the same chunk
+  auto S = sep;
+  const int m = m_;
+  const bool has_sep = m > 1;
+  if (has_sep) {
+    // separator: a particle with an active pair into a lower-numbered domain (so every pair
+    // between two domains has an end in the separator, and domain interiors never couple)
+    Kokkos::parallel_for(
+        "lfdem::ic0_separator", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+          const int di = ic0_detail::domain_of(i, n, m);
+          int s = 0;
+          for (int e = offs(i); e < offs(i + 1); ++e) {
+            const int k = fp(e);
+            if (kd(k) == PairNone) continue;
+            const int j = p0(k) == i ? p1(k) : p0(k);
+            if (ic0_detail::domain_of(j, n, m) < di) s = 1;
+          }
+          S(i) = s;
+        });
+    if ((int)sep_list.extent(0) != n) sep_list = IView1D<Mem>("lfdem::ic0_sep_list", n);
+    auto SL = sep_list;
+    int ns = 0;
+    Kokkos::parallel_scan(
+        "lfdem::ic0_separator_list", Kokkos::RangePolicy<Exec>(0, n),
+        KOKKOS_LAMBDA(const int i, int& upd, const bool final) {
+          if (S(i)) {
+            if (final) SL(upd) = i;
+            ++upd;
+          }
+        },
+        ns);
+    nsep_ = ns;
+  } else {
+    Kokkos::deep_copy(sep, 0);
+  }
+  // count -> scan: row i keeps the active pairs whose other particle comes before it
   int nnz = 0;
   Kokkos::parallel_scan(
       "lfdem::ic0_pattern_scan", Kokkos::RangePolicy<Exec>(0, n),
       KOKKOS_LAMBDA(const int i, int& upd, const bool final) {
         int c = 0;
+        const int ki = ic0_detail::rank_key(S, i, n, has_sep);
         for (int e = offs(i); e < offs(i + 1); ++e) {
           const int k = fp(e);
           if (kd(k) == PairNone) continue;
           const int j = p0(k) == i ? p1(k) : p0(k);
-          if (j < i && j >= (i / cr) * cr) ++c;
+          if (ic0_detail::rank_key(S, j, n, has_sep) < ki) ++c;
         }
         if (final) lo(i) = upd;
         upd += c;
@@ -49,19 +259,21 @@ void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) 
     W = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_W"), cap);
   }
   auto col = lo_col, pr = lo_pair;
-  // fill, then sort each row by column (insertion sort: rows hold a handful of entries);
+  // fill, then sort each row by rank (insertion sort: rows hold a handful of entries);
   // the result does not depend on the full list's order, so it is deterministic.
   Kokkos::parallel_for(
       "lfdem::ic0_pattern_fill", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
         const int b = lo(i);
+        const int ki = ic0_detail::rank_key(S, i, n, has_sep);
         int pos = b;
         for (int e = offs(i); e < offs(i + 1); ++e) {
           const int k = fp(e);
           if (kd(k) == PairNone) continue;
           const int j = p0(k) == i ? p1(k) : p0(k);
-          if (j >= i || j < (i / cr) * cr) continue;
+          const int kj = ic0_detail::rank_key(S, j, n, has_sep);
+          if (kj >= ki) continue;
           int q = pos++;
-          while (q > b && col(q - 1) > j) {
+          while (q > b && ic0_detail::rank_key(S, col(q - 1), n, has_sep) > kj) {
             col(q) = col(q - 1);
             pr(q) = pr(q - 1);
             --q;
@@ -74,88 +286,41 @@ void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) 
 
 template <class Exec, int DIM>
 bool BlockIC0<Exec, DIM>::numeric(const ResistanceOperator<Exec, DIM>& R, double alpha) {
-  const int n = n_;
-  auto lo = lo_offsets;
-  auto col = lo_col, pr = lo_pair;
-  auto DG = R.diag, OF = R.off;
-  auto WW = W, DI = Dinv;
+  const int n = n_, m = m_;
   const bool pairs = nnz_ > 0;
-  const double sc = 1.0 + alpha;
-  const int cr = chunk_rows_, nch = chunks();
+  const ic0_detail::RowFactor<ND, IView1D<Mem>, BlockView, IView1D<Mem>> row{
+      lo_offsets, lo_col, lo_pair, R.pt.p1, R.diag, R.off, W, Dinv, sep, n, m > 1, 1.0 + alpha};
+  auto S = sep;
   int bad = 0;
-  // One work item per chunk: within a chunk the factorisation is a sequential recurrence.
+  // One work item per domain: within it the factorisation is a sequential recurrence over its
+  // interior particles; then the separator, in one work item after every domain.
   Kokkos::parallel_reduce(
-      "lfdem::ic0_factor", Kokkos::RangePolicy<Exec>(0, nch),
-      KOKKOS_LAMBDA(const int q, int& nbad) {
-        const int i_end = (q + 1) * cr < n ? (q + 1) * cr : n;
-        for (int i = q * cr; i < i_end; ++i) {
-          double D[ND][ND];
-          for (int a = 0; a < ND; ++a)
-            for (int b = 0; b < ND; ++b) D[a][b] = DG(i, a, b);
-          for (int a = 0; a < ND; ++a) D[a][a] *= sc;
-          if (pairs) {
-            for (int e = lo(i); e < lo(i + 1); ++e) {
-              const int k = col(e);
-              double w[ND][ND];
-              // A_ik: pair (p0 = k) < (p1 = i), block at (row p1, column p0) = off
-              for (int a = 0; a < ND; ++a)
-                for (int b = 0; b < ND; ++b) w[a][b] = OF(pr(e), a, b);
-              // w -= W_im Dinv_m W_km^T over common lower neighbours m < k (sorted merge)
-              int f = lo(k);
-              const int fe = lo(k + 1);
-              for (int e2 = lo(i); e2 < e; ++e2) {
-                const int m = col(e2);
-                while (f < fe && col(f) < m) ++f;
-                if (f >= fe) break;
-                if (col(f) != m) continue;
-                double T[ND][ND];
-                for (int a = 0; a < ND; ++a)
-                  for (int b = 0; b < ND; ++b) {
-                    double s = 0;
-                    for (int c = 0; c < ND; ++c) s += WW(e2, a, c) * DI(m, c, b);
-                    T[a][b] = s;
-                  }
-                for (int a = 0; a < ND; ++a)
-                  for (int b = 0; b < ND; ++b) {
-                    double s = 0;
-                    for (int c = 0; c < ND; ++c) s += T[a][c] * WW(f, b, c);
-                    w[a][b] -= s;
-                  }
-              }
-              for (int a = 0; a < ND; ++a)
-                for (int b = 0; b < ND; ++b) WW(e, a, b) = w[a][b];
-              // D -= w Dinv_k w^T
-              double T[ND][ND];
-              for (int a = 0; a < ND; ++a)
-                for (int b = 0; b < ND; ++b) {
-                  double s = 0;
-                  for (int c = 0; c < ND; ++c) s += w[a][c] * DI(k, c, b);
-                  T[a][b] = s;
-                }
-              for (int a = 0; a < ND; ++a)
-                for (int b = 0; b < ND; ++b) {
-                  double s = 0;
-                  for (int c = 0; c < ND; ++c) s += T[a][c] * w[b][c];
-                  D[a][b] -= s;
-                }
-            }
-          }
-          for (int a = 0; a < ND; ++a)
-            for (int b = 0; b < a; ++b) {
-              const double s = 0.5 * (D[a][b] + D[b][a]);
-              D[a][b] = s;
-              D[b][a] = s;
-            }
-          double Di[ND][ND];
-          if (!spd_inverse<ND>(D, Di)) {
+      "lfdem::ic0_factor", Kokkos::RangePolicy<Exec>(0, m),
+      KOKKOS_LAMBDA(const int d, int& nbad) {
+        const int i_end = ic0_detail::domain_begin(d + 1, n, m);
+        for (int i = ic0_detail::domain_begin(d, n, m); i < i_end; ++i) {
+          if (m > 1 && S(i)) continue;
+          if (!row(i, pairs)) {
             nbad += 1;
             return;
           }
-          for (int a = 0; a < ND; ++a)
-            for (int b = 0; b < ND; ++b) DI(i, a, b) = Di[a][b];
         }
       },
       Kokkos::Sum<int>(bad));
+  if (bad == 0 && nsep_ > 0) {
+    auto SL = sep_list;
+    const int ns = nsep_;
+    Kokkos::parallel_reduce(
+        "lfdem::ic0_factor_separator", Kokkos::RangePolicy<Exec>(0, 1),
+        KOKKOS_LAMBDA(const int, int& nbad) {
+          for (int s = 0; s < ns; ++s)
+            if (!row(SL(s), pairs)) {
+              nbad += 1;
+              return;
+            }
+        },
+        Kokkos::Sum<int>(bad));
+  }
   return bad == 0;
 }
 
@@ -164,7 +329,7 @@ bool BlockIC0<Exec, DIM>::factor(const ResistanceOperator<Exec, DIM>& R) {
   build_pattern(R);
   if ((int)t_.extent(0) != n_ * ND) t_ = Scratch("lfdem::ic0_t", n_ * ND, 2);
   // the column-split sweeps' output, only where apply_dot splits the columns over threads
-  const bool split = chunks() < Exec().concurrency();
+  const bool split = m_ == 1 && Exec().concurrency() > 1;
   if (split && (int)zs_.extent(0) != n_ * ND) zs_ = Scratch("lfdem::ic0_zs", n_ * ND, 2);
   if (!split) zs_ = Scratch();
   if ((int)dots_.extent(0) != chunks()) {
@@ -193,12 +358,14 @@ void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>&
   if (ncols < 1 || ncols > 2) throw std::invalid_argument("BlockIC0::apply: 1 or 2 columns");
   rz[0] = rz[1] = 0;
   if (n_ == 0) return;
-  // Each chunk's sweeps are sequential recurrences, independent of the other chunks. With
-  // two columns and fewer chunks than threads, one work item per chunk and column (into the
-  // column-separated scratch); otherwise one per chunk sweeping both columns together (every
-  // block read once for both), straight into z. Same arithmetic either way.
-  const int ngroups = (ncols == 2 && chunks() < Exec().concurrency() && (int)zs_.extent(0) == n_ * ND) ? 2 : 1;
-  if (ngroups == 1) {
+  // One domain: its sweeps are one sequential recurrence. With two columns and more than one
+  // thread, one work item per column (into the column-separated scratch); otherwise one
+  // sweeping both columns together (every block read once for both), straight into z. Same
+  // arithmetic either way. Several domains: sweeps_domains.
+  const int ngroups = (m_ == 1 && ncols == 2 && (int)zs_.extent(0) == n_ * ND) ? 2 : 1;
+  if (m_ > 1) {
+    sweeps_domains(r, z, ncols);
+  } else if (ngroups == 1) {
     sweeps(r, z, ncols, 1);
   } else {
     sweeps(r, zs_, ncols, 2);
@@ -212,7 +379,7 @@ void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>&
   }
   auto hd = dots_host_;
   Kokkos::deep_copy(hd, dots_);
-  for (int q = 0; q < chunks(); ++q) {  // chunk order: deterministic
+  for (int q = 0; q < chunks(); ++q) {  // domain order: deterministic
     rz[0] += hd(q, 0);
     if (ncols > 1) rz[1] += hd(q, 1);
   }
@@ -223,81 +390,54 @@ template <class ZV>
 void BlockIC0<Exec, DIM>::sweeps(const MultiVec<Mem>& r, const ZV& z, int ncols, int ngroups) const {
   const int n = n_;
   auto DOT = dots_;
-  auto lo = lo_offsets;
-  auto col = lo_col;
-  auto WW = W, DI = Dinv;
-  auto R = r;
-  auto Z = z;
-  auto T = t_;
+  const ic0_detail::RowSweep<ND, IView1D<Mem>, BlockView, MultiVec<Mem>, ZV, Scratch> rs{
+      lo_offsets, lo_col, W, Dinv, r, z, t_};
   const bool pairs = nnz_ > 0;
-  const int cr = chunk_rows_, nch = chunks();
   const int cpw = ncols / ngroups;
   Kokkos::parallel_for(
-      "lfdem::ic0_sweeps", Kokkos::RangePolicy<Exec>(0, nch * ngroups), KOKKOS_LAMBDA(const int w) {
-        const int q = w / ngroups, c0 = (w % ngroups) * cpw, nc = cpw;
-        const int i_beg = q * cr, i_end = (q + 1) * cr < n ? (q + 1) * cr : n;
-        // forward: u_i = D_i^-1 (r_i - sum_k W_ik u_k)   (u stored in z)
-        for (int i = i_beg; i < i_end; ++i) {
-          double s[2][ND];
-          for (int c = 0; c < nc; ++c)
-            for (int a = 0; a < ND; ++a) s[c][a] = R(i * ND + a, c0 + c);
-          if (pairs)
-            for (int e = lo(i); e < lo(i + 1); ++e) {
-              const int rj = col(e) * ND;
-              double u[2][ND];
-              for (int c = 0; c < nc; ++c)
-                for (int b = 0; b < ND; ++b) u[c][b] = Z(rj + b, c0 + c);
-              for (int a = 0; a < ND; ++a)
-                for (int b = 0; b < ND; ++b) {
-                  const double wab = WW(e, a, b);
-                  for (int c = 0; c < nc; ++c) s[c][a] -= wab * u[c][b];
-                }
-            }
-          for (int a = 0; a < ND; ++a) {
-            double acc[2] = {0, 0};
-            for (int b = 0; b < ND; ++b) {
-              const double d = DI(i, a, b);
-              for (int c = 0; c < nc; ++c) acc[c] += d * s[c][b];
-            }
-            for (int c = 0; c < nc; ++c) Z(i * ND + a, c0 + c) = acc[c];
-          }
-        }
+      "lfdem::ic0_sweeps", Kokkos::RangePolicy<Exec>(0, ngroups), KOKKOS_LAMBDA(const int w) {
+        const int c0 = w * cpw, nc = cpw;
+        for (int i = 0; i < n; ++i) rs.forward(i, c0, nc, pairs);
         if (pairs) {
-          // backward: z_i = u_i - D_i^-1 t_i with t_i = sum_{j > i} W_ji^T z_j, scattered
-          // from row j to its lower neighbours (same chunk) once z_j is final.
-          for (int c = 0; c < nc; ++c)
-            for (int r = i_beg * ND; r < i_end * ND; ++r) T(r, c0 + c) = 0;
-          for (int i = i_end - 1; i >= i_beg; --i) {
-            double zi[2][ND];
-            for (int a = 0; a < ND; ++a) {
-              double acc[2] = {0, 0};
-              for (int b = 0; b < ND; ++b) {
-                const double d = DI(i, a, b);
-                for (int c = 0; c < nc; ++c) acc[c] += d * T(i * ND + b, c0 + c);
-              }
-              for (int c = 0; c < nc; ++c) {
-                zi[c][a] = Z(i * ND + a, c0 + c) - acc[c];
-                Z(i * ND + a, c0 + c) = zi[c][a];
-              }
-            }
-            for (int e = lo(i); e < lo(i + 1); ++e) {
-              const int rj = col(e) * ND;
-              for (int b = 0; b < ND; ++b) {
-                double acc[2] = {0, 0};
-                for (int a = 0; a < ND; ++a) {
-                  const double wab = WW(e, a, b);
-                  for (int c = 0; c < nc; ++c) acc[c] += wab * zi[c][a];
-                }
-                for (int c = 0; c < nc; ++c) T(rj + b, c0 + c) += acc[c];
-              }
-            }
-          }
+          rs.zero_t(0, n, c0, nc);
+          for (int i = n - 1; i >= 0; --i) rs.backward(i, c0, nc);
         }
-        for (int c = 0; c < nc; ++c) {
-          double d = 0;
-          for (int r = i_beg * ND; r < i_end * ND; ++r) d += R(r, c0 + c) * Z(r, c0 + c);
-          DOT(q, c0 + c) = d;
-        }
+        for (int c = 0; c < nc; ++c) DOT(0, c0 + c) = rs.dot(0, n, c0 + c);
+      });
+}
+
+template <class Exec, int DIM>
+void BlockIC0<Exec, DIM>::sweeps_domains(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const {
+  const int n = n_, m = m_, ns = nsep_;
+  auto DOT = dots_;
+  auto S = sep;
+  auto SL = sep_list;
+  const ic0_detail::RowSweep<ND, IView1D<Mem>, BlockView, MultiVec<Mem>, MultiVec<Mem>, Scratch> rs{
+      lo_offsets, lo_col, W, Dinv, r, z, t_};
+  const bool pairs = nnz_ > 0;
+  // 1. forward over each domain's interior (in parallel), clearing the backward accumulator
+  Kokkos::parallel_for(
+      "lfdem::ic0_sweeps_forward", Kokkos::RangePolicy<Exec>(0, m), KOKKOS_LAMBDA(const int d) {
+        const int i_beg = ic0_detail::domain_begin(d, n, m), i_end = ic0_detail::domain_begin(d + 1, n, m);
+        for (int i = i_beg; i < i_end; ++i)
+          if (!S(i)) rs.forward(i, 0, ncols, pairs);
+        rs.zero_t(i_beg, i_end, 0, ncols);
+      });
+  // 2. the separator: forward, then backward (scattering into every domain's interior)
+  if (ns > 0)
+    Kokkos::parallel_for(
+        "lfdem::ic0_sweeps_separator", Kokkos::RangePolicy<Exec>(0, 1), KOKKOS_LAMBDA(const int) {
+          for (int s = 0; s < ns; ++s) rs.forward(SL(s), 0, ncols, pairs);
+          for (int s = ns - 1; s >= 0; --s) rs.backward(SL(s), 0, ncols);
+        });
+  // 3. backward over each domain's interior (in parallel), then its rows' r.z
+  Kokkos::parallel_for(
+      "lfdem::ic0_sweeps_backward", Kokkos::RangePolicy<Exec>(0, m), KOKKOS_LAMBDA(const int d) {
+        const int i_beg = ic0_detail::domain_begin(d, n, m), i_end = ic0_detail::domain_begin(d + 1, n, m);
+        if (pairs)
+          for (int i = i_end - 1; i >= i_beg; --i)
+            if (!S(i)) rs.backward(i, 0, ncols);
+        for (int c = 0; c < ncols; ++c) DOT(d, c) = rs.dot(i_beg, i_end, c);
       });
 }
 

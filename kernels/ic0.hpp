@@ -5,7 +5,7 @@
 // at cg_tol 1e-8 (kappa after block Jacobi ~150-200); an incomplete factorisation on the
 // particle-block pattern of R cuts that by ~3x. The pattern is R's own: the
 // per-particle diagonal blocks plus every active pair block (lubrication or dashpot); no
-// fill-in. Particles are taken in index order.
+// fill-in. Particles are taken in the elimination order below (index order with one domain).
 //
 // Factorisation (left-looking, "LDL^T with the lower blocks kept"):  M = (D + W) D^-1 (D + W^T)
 //   for i = 0 .. n-1, for k in lower(i) ascending:
@@ -18,22 +18,30 @@
 // Manteuffel shift); if all fail, factor() returns false and the caller falls back to block
 // Jacobi for that solve. shift() reports the alpha used.
 //
-// Execution policy: the factorisation and each column's triangular sweeps are sequential
-// recurrences. For parallelism the rows are cut into chunks of chunk_rows() particles
-// (default 16384, [solver].ic0_chunk; the Simulation's spatial order makes a chunk a band of
-// z slabs) and the couplings between chunks are left out of the factor (block Jacobi over
-// chunks, IC(0) inside). Measured on the 2D seed packing: 4096-particle chunks cost +33 % CG
-// iterations at N = 32000 (8 chunks), 16384 a few percent (perf/README.md). Chunks are factored and swept as independent
-// work items of Exec (with two columns and fewer chunks than threads, one item per chunk and
-// column). The chunking depends on N only, never on the thread count, so every backend gives
-// bitwise the same preconditioner. Right for OpenMP/Serial hosts; on a GPU the few work items
-// would leave the device idle, so the Simulation's "auto" stays block Jacobi on CUDA.
+// Execution policy (domains and a separator): the factorisation and the sweeps are sequential
+// recurrences in the elimination order, so for parallelism the particles are split into m
+// domains, contiguous index ranges (the Simulation's spatial order makes a domain a band of z
+// slabs), m = the largest power of two <= 64 with at least chunk_rows() particles per domain
+// ([solver].ic0_chunk, default 1000: N = 2000 gives 2 domains, N < 2000 one). A particle with
+// an active pair into a lower-numbered domain belongs to the separator, so no pair joins the
+// interiors of two domains. The elimination order is every domain's interior (by index), then
+// the separator (by index): the factor of that symmetric permutation of R, with every coupling
+// kept (nothing is dropped between domains, unlike a block-Jacobi split). The domains' rows are
+// factored and swept as independent work items of Exec, the separator's in one work item
+// between the forward and the backward sweeps of the domains. With N = 2000 in the 2D seed
+// state the separator is ~6 % of the particles (perf/README.md "IC(0) domains"). The domains
+// depend on N and ic0_chunk only, never on the thread count, so every host backend and thread
+// count gives bitwise the same preconditioner. With one domain and two columns on more than one
+// thread, each column is swept by its own work item. Right for OpenMP/Serial hosts; on a GPU
+// the few work items would leave the device idle, so the Simulation's "auto" stays block
+// Jacobi on CUDA.
 //
 // PUBLIC API:
 //   BlockIC0<Exec, DIM> M;
 //   bool ok = M.factor(R);                 // R: a built ResistanceOperator<Exec, DIM>
 //   M.apply(r, z, ncols);                  // z = M^-1 r, first ncols columns
-//   M.shift(); M.lower_blocks(); M.set_chunk_rows(r); M.chunks();
+//   M.shift(); M.lower_blocks(); M.set_chunk_rows(r); M.chunks() (the domains m);
+//   M.separator_size()
 #include "kernels/resistance.hpp"
 #include "kernels/instantiate.hpp"
 
@@ -56,13 +64,18 @@ class BlockIC0 {
   int n() const { return n_; }
   void set_chunk_rows(int r) { chunk_rows_ = r > 0 ? r : 1; }
   int chunk_rows() const { return chunk_rows_; }
-  int chunks() const { return n_ > 0 ? (n_ + chunk_rows_ - 1) / chunk_rows_ : 0; }
+  int chunks() const { return n_ > 0 ? m_ : 0; }
+  int separator_size() const { return nsep_; }
+  static constexpr int kMaxDomains = 64;
+  static int domains_for(int n, int chunk_rows);  // m for n particles (see above)
 
   // the factor (valid after factor())
   IView1D<Mem> lo_offsets;  // n+1
   IView1D<Mem> lo_col;      // column particle of each lower block (ascending per row)
   IView1D<Mem> lo_pair;     // the pair it came from
   BlockView W, Dinv;
+  IView1D<Mem> sep;       // 1 for a separator particle (with several domains)
+  IView1D<Mem> sep_list;  // the separator particles, ascending (first separator_size())
 
   // (public: nvcc forbids extended lambdas in private member functions)
   void build_pattern(const ResistanceOperator<Exec, DIM>& R);
@@ -73,13 +86,14 @@ class BlockIC0 {
   using Scratch = Kokkos::View<double**, Kokkos::LayoutLeft, Mem>;
   template <class ZV>
   void sweeps(const MultiVec<Mem>& r, const ZV& z, int ncols, int ngroups) const;
+  void sweeps_domains(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const;
 
  private:
-  int n_ = 0, nnz_ = 0, chunk_rows_ = 16384;
+  int n_ = 0, nnz_ = 0, chunk_rows_ = 1000, m_ = 1, nsep_ = 0;
   double shift_ = 0;
   Scratch t_;   // backward-sweep accumulator
   Scratch zs_;  // the sweeps' output when the two columns are swept by different work items
-  Kokkos::View<double* [2], Mem> dots_;  // r.z per chunk and column
+  Kokkos::View<double* [2], Mem> dots_;  // r.z per domain and column
   typename Kokkos::View<double* [2], Mem>::HostMirror dots_host_;  // kept: no allocation per CG iteration
 };
 

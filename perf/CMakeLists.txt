@@ -8,3 +8,5 @@ endforeach()
 # Kokkos Tools library counting deep-copy bytes between memory spaces per profiling region
 # (plain C++, no Kokkos link; loaded with KOKKOS_PROFILE_LIBRARY / KOKKOS_TOOLS_LIBS).
 add_library(kp_copy_counter MODULE ${CMAKE_CURRENT_SOURCE_DIR}/tools/kp_copy_counter.cpp)
+# Kokkos Tools library timing every parallel region by label (regions per step, thread scaling)
+add_library(kp_kernel_timer MODULE ${CMAKE_CURRENT_SOURCE_DIR}/tools/kp_kernel_timer.cpp)

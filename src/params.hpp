@@ -89,7 +89,7 @@ struct SimParams {
   double cg_tol_start = 1e-10;  // ... of the starting configuration's evaluation (no warm start; its strain-0 row)
   int cg_max_iter = 2000;
   Preconditioner preconditioner = Preconditioner::Auto;
-  int ic0_chunk = 16384;      // particles per independently factored IC(0) chunk (parallelism)
+  int ic0_chunk = 1000;       // at least this many particles per IC(0) domain (kernels/ic0.hpp; more than one thread)
 
   // run and output (strain units)
   double strain_end = 2.0;

@@ -596,6 +596,12 @@ int run(const RunOptions& opt) {
                       (double)ph.stress_parts_cg_iterations / ph.stress_parts_rows);
         o << b;
       }
+      if (ph.ic0_factors > 0 && ph.ic0_domains_sum > ph.ic0_factors) {
+        std::snprintf(b, sizeof b, "; IC(0) %.3g domains, separator %.3g%% of the particles",
+                      (double)ph.ic0_domains_sum / ph.ic0_factors,
+                      100.0 * ph.ic0_separator_sum / (ph.ic0_particles_sum > 0 ? ph.ic0_particles_sum : 1));
+        o << b;
+      }
       if (ph.ic0_shifted || ph.ic0_failed)
         o << "; IC(0) shifted " << ph.ic0_shifted << "x, failed (block Jacobi used) " << ph.ic0_failed << "x";
       if (p.dt_rule == DtRule::LocalError && ph.steps > 0)

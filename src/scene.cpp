@@ -73,7 +73,7 @@ cg_tol = 1e-4
 cg_tol_start = 1e-10
 cg_max_iter = 2000
 preconditioner = "auto"
-ic0_chunk = 16384
+ic0_chunk = 1000
 
 [run]
 strain = 2.0
@@ -315,8 +315,10 @@ const std::vector<KeyDef>& key_table() {
                   "\"auto\" (block IC(0) on CPU backends, block Jacobi on GPUs), \"block_jacobi\" or "
                   "\"ic0\" (block incomplete Cholesky)"));
     v.push_back(I("solver", "ic0_chunk", &P::ic0_chunk, 1, 1000000000,
-                  "particles per IC(0) chunk: chunks are factored and swept in parallel, their "
-                  "couplings left out (fewer, larger chunks: fewer CG iterations), >= 1"));
+                  "at least this many particles per IC(0) domain: with more than one thread the "
+                  "particles are split into up to 64 domains (a power of two) whose interiors are "
+                  "factored and swept in parallel, a separator of the particles coupling two domains "
+                  "after them (every coupling kept); one domain on one thread, >= 1"));
     // run
     v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
                   "total strain to run, > 0"));

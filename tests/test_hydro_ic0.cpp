@@ -60,19 +60,24 @@ std::vector<double> dense_factor_product(const BlockIC0<Exec, DIM>& M) {
   return Mm;
 }
 
+// domains > 1: the factor of the domain-then-separator ordering (kernels/ic0.hpp), which keeps
+// every coupling, so the same properties hold
 template <class Exec, int DIM>
-void ic0_defining_property() {
+void ic0_defining_property(int domains = 1) {
   using Mem = typename Exec::memory_space;
   constexpr int ND = DimTraits<DIM>::ndof;
   auto s = hydro_test::jittered_scene<Exec>(DIM, 21 + DIM);
   auto R = hydro_test::operator_of<Exec, DIM>(s);
   REQUIRE(R.lubricated_pairs() > 0);
   REQUIRE(R.dashpot_pairs() > 0);
+  const int n = s.parts.n, nr = n * ND;
   BlockIC0<Exec, DIM> M;
+  if (domains > 1) M.set_chunk_rows(n / domains);
   REQUIRE(M.factor(R));
+  REQUIRE(M.chunks() == domains);
+  if (domains > 1) CHECK(M.separator_size() > 0);
   CHECK(M.shift() == 0.0);
   CHECK(M.lower_blocks() == R.active_pairs());
-  const int n = s.parts.n, nr = n * ND;
   auto A = hydro_test::dense_of<Exec>(R, nr);
   auto Mm = dense_factor_product<Exec, DIM>(M);
   // block pattern: diagonal blocks and every active pair block
@@ -182,7 +187,7 @@ void ic0_exact_on_chain() {
   CHECK(res.converged);
   CHECK(res.max_iterations() == 1);
 }
-// z = M^-1 b on the host, M the block IC(0) factor of the jittered scene `seed` (in 3 chunks
+// z = M^-1 b on the host, M the block IC(0) factor of the jittered scene `seed` (in 4 domains
 // or 1), b random (hydro_test::fill_random(b, bseed)); with `fused`, apply_dot and its r.z.
 struct Preconditioned {
   std::vector<double> z;
@@ -196,7 +201,7 @@ Preconditioned preconditioned(unsigned long long seed, unsigned long long bseed,
   auto R = hydro_test::operator_of<Exec, DIM>(s);
   const int n = s.parts.n, nr = n * DimTraits<DIM>::ndof;
   BlockIC0<Exec, DIM> M;
-  if (three_chunks) M.set_chunk_rows((n + 2) / 3);
+  if (three_chunks) M.set_chunk_rows(n / 4);
   REQUIRE(M.factor(R));
   MultiVec<Mem> b("b", nr, 2), z("z", nr, 2);
   hydro_test::fill_random(b, bseed);
@@ -214,6 +219,13 @@ Preconditioned preconditioned(unsigned long long seed, unsigned long long bseed,
 BACKEND_TEST_CASE("block IC(0): M equals R on the block pattern and the sweeps invert M", "[hydro][ic0]") {
   ic0_defining_property<Exec, 2>();
   ic0_defining_property<Exec, 3>();
+}
+
+BACKEND_TEST_CASE("block IC(0) in 2 and 4 domains: M equals R on the block pattern and the sweeps invert M",
+                  "[hydro][ic0]") {
+  ic0_defining_property<Exec, 2>(2);
+  ic0_defining_property<Exec, 2>(4);
+  ic0_defining_property<Exec, 3>(2);
 }
 
 BACKEND_TEST_CASE("block IC(0) PCG matches a dense solve in fewer iterations than block Jacobi", "[hydro][ic0]") {
@@ -236,41 +248,67 @@ TEST_CASE("block IC(0): Serial and the default space give the same preconditione
   CHECK(md.ok<D>());
 }
 
-BACKEND_TEST_CASE("chunked block IC(0): independent chunks, the same answer", "[hydro][ic0]") {
+BACKEND_TEST_CASE("block IC(0) in domains: every coupling kept, the same answer in about as many iterations",
+                  "[hydro][ic0]") {
   using Mem = typename Exec::memory_space;
   auto s = hydro_test::jittered_scene<Exec>(2, 41);
   auto R = hydro_test::operator_of<Exec, 2>(s);
   const int n = s.parts.n, nr = n * 3;
-  BlockIC0<Exec, 2> M1, M3;
-  M3.set_chunk_rows((n + 2) / 3);
+  BlockIC0<Exec, 2> M1, M4;
+  M4.set_chunk_rows(n / 4);
   REQUIRE(M1.factor(R));
-  REQUIRE(M3.factor(R));
+  REQUIRE(M4.factor(R));
   CHECK(M1.chunks() == 1);
-  CHECK(M3.chunks() == 3);
-  CHECK(M3.lower_blocks() < M1.lower_blocks());  // couplings between chunks left out
-  MultiVec<Mem> b("b", nr, 2), x1("x1", nr, 2), x3("x3", nr, 2), xj("xj", nr, 2);
+  CHECK(M1.separator_size() == 0);
+  CHECK(M4.chunks() == 4);
+  CHECK(M4.lower_blocks() == M1.lower_blocks());  // nothing left out between domains
+  // the separator: exactly the particles with an active pair into a lower-numbered domain
+  {
+    auto sep = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), M4.sep);
+    auto kd = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), R.kind);
+    auto p0 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), s.pt.p0);
+    auto p1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), s.pt.p1);
+    auto dom = [&](int i) { return (int)(((long long)i * 4) / n); };
+    std::vector<int> want(n, 0);
+    for (int k = 0; k < s.pt.npairs; ++k) {
+      if (kd(k) == PairNone) continue;
+      const int i = p0(k), j = p1(k);
+      if (dom(i) < dom(j)) want[j] = 1;
+      if (dom(j) < dom(i)) want[i] = 1;
+    }
+    int nw = 0, bad = 0;
+    for (int i = 0; i < n; ++i) {
+      nw += want[i];
+      bad += want[i] != sep(i);
+    }
+    CHECK(bad == 0);
+    CHECK(M4.separator_size() == nw);
+    REQUIRE(nw > 0);
+  }
+  MultiVec<Mem> b("b", nr, 2), x1("x1", nr, 2), x4("x4", nr, 2), xj("xj", nr, 2);
   auto hb = hydro_test::fill_random(b, 23);
   CGWorkspace<Exec> ws;
   auto r1 = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, 2>{R, M1}, b, x1, 2, 1e-12, 10000, ws);
-  auto r3 = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, 2>{R, M3}, b, x3, 2, 1e-12, 10000, ws);
+  auto r4 = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, 2>{R, M4}, b, x4, 2, 1e-12, 10000, ws);
   auto rj = pcg_solve<Exec>(R, b, xj, 2, 1e-12, 10000, ws);
-  INFO("iterations IC(0) 1 chunk " << r1.max_iterations() << ", 3 chunks " << r3.max_iterations() << ", block Jacobi "
-                                   << rj.max_iterations());
+  INFO("iterations IC(0) 1 domain " << r1.max_iterations() << ", 4 domains " << r4.max_iterations()
+                                    << ", block Jacobi " << rj.max_iterations());
   REQUIRE(r1.converged);
-  REQUIRE(r3.converged);
-  CHECK(r3.max_iterations() < rj.max_iterations());
+  REQUIRE(r4.converged);
+  CHECK(r4.max_iterations() < rj.max_iterations());
+  CHECK(r4.max_iterations() <= 1.5 * r1.max_iterations());
   auto h1 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x1);
-  auto h3 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x3);
+  auto h4 = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x4);
   double e = 0, nn = 0;
   for (int r = 0; r < nr; ++r) {
-    e += (h1(r, 0) - h3(r, 0)) * (h1(r, 0) - h3(r, 0));
+    e += (h1(r, 0) - h4(r, 0)) * (h1(r, 0) - h4(r, 0));
     nn += h1(r, 0) * h1(r, 0);
   }
   CHECK(std::sqrt(e / nn) < 1e-9);
   // the fused r.z equals a plain dot product
   MultiVec<Mem> z("z", nr, 2);
   double rz[2];
-  M3.apply_dot(b, z, 2, rz);
+  M4.apply_dot(b, z, 2, rz);
   auto hz = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), z);
   double d0 = 0;
   for (int r = 0; r < nr; ++r) d0 += hb(r, 0) * hz(r, 0);
@@ -279,11 +317,11 @@ BACKEND_TEST_CASE("chunked block IC(0): independent chunks, the same answer", "[
 
 // the same preconditioned vector and r.z on Serial and on the default space (bitwise on host
 // backends)
-TEST_CASE("chunked block IC(0): Serial = default space", "[hydro][ic0][backend]") {
+TEST_CASE("block IC(0) in domains: Serial = default space", "[hydro][ic0][backend]") {
   using D = Kokkos::DefaultExecutionSpace;
   const auto d = preconditioned<D, 2>(41, 23, true, true), s = preconditioned<Kokkos::Serial, 2>(41, 23, true, true);
-  REQUIRE(d.chunks == 3);
-  REQUIRE(s.chunks == 3);
+  REQUIRE(d.chunks == 4);
+  REQUIRE(s.chunks == 4);
   lfdem_test::MaxDiff md, mr;
   for (size_t k = 0; k < d.z.size(); ++k) md.add(d.z[k], s.z[k]);
   INFO(D::name() << ": " << md.unequal << " entries differ, max |diff| " << md.diff << " of max " << md.scale);

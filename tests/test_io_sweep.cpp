@@ -296,6 +296,12 @@ TEST_CASE("lfdem sweep: resume after SIGKILL is bitwise the uninterrupted sweep;
     const auto at = t.find(key);
     REQUIRE(at != std::string::npos);
     t.erase(at, key.size());
+    // ... and one made with another ic0_chunk (how IC(0) is split over threads, not physics)
+    // (the identity leaves the key out; a folder of session 9 or before has it)
+    CHECK(t.find("ic0_chunk") == std::string::npos);
+    const auto ca = t.find("[solver]\n");
+    REQUIRE(ca != std::string::npos);
+    t.insert(ca + 9, "ic0_chunk = 16384\n");
     std::ofstream(idf) << t;
     err.clear();
     CHECK(run_binary({"sweep", sa, "-d", root + "/a/out"}, err) == 0);

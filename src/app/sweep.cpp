@@ -191,6 +191,9 @@ std::string scene_identity(const SimParams& p) {
     if (!line.empty() && line[0] == '[') section = line;
     if (section == "[run]" && (line.rfind("strain =", 0) == 0 || line.rfind("sample_from =", 0) == 0))
       continue;
+    // how the preconditioner is split over threads, like the thread count itself: not what is
+    // solved nor to which tolerance (its default changed from 16384 to 1000 in session 10)
+    if (section == "[solver]" && line.rfind("ic0_chunk =", 0) == 0) continue;
     if (!line.empty() && line[0] == '#') continue;
     out += line + "\n";
   }

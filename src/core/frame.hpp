@@ -59,6 +59,8 @@ struct PhaseTimes {
   long cg_iterations = 0;  // summed over right-hand sides
   long ic0_shifted = 0;    // IC(0) factorisations that needed a diagonal shift
   long ic0_failed = 0;     // ... that failed even shifted (block Jacobi used instead)
+  long ic0_factors = 0;    // IC(0) factorisations, and their domains and separator particles summed
+  long ic0_domains_sum = 0, ic0_separator_sum = 0, ic0_particles_sum = 0;
   long rejected_steps = 0; // dt_rule local_error: steps taken again with a smaller dt
   double local_error_sum = 0, local_error_max = 0;  // ... the kept steps' error estimates (a_s)
   // outside step(): the per-force stress groups of written rows (Simulation::output_observables,

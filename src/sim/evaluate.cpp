@@ -184,6 +184,10 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
       ic_current_ = ic;
       if (!ic) ++pht_.ic0_failed;  // not SPD even shifted: block Jacobi for this solve
       else if (ic_.shift() > 0) ++pht_.ic0_shifted;
+      ++pht_.ic0_factors;
+      pht_.ic0_domains_sum += ic_.chunks();
+      pht_.ic0_separator_sum += ic_.separator_size();
+      pht_.ic0_particles_sum += ic_.n();
       lap(pht_.precond);
     }
     if (ic)

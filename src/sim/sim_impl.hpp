@@ -25,6 +25,7 @@
 // of the predictor and corrector rates).
 #include "src/simulation.hpp"
 
+#include <limits>
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -169,7 +170,9 @@ class SimImpl final : public SimulationBase {
       target_stress_ = p_.control_value / (6 * M_PI);
     }
     hs_ = make_hydro(q_);
-    ic_.set_chunk_rows(p_.ic0_chunk);
+    // IC(0) domains only where threads can use them: on one thread the separator ordering gains
+    // nothing and costs ~4 % more CG iterations (perf/README.md "IC(0) domains")
+    ic_.set_chunk_rows(Exec().concurrency() > 1 ? p_.ic0_chunk : std::numeric_limits<int>::max());
     use_ic0_ = p_.preconditioner == Preconditioner::IC0 ||
                (p_.preconditioner == Preconditioner::Auto &&
                 Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible);
@@ -307,7 +310,7 @@ class SimImpl final : public SimulationBase {
     o << " | R_SU rotation uses " << (hs_.ym_in_su ? "Y^M (LF_DEM)" : "Y^H");
     o << " | einstein_term=" << (p_.einstein_term ? "on" : "off");
     o << " | integrator=" << (p_.integrator == Integrator::Euler ? "euler" : "predictor-corrector");
-    o << " | solver=" << (use_ic0_ ? "block-IC(0)(chunk=" + std::to_string(p_.ic0_chunk) + ")" : std::string("block-Jacobi"))
+    o << " | solver=" << (use_ic0_ ? "block-IC(0)(domains=" + std::to_string(BlockIC0<Exec, DIM>::domains_for(n_, ic_.chunk_rows())) + ")" : std::string("block-Jacobi"))
       << " PCG(tol=" << fmtg(p_.cg_tol) << ", max_iter=" << p_.cg_max_iter
       << ")";
     return o.str();

@@ -43,17 +43,21 @@ with h5py.File(sys.argv[1], "r") as f:
 print(h.hexdigest())
 EOF
 }
+# every run on the threads asked for (these systems are below [run].serial_below, which would
+# otherwise put the 2-thread column on one thread)
+SB="--set run.serial_below=0"
+"$L" scene --keys 2>/dev/null | grep -q "serial_below" || SB=""  # an older lfdem: no such key
 for t in 1 2; do
   for r in "${RUNS[@]}"; do
     IFS='|' read -r name scene over <<<"$r"
     # shellcheck disable=SC2086
-    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over -o "$name.t$t.h5" --force -q
+    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over $SB -o "$name.t$t.h5" --force -q
     echo "$name $t $(sum "$name.t$t.h5")"
   done
   # restart: the first run stopped at strain 0.02 and continued to 0.04 in a new file
   IFS='|' read -r name scene over <<<"${RUNS[0]}"
   # shellcheck disable=SC2086
-  env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over --strain 0.02 -o "restart.t$t.h5" --force -q
+  env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over $SB --strain 0.02 -o "restart.t$t.h5" --force -q
   env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run --restart "restart.t$t.ckpt.h5" --strain 0.04 -q
   a=$(sum "restart.t$t.h5") b=$(sum "$name.t$t.h5")
   echo "restart $t $a $([ "$a" = "$b" ] && echo "same as $name" || echo "DIFFERS from $name")"

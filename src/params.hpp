@@ -102,6 +102,7 @@ struct SimParams {
   double checkpoint_every = 0.5;  // periodic checkpoints
   StressParts stress_parts = StressParts::PerForce;  // stress groups of the written rows
   std::string backend = "default";  // "default" (OpenMP/CUDA) or "serial"
+  int serial_below = 1000;  // lfdem run: "default" on a multi-threaded host build runs N < this on one thread (Serial)
 
   void apply_lfdem_compat() {
     if (!lfdem_compat) return;

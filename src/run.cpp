@@ -121,12 +121,14 @@ struct StatusFile {
 const char* sig_name(int s) { return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : "signal"; }
 
 // The scene hash of a run's identity: the resolved scene without the keys a restart may change
-// on the command line (end strain, sampling start, backend, preconditioner).
+// on the command line (end strain, sampling start, backend, preconditioner) or that only pick
+// the backend (serial_below).
 std::string scene_identity_hash(const SimParams& p0) {
   SimParams p = p0;
   p.strain_end = 1;
   p.sample_from = 0;
   p.backend = "default";
+  p.serial_below = 1000;
   p.preconditioner = Preconditioner::Auto;
   return hex64(fnv1a(scene_to_toml(p)));
 }
@@ -285,8 +287,15 @@ int run(const RunOptions& opt) {
     throw InputError(ckpt + ": checkpoint file exists; not overwriting it (use --force, or "
                             "--checkpoint PATH for another name)");
 
-  // log
-  const bool serial = p.backend == "serial";
+  // log. Small systems on a multi-threaded host build run on one thread ([run].serial_below):
+  // there two threads lose to one (~150 short parallel regions per step; perf/README.md)
+  SimParams ps = p;
+  const bool host_threads = Kokkos::SpaceAccessibility<Kokkos::HostSpace,
+                                                       Kokkos::DefaultExecutionSpace::memory_space>::accessible &&
+                            Kokkos::DefaultExecutionSpace().concurrency() > 1;
+  const bool small_serial = p.backend == "default" && host_threads && p.N < p.serial_below;
+  if (small_serial) ps.backend = "serial";
+  const bool serial = ps.backend == "serial";
   std::string space = serial ? "Serial" : Kokkos::DefaultExecutionSpace::name();
   int threads = serial ? 1 : (int)Kokkos::DefaultHostExecutionSpace().concurrency();
   auto log = [&](const std::string& s) {
@@ -300,13 +309,17 @@ int run(const RunOptions& opt) {
       << (p.control == Control::Stress ? "sigma/sigma0 = " : "gammadot/gammadot0 = ")
       << p.control_value << (p.init_file.empty() ? "" : ", from " + p.init_file) << "\n"
       << "backend: " << p.backend << " (" << space << ", " << threads << " host thread"
-      << (threads == 1 ? "" : "s") << ")";
+      << (threads == 1 ? "" : "s")
+      << (small_serial ? "; N < [run].serial_below = " + std::to_string(p.serial_below) +
+                             ": one thread of " + std::to_string(Kokkos::DefaultExecutionSpace().concurrency())
+                       : std::string())
+      << ")";
     log(o.str());
   }
 
   SignalGuard guard;  // from here on SIGINT/SIGTERM end the run with a checkpoint
   // a restart is built from the checkpoint's state directly (no evaluation of its own)
-  Simulation sim = restart ? Simulation(p, ck.state) : Simulation(p, cfg);
+  Simulation sim = restart ? Simulation(ps, ck.state) : Simulation(ps, cfg);
   sim.reset_phase_times();  // the summary reports the steps of this invocation
   Cadence data{p.data_every}, frames{p.frame_every}, ckpts{p.checkpoint_every};
   double sum_eta = 0, sum_w = 0;

@@ -19,6 +19,9 @@
 
 #include <catch2/catch_approx.hpp>
 
+#include <Kokkos_Core.hpp>
+#include <type_traits>
+
 #include "src/checkpoint.hpp"
 #include "src/convert.hpp"
 #include "src/scene.hpp"
@@ -151,6 +154,27 @@ TEST_CASE("run: an LF_DEM parameter file converted to a scene reproduces LF_DEM 
 }
 
 #ifdef LFDEM_BINARY
+#if defined(KOKKOS_ENABLE_OPENMP)
+// [run].serial_below: a small system asked to run on 2 OpenMP threads runs on one (Serial), and
+// the log says so; serial_below = 0 keeps both threads; the trajectory is the one-thread one.
+TEST_CASE("run: small systems on a multi-threaded host run on one thread ([run].serial_below)", "[io][sim]") {
+  if (!std::is_same<Kokkos::DefaultExecutionSpace, Kokkos::OpenMP>::value) return;
+  const std::string scene = tiny_scene();
+  std::string err;
+  REQUIRE(run_binary({"run", scene, "-o", tmp_dir() + "/sb2.h5", "--force"}, err, "2") == 0);
+  CHECK_THAT(err, ContainsSubstring("Serial, 1 host thread; N < [run].serial_below = 1000: one thread of 2)"));
+  err.clear();
+  REQUIRE(run_binary({"run", scene, "-o", tmp_dir() + "/sb0.h5", "--force", "--set", "run.serial_below=0"}, err, "2") == 0);
+  CHECK_THAT(err, ContainsSubstring("(OpenMP, 2 host threads)"));
+  CHECK_THAT(err, !ContainsSubstring("serial_below"));
+  err.clear();
+  REQUIRE(run_binary({"run", scene, "-o", tmp_dir() + "/sb1.h5", "--force", "--set", "run.serial_below=0"}, err, "1") == 0);
+  CHECK_THAT(err, ContainsSubstring("(OpenMP, 1 host thread)"));
+  // Serial and OpenMP on one thread: the same trajectory
+  require_same_trajectory(tmp_dir() + "/sb2.h5", tmp_dir() + "/sb1.h5");
+}
+#endif
+
 TEST_CASE("run: the lfdem binary (help, errors, SIGINT + restart, SIGKILL)", "[io][sim]") {
   std::string err;
   CHECK(run_binary({"--help"}, err) == 0);

@@ -194,6 +194,7 @@ std::string scene_identity(const SimParams& p) {
     // how the preconditioner is split over threads, like the thread count itself: not what is
     // solved nor to which tolerance (its default changed from 16384 to 1000 in session 10)
     if (section == "[solver]" && line.rfind("ic0_chunk =", 0) == 0) continue;
+    if (section == "[run]" && line.rfind("serial_below =", 0) == 0) continue;  // the same kind of key
     if (!line.empty() && line[0] == '#') continue;
     out += line + "\n";
   }

@@ -25,7 +25,8 @@
 //   sweep.toml           copy of the sweep file of the last invocation
 //   base_scene.toml      the resolved base scene ([set] applied): the sweep's identity; an
 //                        invocation whose base scene resolves differently is refused (all keys
-//                        but [solver] ic0_chunk, which like the thread count only splits work)
+//                        but [solver] ic0_chunk and [run] serial_below, which like the thread
+//                        count only decide how the work is split)
 //   manifest.toml        what was asked (axes, strain, window) and, per point, its state, strain,
 //                        wall time and s/strain (regenerated from the points' status files)
 //   points/NAME/         scene.toml, traj.h5, traj.ckpt.h5, analysis.h5, log.txt (the run's and

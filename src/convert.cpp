@@ -700,6 +700,7 @@ LfdemParamConversion convert_lfdem_parameters(const std::string& param_path,
   set_term_value(p, "repulsion", "length", 0.05);
   p.integrator = Integrator::PredictorCorrector;
   p.disp_max = 1e-3;
+  p.dt_slide_lag = true;  // LF_DEM's adaptTimeStep: the sliding speed of the previous step
   p.strain_end = 10;
   p.data_every = 0.01;
   p.frame_every = 0.1;

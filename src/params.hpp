@@ -79,6 +79,9 @@ struct SimParams {
   Integrator integrator = Integrator::Euler;
   double disp_max = 1e-3;
   DtRule dt_rule = DtRule::DispMax;
+  // disp_max rule with the sliding speed of the previous evaluation, as LF_DEM's adaptTimeStep
+  // (its max_sliding_velocity is updated while the previous step moved); `lfdem convert` sets it
+  bool dt_slide_lag = false;
   double local_error_tol = 1e-5;  // a_s, DtRule::LocalError only
   double dt_min = 0.0;   // 0 = no clamp
   double dt_max = 0.0;   // 0 = no clamp

@@ -293,6 +293,11 @@ const std::vector<KeyDef>& key_table() {
                   "\"disp_max\" (dt = disp_max / fastest non-affine velocity) or \"local_error\" "
                   "(Euler only: dt keeps the step's local position error near local_error_tol, "
                   "disp_max still caps the displacement per step)"));
+    v.push_back(B("integration", "dt_slide_lag", &P::dt_slide_lag,
+                  "disp_max rule: bound the step by the contacts' sliding speed of the previous "
+                  "evaluation, as LF_DEM does (its sliding speed is updated while a step moves), "
+                  "instead of the current one (false: the displacement bound holds at every step); "
+                  "`lfdem convert` of an LF_DEM parameter file sets true"));
     v.push_back(R("integration", "local_error_tol", &P::local_error_tol, 0, true, 1, false,
                   "dt_rule = \"local_error\": target local position error per step (a_s), in (0, 1]"));
     v.push_back(R("integration", "dt_min", &P::dt_min, 0, false, kInf, true,

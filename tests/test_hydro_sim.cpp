@@ -569,3 +569,40 @@ BACKEND_TEST_CASE("xz-only stress sums between output strains: same trajectory, 
   for (int g = 0; g < Observables::kStressGroups; ++g)
     for (int k = 0; k < 6; ++k) CHECK(x.stress[g][k] == y.stress[g][k]);
 }
+
+// [integration] dt_slide_lag (LF_DEM's adaptTimeStep): the step is bounded by the sliding speed
+// of the previous evaluation. Frictionless contacts do not slide: the same trajectory as without
+// it; frictional ones: another trajectory; and the lagged speed is restart state.
+BACKEND_TEST_CASE("dt_slide_lag: only sliding contacts change dt; restarts bit-identically", "[hydro][sim]") {
+  auto p = euler_params();
+  auto c = small_config(p);
+  auto lagged = [](SimParams q) {
+    q.dt_slide_lag = true;
+    return q;
+  };
+  {  // frictionless
+    auto q = p;
+    q.mu = 0;
+    q.mu_dynamic = 0;
+    Simulation a(q, c), b(lagged(q), c);
+    run_steps(60, {&a, &b});
+    check_same_state(a, b);
+    CHECK(a.strain() == b.strain());
+  }
+  {  // frictional: the contacts slide, the lagged bound gives other steps
+    Simulation a(p, c), b(lagged(p), c);
+    const int contacts = run_steps(60, {&a, &b});
+    REQUIRE(contacts > 0);
+    CHECK(a.strain() != b.strain());
+  }
+  // restart
+  const auto q = lagged(p);
+  Simulation a(q, c);
+  const RestartState st = state_after(a, 40);
+  for (int k = 0; k < 40; ++k) a.step();
+  Simulation b(q, c);
+  b.import_state(st);
+  for (int k = 0; k < 40; ++k) b.step();
+  check_same_state(a, b);
+  CHECK(a.strain() == b.strain());
+}

@@ -170,6 +170,7 @@ TEST_CASE("convert: LF_DEM parameter file + -s 5r -> scene (docs/physics.md §12
   CHECK(term_value(p, "repulsion", "length") == 0.02);
   CHECK(p.integrator == lfdem::Integrator::PredictorCorrector);
   CHECK(p.disp_max == 1e-3);
+  CHECK(p.dt_slide_lag);  // LF_DEM's time-step rule
   CHECK(p.strain_end == 1e-2);
   CHECK(p.data_every == 1e-3);
   CHECK(p.frame_every == 1e-2);

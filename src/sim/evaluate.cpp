@@ -363,6 +363,7 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
   smax2 = std::max(smax2, 0.0);
   omax = std::max(omax, 0.0);
   utmax2 = std::max(utmax2, 0.0);
+  max_slide_prev_ = max_slide_;  // [integration] dt_slide_lag
   max_slide_ = std::sqrt(smax2);
   shear_rate_ = rate;
   const ContactCounts cc = count_contacts<Exec>(springs_->history(), pt_.npairs);

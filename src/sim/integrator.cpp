@@ -9,7 +9,8 @@ namespace detail {
 template <class Exec, int DIM>
 double SimImpl<Exec, DIM>::adapt_dt() const {
   const double g = std::fabs(shear_rate_);  // stress control: gamma_dot may be <= 0 (jam_steps)
-  const double vm = std::max(max_vna_, max_slide_);
+  // dt_slide_lag: LF_DEM's rule, the sliding speed of the previous evaluation
+  const double vm = std::max(max_vna_, p_.dt_slide_lag ? max_slide_prev_ : max_slide_);
   double dt = vm > 0 ? p_.disp_max / vm : (g > 0 ? p_.disp_max / g : p_.disp_max);
   if (dt * g > p_.disp_max) dt = p_.disp_max / g;
   // local_error: the controller's proposal, capped by the displacement rule above

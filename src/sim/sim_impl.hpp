@@ -362,6 +362,7 @@ class SimImpl final : public SimulationBase {
     v.integer("jam_window_steps", s.jam_win_steps_, 0LL);  // absent before the window test: a new window
     v.real("jam_window_strain", s.jam_win_strain_, s.strain_);
     v.real("dt_next", s.dt_next_, 0.0);
+    v.real("max_slide_prev", s.max_slide_prev_, 0.0);  // absent before dt_slide_lag existed
     v.integer("stress_light", s.stress_light_, false);  // absent before xz-only sums: full observables  // dt_rule local_error; absent before it existed: the disp_max rule starts
     v.solver("cg_warm_start", s.x_);
     v.solver("u_nonaffine", s.una_);
@@ -537,6 +538,7 @@ class SimImpl final : public SimulationBase {
   double target_stress_ = 0;
   double shear_rate_ = 1;
   double max_vna_ = 0, max_slide_ = 0;
+  double max_slide_prev_ = 0;  // max_slide_ of the evaluation before the last (dt_slide_lag)
   double max_wna_ = 0;  // max |W~| of the last evaluation (an observable only)
   int jam_run_ = 0;  // consecutive steps ending with gamma_dot <= 0 (stress control)
   // net-progress window of the jamming test (stress control): steps in it, strain at its start

@@ -74,6 +74,17 @@ void check_same_state(const Simulation& a, const Simulation& b) {
   CHECK(a.observables().viscosity == b.observables().viscosity);
   CHECK(a.observables().energy == b.observables().energy);  // a sum over pairs (rounding: see evaluate.cpp)
 }
+// `steps` steps, a restart state, `steps` more; the same from the state: bitwise equal
+void check_restart_continues(const SimParams& q, const InitialConfig& c, int steps) {
+  Simulation a(q, c);
+  const RestartState st = state_after(a, steps);
+  for (int k = 0; k < steps; ++k) a.step();
+  Simulation b(q, c);
+  b.import_state(st);
+  for (int k = 0; k < steps; ++k) b.step();
+  check_same_state(a, b);
+  CHECK(a.strain() == b.strain());
+}
 double maxdiff(const std::vector<double>& a, const std::vector<double>& b) {
   double m = 0;
   for (size_t i = 0; i < a.size(); ++i) m = std::max(m, std::fabs(a[i] - b[i]));
@@ -515,14 +526,7 @@ BACKEND_TEST_CASE("dt_rule local_error: the error estimate follows the tolerance
   // bitwise restart with the controller's state
   auto q = p;
   q.local_error_tol = 1e-5;
-  Simulation a(q, c);
-  const RestartState st = state_after(a, 40);
-  for (int k = 0; k < 40; ++k) a.step();
-  Simulation b(q, c);
-  b.import_state(st);
-  for (int k = 0; k < 40; ++k) b.step();
-  check_same_state(a, b);
-  CHECK(a.strain() == b.strain());
+  check_restart_continues(q, c, 40);
 }
 
 // Between output strains an evaluation sums only the xz stresses (what the shear rate needs):
@@ -595,14 +599,5 @@ BACKEND_TEST_CASE("dt_slide_lag: only sliding contacts change dt; restarts bit-i
     REQUIRE(contacts > 0);
     CHECK(a.strain() != b.strain());
   }
-  // restart
-  const auto q = lagged(p);
-  Simulation a(q, c);
-  const RestartState st = state_after(a, 40);
-  for (int k = 0; k < 40; ++k) a.step();
-  Simulation b(q, c);
-  b.import_state(st);
-  for (int k = 0; k < 40; ++k) b.step();
-  check_same_state(a, b);
-  CHECK(a.strain() == b.strain());
+  check_restart_continues(lagged(p), c, 40);
 }

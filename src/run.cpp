@@ -14,6 +14,7 @@
 #include <iostream>
 #include <functional>
 #include <sstream>
+#include <type_traits>
 
 #include "src/checkpoint.hpp"
 #include "src/convert.hpp"
@@ -290,10 +291,10 @@ int run(const RunOptions& opt) {
   // log. Small systems on a multi-threaded host build run on one thread ([run].serial_below):
   // there two threads lose to one (~150 short parallel regions per step; perf/README.md)
   SimParams ps = p;
-  const bool host_threads = Kokkos::SpaceAccessibility<Kokkos::HostSpace,
-                                                       Kokkos::DefaultExecutionSpace::memory_space>::accessible &&
-                            Kokkos::DefaultExecutionSpace().concurrency() > 1;
-  const bool small_serial = p.backend == "default" && host_threads && p.N < p.serial_below;
+  // (on one thread too: Serial is the same arithmetic without OpenMP's dispatch, 12 % faster
+  // at N = 500)
+  const bool host_space = std::is_same<Kokkos::DefaultExecutionSpace, Kokkos::DefaultHostExecutionSpace>::value;
+  const bool small_serial = p.backend == "default" && host_space && p.N < p.serial_below;
   if (small_serial) ps.backend = "serial";
   const bool serial = ps.backend == "serial";
   std::string space = serial ? "Serial" : Kokkos::DefaultExecutionSpace::name();
@@ -311,7 +312,8 @@ int run(const RunOptions& opt) {
       << "backend: " << p.backend << " (" << space << ", " << threads << " host thread"
       << (threads == 1 ? "" : "s")
       << (small_serial ? "; N < [run].serial_below = " + std::to_string(p.serial_below) +
-                             ": one thread of " + std::to_string(Kokkos::DefaultExecutionSpace().concurrency())
+                             ": instead of OpenMP on " + std::to_string(Kokkos::DefaultExecutionSpace().concurrency()) +
+                             (Kokkos::DefaultExecutionSpace().concurrency() == 1 ? " thread" : " threads")
                        : std::string())
       << ")";
     log(o.str());

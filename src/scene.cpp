@@ -338,9 +338,10 @@ const std::vector<KeyDef>& key_table() {
       v.push_back(d);
     }
     v.push_back(I("run", "serial_below", &P::serial_below, 0, 1000000000,
-                  "with backend = \"default\" on a multi-threaded host build (OpenMP), `lfdem run` "
-                  "runs systems of fewer particles on one thread (Kokkos Serial): below ~1000 "
-                  "particles two threads were measured slower than one (perf/README.md); 0 = never"));
+                  "with backend = \"default\" on a host build (OpenMP), `lfdem run` runs systems of "
+                  "fewer particles on one thread (Kokkos Serial): below ~1000 particles two threads "
+                  "were measured slower than one, and Serial ~12 % faster than one OpenMP thread "
+                  "(perf/README.md); 0 = never"));
     // output
     v.push_back(R("output", "data_every", &P::data_every, 0, true, kInf, true,
                   "strain between observable rows, > 0"));

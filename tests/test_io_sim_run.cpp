@@ -162,7 +162,7 @@ TEST_CASE("run: small systems on a multi-threaded host run on one thread ([run].
   const std::string scene = tiny_scene();
   std::string err;
   REQUIRE(run_binary({"run", scene, "-o", tmp_dir() + "/sb2.h5", "--force"}, err, "2") == 0);
-  CHECK_THAT(err, ContainsSubstring("Serial, 1 host thread; N < [run].serial_below = 1000: one thread of 2)"));
+  CHECK_THAT(err, ContainsSubstring("Serial, 1 host thread; N < [run].serial_below = 1000: instead of OpenMP on 2 threads)"));
   err.clear();
   REQUIRE(run_binary({"run", scene, "-o", tmp_dir() + "/sb0.h5", "--force", "--set", "run.serial_below=0"}, err, "2") == 0);
   CHECK_THAT(err, ContainsSubstring("(OpenMP, 2 host threads)"));
@@ -170,6 +170,9 @@ TEST_CASE("run: small systems on a multi-threaded host run on one thread ([run].
   err.clear();
   REQUIRE(run_binary({"run", scene, "-o", tmp_dir() + "/sb1.h5", "--force", "--set", "run.serial_below=0"}, err, "1") == 0);
   CHECK_THAT(err, ContainsSubstring("(OpenMP, 1 host thread)"));
+  err.clear();
+  REQUIRE(run_binary({"run", scene, "-o", tmp_dir() + "/sb1s.h5", "--force"}, err, "1") == 0);
+  CHECK_THAT(err, ContainsSubstring("instead of OpenMP on 1 thread)"));
   // Serial and OpenMP on one thread: the same trajectory
   require_same_trajectory(tmp_dir() + "/sb2.h5", tmp_dir() + "/sb1.h5");
 }

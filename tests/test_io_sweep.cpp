@@ -309,6 +309,29 @@ TEST_CASE("lfdem sweep: resume after SIGKILL is bitwise the uninterrupted sweep;
     CHECK_THAT(err, !ContainsSubstring("different base scene"));
   }
 
+  // --status only reads: a point scene in an older lfdem's words (without a key added since) is
+  // left byte for byte, by --status and by a run alike (an older binary may still be running the
+  // folder), and --status of a folder not made yet creates nothing
+  {
+    const std::string sf = root + "/a/out/points/" + std::string(kPoints[0]) + "/scene.toml";
+    std::string t = slurp(sf);
+    const std::string key = "stress_parts = \"per_force\"\n";
+    const auto at = t.find(key);
+    REQUIRE(at != std::string::npos);
+    t.erase(at, key.size());
+    std::ofstream(sf) << t;
+    ::unlink((root + "/a/out/manifest.toml").c_str());
+    std::string out = run_binary_stdout({"sweep", sa, "-d", root + "/a/out", "--status"}, err);
+    CHECK_THAT(out, ContainsSubstring("4 of 4 state points finished"));
+    CHECK(slurp(sf) == t);
+    CHECK(!exists(root + "/a/out/manifest.toml"));
+    REQUIRE(run_binary({"sweep", sa, "-d", root + "/a/out"}, err) == 0);
+    CHECK(slurp(sf) == t);
+    out = run_binary_stdout({"sweep", sa, "-d", root + "/a/none", "--status"}, err);
+    CHECK_THAT(out, ContainsSubstring("0 of 4 state points finished") && ContainsSubstring("pending"));
+    CHECK(!exists(root + "/a/none"));
+  }
+
   // collect of the finished sweep: one row per point, the window and the lines
   REQUIRE(run_binary({"sweep", "collect", root + "/a/out"}, err) == 0);
   std::string csv = slurp(root + "/a/out/sweep.csv");

@@ -5,6 +5,7 @@
 #include <catch2/catch_test_macros.hpp>
 
 #include <fcntl.h>
+#include <cstdlib>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -92,9 +93,12 @@ struct Child {
   pid_t pid = -1;
   int err_fd = -1;
 };
-// Start `lfdem ARGS` with stderr on a pipe.
-// threads: OMP_NUM_THREADS of the child.
-inline Child spawn(const std::vector<std::string>& args, const char* threads = "2") {
+// Start `lfdem ARGS` with stderr on a pipe, stdout to `out_path` (or /dev/null when empty).
+// threads: the child's thread count, set as both OMP_NUM_THREADS and KOKKOS_NUM_THREADS (ctest's
+// backend configurations set the latter, which Kokkos prefers). nullptr: the configuration's
+// (the test's own environment), 2 where it sets none.
+inline Child spawn(const std::vector<std::string>& args, const char* threads = nullptr,
+                   const std::string& out_path = "") {
   int fds[2];
   REQUIRE(::pipe(fds) == 0);
   Child c;
@@ -102,8 +106,9 @@ inline Child spawn(const std::vector<std::string>& args, const char* threads = "
   REQUIRE(c.pid >= 0);
   if (c.pid == 0) {
     ::dup2(fds[1], 2);
-    int devnull = ::open("/dev/null", O_WRONLY);
-    ::dup2(devnull, 1);
+    int outfd = out_path.empty() ? ::open("/dev/null", O_WRONLY)
+                                 : ::open(out_path.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    ::dup2(outfd, 1);
     ::close(fds[0]);
     ::close(fds[1]);
     std::vector<char*> av;
@@ -112,7 +117,12 @@ inline Child spawn(const std::vector<std::string>& args, const char* threads = "
     std::vector<std::string> copy = args;
     for (auto& a : copy) av.push_back(&a[0]);
     av.push_back(nullptr);
-    ::setenv("OMP_NUM_THREADS", threads, 1);
+    if (threads) {
+      ::setenv("OMP_NUM_THREADS", threads, 1);
+      ::setenv("KOKKOS_NUM_THREADS", threads, 1);
+    } else if (!std::getenv("OMP_NUM_THREADS") && !std::getenv("KOKKOS_NUM_THREADS")) {
+      ::setenv("OMP_NUM_THREADS", "2", 1);
+    }
     ::setenv("OMP_PROC_BIND", "false", 1);
     ::execv(bin.c_str(), av.data());
     ::_exit(127);
@@ -140,9 +150,18 @@ inline int finish(Child& c, std::string& out) {
   if (WIFSIGNALED(st)) return 1000 + WTERMSIG(st);
   return -1;
 }
-inline int run_binary(const std::vector<std::string>& args, std::string& err, const char* threads = "2") {
+inline int run_binary(const std::vector<std::string>& args, std::string& err, const char* threads = nullptr) {
   Child c = spawn(args, threads);
   return finish(c, err);
+}
+// The same, returning stdout (the exit status in `rc`).
+inline std::string run_binary_stdout(const std::vector<std::string>& args, std::string& err, int* rc = nullptr,
+                                     const char* threads = nullptr) {
+  const std::string path = scratch_dir("stdout") + "/out.txt";
+  Child c = spawn(args, threads, path);
+  const int r = finish(c, err);
+  if (rc) *rc = r;
+  return read_file(path);
 }
 #endif
 

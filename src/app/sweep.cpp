@@ -515,7 +515,13 @@ std::string diff_lines(const std::string& was, const std::string& now) {
 }
 
 // Creates or checks the sweep folder. Refuses a base scene that resolves differently.
-void prepare_folder(const Spec& s) {
+// With write = false (--status) it only checks, and writes nothing.
+// A point's scene.toml is rewritten only when it resolves to another scene than the sweep asks
+// now (a work-split key such as ic0_chunk changed): a file written by an older lfdem, which lacks
+// the keys added since, is left as it is, so that an older binary still running the folder can
+// read it (session 10: `--status` of a newer binary rewrote them and the older one then failed
+// every point it started on an unknown key).
+void prepare_folder(const Spec& s, bool write) {
   const std::string idf = s.dir + "/base_scene.toml";
   if (is_dir(s.dir) && path_exists(idf)) {
     std::string was = read_text(idf);
@@ -538,23 +544,29 @@ void prepare_folder(const Spec& s) {
     throw InputError(s.dir + ": has points/ but no base_scene.toml: not a sweep folder of this "
                      "program (or damaged); use another folder");
   }
-  make_dirs(s.dir + "/points");
-  if (!path_exists(idf)) write_atomic(idf, s.identity);
-  write_atomic(s.dir + "/sweep.toml", s.file_text);
+  if (write) {
+    make_dirs(s.dir + "/points");
+    if (!path_exists(idf)) write_atomic(idf, s.identity);
+    if (!path_exists(s.dir + "/sweep.toml") || read_text(s.dir + "/sweep.toml") != s.file_text)
+      write_atomic(s.dir + "/sweep.toml", s.file_text);
+  }
   for (const auto& p : s.points) {
     const std::string d = pdir(s, p);
-    make_dirs(d);
     const std::string sf = d + "/scene.toml";
-    std::string now = scene_to_toml(p.params);
+    const std::string now = scene_to_toml(p.params);
     if (path_exists(sf)) {
       std::string was = read_text(sf);
+      if (was == now) continue;
       SimParams pw = parse_scene(was, sf, d, false);
       if (scene_identity(pw) != scene_identity(p.params))
         throw InputError(sf + ": the scene of state point " + p.name + " differs from what the sweep "
                          "file asks now:" + diff_lines(scene_identity(pw), scene_identity(p.params)) +
                          "\n  Use another folder for the changed sweep.");
+      if (!write || scene_to_toml(pw) == now) continue;  // the same scene in older words: keep it
     }
-    if (read_text(sf) != now) write_atomic(sf, now);
+    if (!write) continue;
+    make_dirs(d);
+    write_atomic(sf, now);
   }
 }
 
@@ -569,6 +581,15 @@ int try_lock_point(const std::string& d) {
   std::string who = std::to_string((long)::getpid()) + "@" + hostname() + "\n";
   if (::ftruncate(fd, 0) == 0) (void)!::write(fd, who.data(), who.size());
   return fd;
+}
+// Whether another process holds the point's lock (probed read-only: the lock file is not created
+// nor written).
+bool point_locked(const std::string& d) {
+  int fd = ::open((d + "/.lock").c_str(), O_RDONLY | O_CLOEXEC);
+  if (fd < 0) return false;
+  const bool held = ::flock(fd, LOCK_SH | LOCK_NB) != 0 && errno == EWOULDBLOCK;
+  ::close(fd);
+  return held;
 }
 std::string lock_holder(const std::string& d) {
   std::string t = read_text(d + "/.lock");
@@ -1076,16 +1097,14 @@ int slurm(const Spec& s, const std::vector<size_t>& todo, int threads, bool subm
 }
 
 // ----------------------------------------------------------------------------- status
+// Reads only: no manifest, no lock file written (a folder on a read-only mount can be inspected).
 int print_status(const Spec& s) {
-  write_manifest(s);
   int n_fin = 0;
   for (const auto& p : s.points) {
     Status st = read_status_file(pdir(s, p) + "/status.toml");
     Progress_ pr = read_progress(pdir(s, p) + "/progress.toml");
     std::string state = st.state;
-    int fd = try_lock_point(pdir(s, p));
-    bool active = fd < 0;
-    if (fd >= 0) ::close(fd);
+    const bool active = point_locked(pdir(s, p));
     if (state == "running" && !active) state = "interrupted";
     if (active) state = "running";
     double strain = std::max(st.strain, pr.ok ? pr.strain : 0.0);
@@ -1121,7 +1140,8 @@ DIR/points/NAME/ (scene.toml, traj.h5, traj.ckpt.h5, analysis.h5, log.txt, statu
                   and prints its "Submitted batch job ID" line.
   --point P       run one point (by name or index) in this process's slot: what an array task
                   runs. Waits if another process holds the point.
-  --status        one line per point (state, strain, wall time); also rewrites manifest.toml
+  --status        one line per point (state, strain, wall time); reads only (writes nothing,
+                  so it is safe beside a running sweep, also one of another lfdem version)
   --list          the points' names and values, without touching DIR
   collect DIR     sweep.csv + sweep.h5 (+ sweep_lines.csv): one row per state point (phi,
                   sigma, window, eta_r and <gammadot> with block errors, stationarity test, Z,
@@ -1200,7 +1220,7 @@ int sweep_main(int argc, char** argv) {
       return 0;
     }
     if (threads == 0) threads = s.threads;
-    prepare_folder(s);
+    prepare_folder(s, !status);
     if (status) return print_status(s);
     std::vector<size_t> todo;
     if (!point.empty()) {

@@ -107,42 +107,53 @@ struct RowSweep {
   ZV Z;
   TV T;
   // forward: u_i = D_i^-1 (r_i - sum_k W_ik u_k)   (u stored in z)
-  KOKKOS_INLINE_FUNCTION void forward(const int i, const int c0, const int nc, const bool pairs) const {
-    double s[2][ND];
-    for (int c = 0; c < nc; ++c)
+  // The column count is a template parameter (NC = 1 or 2) so that the block loops unroll and
+  // the accumulators stay in registers: with a run-time count the N = 500 sweeps took 34 us per
+  // call (perf/README.md "IC(0) sweeps"); the arithmetic and its order are the same either way.
+  template <int NC>
+  KOKKOS_INLINE_FUNCTION void forward_nc(const int i, const int c0, const bool pairs) const {
+    double s[NC][ND];
+    for (int c = 0; c < NC; ++c)
       for (int a = 0; a < ND; ++a) s[c][a] = R(i * ND + a, c0 + c);
     if (pairs)
       for (int e = lo(i); e < lo(i + 1); ++e) {
         const int rj = col(e) * ND;
-        double u[2][ND];
-        for (int c = 0; c < nc; ++c)
+        double u[NC][ND];
+        for (int c = 0; c < NC; ++c)
           for (int b = 0; b < ND; ++b) u[c][b] = Z(rj + b, c0 + c);
         for (int a = 0; a < ND; ++a)
           for (int b = 0; b < ND; ++b) {
             const double wab = WW(e, a, b);
-            for (int c = 0; c < nc; ++c) s[c][a] -= wab * u[c][b];
+            for (int c = 0; c < NC; ++c) s[c][a] -= wab * u[c][b];
           }
       }
     for (int a = 0; a < ND; ++a) {
-      double acc[2] = {0, 0};
+      double acc[NC];
+      for (int c = 0; c < NC; ++c) acc[c] = 0;
       for (int b = 0; b < ND; ++b) {
         const double d = DI(i, a, b);
-        for (int c = 0; c < nc; ++c) acc[c] += d * s[c][b];
+        for (int c = 0; c < NC; ++c) acc[c] += d * s[c][b];
       }
-      for (int c = 0; c < nc; ++c) Z(i * ND + a, c0 + c) = acc[c];
+      for (int c = 0; c < NC; ++c) Z(i * ND + a, c0 + c) = acc[c];
     }
+  }
+  KOKKOS_INLINE_FUNCTION void forward(const int i, const int c0, const int nc, const bool pairs) const {
+    if (nc == 2) forward_nc<2>(i, c0, pairs);
+    else forward_nc<1>(i, c0, pairs);
   }
   // backward: z_i = u_i - D_i^-1 t_i with t_i = sum_{j after i} W_ji^T z_j, scattered from row
   // j to its lower neighbours once z_j is final
-  KOKKOS_INLINE_FUNCTION void backward(const int i, const int c0, const int nc) const {
-    double zi[2][ND];
+  template <int NC>
+  KOKKOS_INLINE_FUNCTION void backward_nc(const int i, const int c0) const {
+    double zi[NC][ND];
     for (int a = 0; a < ND; ++a) {
-      double acc[2] = {0, 0};
+      double acc[NC];
+      for (int c = 0; c < NC; ++c) acc[c] = 0;
       for (int b = 0; b < ND; ++b) {
         const double d = DI(i, a, b);
-        for (int c = 0; c < nc; ++c) acc[c] += d * T(i * ND + b, c0 + c);
+        for (int c = 0; c < NC; ++c) acc[c] += d * T(i * ND + b, c0 + c);
       }
-      for (int c = 0; c < nc; ++c) {
+      for (int c = 0; c < NC; ++c) {
         zi[c][a] = Z(i * ND + a, c0 + c) - acc[c];
         Z(i * ND + a, c0 + c) = zi[c][a];
       }
@@ -150,14 +161,19 @@ struct RowSweep {
     for (int e = lo(i); e < lo(i + 1); ++e) {
       const int rj = col(e) * ND;
       for (int b = 0; b < ND; ++b) {
-        double acc[2] = {0, 0};
+        double acc[NC];
+        for (int c = 0; c < NC; ++c) acc[c] = 0;
         for (int a = 0; a < ND; ++a) {
           const double wab = WW(e, a, b);
-          for (int c = 0; c < nc; ++c) acc[c] += wab * zi[c][a];
+          for (int c = 0; c < NC; ++c) acc[c] += wab * zi[c][a];
         }
-        for (int c = 0; c < nc; ++c) T(rj + b, c0 + c) += acc[c];
+        for (int c = 0; c < NC; ++c) T(rj + b, c0 + c) += acc[c];
       }
     }
+  }
+  KOKKOS_INLINE_FUNCTION void backward(const int i, const int c0, const int nc) const {
+    if (nc == 2) backward_nc<2>(i, c0);
+    else backward_nc<1>(i, c0);
   }
   KOKKOS_INLINE_FUNCTION void zero_t(const int i_beg, const int i_end, const int c0, const int nc) const {
     for (int c = 0; c < nc; ++c)

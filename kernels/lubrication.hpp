@@ -101,42 +101,6 @@ KOKKOS_INLINE_FUNCTION void strain_coeffs(double a0, double a1, StrainCoeffs& c)
   c.YM[3] = (10.0 / 9) * a1 * a1 * a1 * giYM;
 }
 
-// The (alpha,1), (alpha,2) entries of strain_coeffs only (alpha = 1: first, entries 0 and 1;
-// alpha = 2: entries 2 and 3; the others are left as they are): what one particle's stresslet
-// needs (kernels/stress.hpp), with 8 of the 14 g-function evaluations. The same expressions
-// as strain_coeffs, so the same values bit for bit.
-KOKKOS_INLINE_FUNCTION void strain_coeffs_row(double a0, double a1, bool first, StrainCoeffs& c) {
-  const double l = a1 / a0, il = 1 / l, lp1 = 1 + l, ro = a0 + a1;
-  const double ro2 = ro * ro, ro3 = ro2 * ro, lp1_2 = lp1 * lp1, lp1_3 = lp1_2 * lp1;
-  const double xm12 = (5 * ro3 / 36) * (8 / lp1_3) * g4_XM(l);
-  const double ym12 = (5 * ro3 / 36) * (8 / lp1_3) * g5_YM(l);
-  if (first) {
-    const double gXG = g1_XG(l), gYG = g2_YG(l);
-    c.XG[0] = (2.0 / 3) * a0 * a0 * gXG;
-    c.XG[1] = (ro2 / 6) * (-4 / lp1_2) * gXG;
-    c.YG[0] = (2.0 / 3) * a0 * a0 * gYG;
-    c.YG[1] = (ro2 / 6) * (-4 / lp1_2) * gYG;
-    c.YH[0] = (4.0 / 3) * a0 * a0 * a0 * g2_YH(l);
-    c.YH[1] = (ro3 / 6) * (8 / lp1_3) * g5_YH(l);
-    c.XM[0] = (10.0 / 9) * a0 * a0 * a0 * g1_XM(l);
-    c.XM[1] = xm12;
-    c.YM[0] = (10.0 / 9) * a0 * a0 * a0 * g2_YM(l);
-    c.YM[1] = ym12;
-  } else {
-    const double giXG = g1_XG(il), giYG = g2_YG(il);
-    c.XG[2] = (ro2 / 6) * (4 * l * l / lp1_2) * giXG;
-    c.XG[3] = -(2.0 / 3) * a1 * a1 * giXG;
-    c.YG[2] = (ro2 / 6) * (4 * l * l / lp1_2) * giYG;
-    c.YG[3] = -(2.0 / 3) * a1 * a1 * giYG;
-    c.YH[2] = (ro3 / 6) * (8 * l * l * l / lp1_3) * g5_YH(il);
-    c.YH[3] = (4.0 / 3) * a1 * a1 * a1 * g2_YH(il);
-    c.XM[2] = xm12;
-    c.XM[3] = (10.0 / 9) * a1 * a1 * a1 * g1_XM(il);
-    c.YM[2] = ym12;
-    c.YM[3] = (10.0 / 9) * a1 * a1 * a1 * g2_YM(il);
-  }
-}
-
 // ---- range and regularisation (docs/physics.md §4.4, §3) ---------------------------------------------
 // Centre distance below which lubrication acts: the pair's interaction range.
 KOKKOS_INLINE_FUNCTION double lubrication_range(double a0, double a1, double lub_max_gap) {

@@ -398,6 +398,7 @@ class NeighborList {
     const int np = npairs_;
     PairTable<Mem> t;
     t.npairs = np;
+    t.generation = next_pair_generation();
     t.p0 = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::pt_p0"), np);
     t.p1 = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::pt_p1"), np);
     t.nvec = Vec3View<Mem>("lfdem::pt_nvec", np);

@@ -9,6 +9,34 @@
 namespace lfdem {
 
 template <class Exec, int DIM>
+void ResistanceOperator<Exec, DIM>::refresh_coeffs(const Particles<Mem>& p, const PairTable<Mem>& table) {
+  const int np = table.npairs;
+  if (table.generation != 0 && table.generation == coef_generation_ && (int)rcoef.extent(0) == np) return;
+  if ((int)rcoef.extent(0) != np) {
+    rcoef = Kokkos::View<lub::ResistanceCoeffs*, Mem>(
+        Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rcoef"), np);
+    scoef = Kokkos::View<lub::StrainCoeffs*, Mem>(
+        Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_scoef"), np);
+  }
+  coef_generation_ = table.generation;
+  if (np == 0) return;
+  auto p0 = table.p0, p1 = table.p1;
+  auto rad = p.radius;
+  auto RC = rcoef;
+  auto SC = scoef;
+  Kokkos::parallel_for(
+      "lfdem::R_pair_coeffs", Kokkos::RangePolicy<Exec>(0, np), KOKKOS_LAMBDA(const int k) {
+        const double a0 = rad(p0(k)), a1 = rad(p1(k));
+        lub::ResistanceCoeffs c;
+        lub::resistance_coeffs(a0, a1, c);
+        RC(k) = c;
+        lub::StrainCoeffs s;
+        lub::strain_coeffs(a0, a1, s);
+        SC(k) = s;
+      });
+}
+
+template <class Exec, int DIM>
 void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTable<Mem>& table,
                                           const IView1D<Mem>& contact_state,
                                           const HydroSettings& hs) {
@@ -32,6 +60,8 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
   n_ = n;
   npairs_ = np;
   n_active_ = n_lub_ = n_dash_ = 0;
+  refresh_coeffs(p, table);
+  auto RC = rcoef;
 
   auto p0 = table.p0, p1 = table.p1;
   auto nvec = table.nvec;
@@ -80,8 +110,7 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
               }
             return;
           }
-          lub::ResistanceCoeffs c;
-          lub::resistance_coeffs(a0, a1, c);
+          const lub::ResistanceCoeffs& c = RC(k);
           double XA[4], YA[4], YB[4], YC[4];
           for (int q = 0; q < 4; ++q) {
             XA[q] = c.XA[q] * cx;
@@ -319,6 +348,7 @@ void ResistanceOperator<Exec, DIM>::hydro_rhs(const MultiVec<Mem>& b, int col,
   auto kd = kind;
   auto vx = sx, vy = sy;
   auto D0 = d0, D1 = d1, OF = off;
+  auto SC = scoef;
   auto B = b;
   const bool pairs = n_active_ > 0 && offs.extent(0) > 0;
   const bool tang = hs_.lub_model == 2;
@@ -341,8 +371,7 @@ void ResistanceOperator<Exec, DIM>::hydro_rhs(const MultiVec<Mem>& b, int col,
             const bool first = p0(k) == i;
             const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
             if (kk == PairLub) {
-              lub::StrainCoeffs s;
-              lub::strain_coeffs(rad(p0(k)), rad(p1(k)), s);
+              const lub::StrainCoeffs& s = SC(k);
               const double cX = vx(k), cY = vy(k);
               // p0 uses [0]+[2], p1 uses [1]+[3] (sum over beta of F_{beta alpha})
               const int q0 = first ? 0 : 1, q1 = first ? 2 : 3;

@@ -212,12 +212,24 @@ class ResistanceOperator {
   // so that the apply streams through memory instead of jumping to pair k.
   IView1D<Mem> rowoff, rownbr;
   BlockView rowblk;
+  // Per pair, the size-ratio coefficients of the resistance functions (lub::resistance_coeffs
+  // and lub::strain_coeffs of its two radii), computed when build() first sees a pair table
+  // (PairTable::generation) and kept until the next rebuild; every step recomputed them per
+  // pair and kernel (~10 divisions each). 288 bytes per pair for 8-9 % of a step at N = 500
+  // (perf/README.md "Per-pair coefficients"). The same expressions: the same bits.
+  Kokkos::View<lub::ResistanceCoeffs*, Mem> rcoef;
+  Kokkos::View<lub::StrainCoeffs*, Mem> scoef;
   PairTable<Mem> pt;     // shallow copy of the table used by the last build
   Particles<Mem> parts;  // shallow copy
 
  private:
   HydroSettings hs_;
   int n_ = 0, npairs_ = 0, n_active_ = 0, n_lub_ = 0, n_dash_ = 0, n_bad_diag_ = 0;
+  long long coef_generation_ = 0;  // the pair table rcoef/scoef hold (0: none)
+
+ public:
+  // rcoef/scoef for this table, unless they already hold it (public: nvcc lambdas)
+  void refresh_coeffs(const Particles<Mem>& p, const PairTable<Mem>& table);
 };
 
 #define LFDEM_RESISTANCE_SIGNATURES(X, E, D) X template class ResistanceOperator<E, D>;

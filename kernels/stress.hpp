@@ -128,6 +128,7 @@ struct StressFunctor {
   Vec3View<Mem> nvec;
   View1D<Mem> dist, rad, vx, vy;
   BlockView D0, D1, OF;
+  Kokkos::View<lub::StrainCoeffs*, Mem> SC;  // per pair (ResistanceOperator::scoef)
   MultiVec<Mem> U;
   Vec3View<Mem> tf[StressForces<Mem>::kMax];
   int tg[StressForces<Mem>::kMax] = {}, tr[StressForces<Mem>::kMax] = {};
@@ -156,9 +157,8 @@ struct StressFunctor {
       const double dr[3] = {r * n[0], r * n[1], r * n[2]};
       const double a0 = rad(j0), a1 = rad(j1);
       const double share = (first ? a0 : a1) / (a0 + a1);
-      // lubrication pair: particle alpha's strain coefficients, once for both columns
-      lub::StrainCoeffs s;
-      if (kk == PairLub) lub::strain_coeffs_row(a0, a1, first, s);  // the entries of alpha only
+      // lubrication pair: the strain coefficients of the pair (particle alpha's entries read)
+      const lub::StrainCoeffs& s = SC(k);
       for (int c = 0; c < ncols; ++c) {
         double* sc = acc.v + c * kColStride;  // group g at sc + 6 g
         if (frc[c]) {
@@ -232,6 +232,7 @@ StressSums stress_sums_impl(const ResistanceOperator<Exec, DIM>& R,
   f.D0 = R.d0;
   f.D1 = R.d1;
   f.OF = R.off;
+  f.SC = R.scoef;
   f.U = U;
   f.ncols = ncols;
   for (int c = 0; c < 2; ++c) {

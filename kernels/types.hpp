@@ -4,6 +4,8 @@
 // lengths in small radii a_s = 1; resistances in units of 6*pi*eta0.
 // In 2D (monolayer) centres lie in the x-z plane (y = 0), ly = 0, and the solve has 3 unknowns
 // per particle (U_x, U_z, Omega_y); in 3D it has 6 (U_x, U_y, U_z, Omega_x, Omega_y, Omega_z).
+#include <atomic>
+
 #include "kernels/compat.hpp"
 #include "src/core/le_box.hpp"
 
@@ -92,7 +94,18 @@ struct PairTable {
   IVec3View<Mem> image;     // (nx, ny, nz) of p1's image, see Box::min_image; nz = z_offset
   IView1D<Mem> full_offsets;  // N+1
   IView1D<Mem> full_pairs;    // pair index of each entry of particle p's row
+  // Which list this is: NeighborList::build numbers every table it makes with a number no
+  // other table of the process has (next_pair_generation), so that data computed once per list
+  // and pair (ResistanceOperator's size-ratio coefficients) is kept until the next rebuild.
+  // 0: a table made by hand (tests); such caches recompute at every use.
+  long long generation = 0;
 };
+
+// A process-wide counter for PairTable::generation (from 1).
+inline long long next_pair_generation() {
+  static std::atomic<long long> g{0};
+  return ++g;
+}
 
 // Contact history, aligned with the pair table rows (re-attached by pair key after rebuilds).
 // state: 0 none, 1 frictionless contact, 2 non-sliding frictional, 3 sliding (LF_DEM).

@@ -26,7 +26,9 @@ double estimated_run_bytes(const SimParams& p) {
   // phi 0.76 N = 2000 / 20000: 27 / 87 MB; 3D phi 0.55 N = 2000 / 8000: 46 / 123 MB, i.e.
   // 3.3 kB (2D) and 12.7 kB (3D) per particle; +25 % for contacts forming later in a run.
   const double per_particle = d == 2 ? 1.5e3 : 3.0e3;  // state, solver vectors, buffers
-  const double per_pair = d == 2 ? 400.0 : 950.0;      // pair table, history, R and IC(0) blocks
+  // pair table, history, R and IC(0) blocks (+ 288 B of resistance-function coefficients per
+  // pair since session 11, kernels/resistance.hpp)
+  const double per_pair = d == 2 ? 688.0 : 1238.0;
   const double base = 32.0 * 1024 * 1024;              // program, Kokkos, HDF5
   return base + 1.25 * (double)p.N * (per_particle + 0.5 * nb * per_pair);
 }

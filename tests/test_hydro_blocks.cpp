@@ -206,3 +206,50 @@ BACKEND_TEST_CASE("dashpot -R_dash U_inf: exact by default, LF_DEM's approximate
     else CHECK(dt > 1e-3 * nt);
   }
 }
+
+BACKEND_TEST_CASE("the per-pair coefficient cache follows the pair table it was made for", "[hydro][blocks]") {
+  // ResistanceOperator keeps the size-ratio coefficients of a numbered pair table
+  // (PairTable::generation) until it sees another: an operator reused over tables, radii and
+  // geometries gives bitwise the blocks, right-hand side and stresslets of a fresh one
+  using Mem = typename Exec::memory_space;
+  auto A = hydro_test::jittered_scene<Exec>(2, 11), B = hydro_test::jittered_scene<Exec>(2, 12);
+  A.pt.generation = next_pair_generation();
+  B.pt.generation = next_pair_generation();
+  CHECK(A.pt.generation != B.pt.generation);
+  const auto hs = hydro_test::settings(2, 1.0);
+  auto blocks_of = [&](ResistanceOperator<Exec, 2>& R, const hydro_test::Scene<Exec>& s) {
+    R.build(s.parts, s.pt, IView1D<Mem>(), hs);
+    const int nr = 3 * s.parts.n;
+    std::vector<double> out = hydro_test::dense_of<Exec>(R, nr);
+    MultiVec<Mem> b("b", nr, 2), U("U", nr, 2);
+    R.hydro_rhs(b, 0, false);
+    auto hb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), b);
+    for (int i = 0; i < nr; ++i) out.push_back(hb(i, 0));
+    hydro_test::fill_random(U, 5);
+    StressColumn cols[2];
+    cols[0].affine = 1;
+    auto ss = stress_sums<Exec, 2>(R, U, 1, cols, StressForces<Mem>());
+    for (int k = 0; k < 6; ++k) out.push_back(ss.v[0][GroupHydro][k]);
+    return out;
+  };
+  ResistanceOperator<Exec, 2> fa, fb, reused;
+  const auto ra = blocks_of(fa, A), rb = blocks_of(fb, B);
+  REQUIRE(ra.size() == rb.size());  // same particle count
+  CHECK(ra != rb);
+  CHECK(blocks_of(reused, A) == ra);
+  CHECK(blocks_of(reused, B) == rb);  // another table: recomputed
+  CHECK(blocks_of(reused, A) == ra);
+  // the same table with other radii must be a new table (made by NeighborList::build): a table
+  // made by hand (generation 0) is recomputed every time
+  auto C = A;
+  C.pt.generation = 0;
+  C.parts = hydro_test::jittered_scene<Exec>(2, 11).parts;
+  auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), C.parts.radius);
+  for (int i = 0; i < C.parts.n; ++i) hr(i) = 2.2 - hr(i);  // 1.0 <-> 1.2
+  Kokkos::deep_copy(C.parts.radius, hr);
+  ResistanceOperator<Exec, 2> fc;
+  const auto rc = blocks_of(fc, C);
+  CHECK(rc != ra);
+  CHECK(blocks_of(reused, C) == rc);
+  CHECK(blocks_of(reused, C) == rc);
+}

@@ -550,9 +550,12 @@ BACKEND_TEST_CASE("xz-only stress sums between output strains: same trajectory, 
     REQUIRE(std::isfinite(a.N1));
     REQUIRE(std::isnan(b.N1));
     REQUIRE(std::isnan(b.pressure));
+    REQUIRE(std::isfinite(a.energy));
+    REQUIRE(std::isnan(b.energy));  // an output observable too: left to the completion
   }
-  check_same_state(full, light);
   const Observables a = full.output_observables(), b = light.output_observables();
+  check_same_state(full, light);  // (energy included: completed by output_observables)
+  CHECK(a.energy == b.energy);
   CHECK(a.N1 == b.N1);
   CHECK(a.N2 == b.N2);
   CHECK(a.pressure == b.pressure);

@@ -138,7 +138,66 @@ void SimImpl<Exec, DIM>::complete_observables() {
   double S[2][kNumStressGroups][6];
   scaled_stress(ss, S);
   stress_observables(S, stress ? shear_rate_ : 1.0, obs_);
+  obs_.energy = contact_energy();
   stress_light_ = false;
+}
+
+// LF_DEM's potential energy (its getPotentialEnergy, internal units): per contact
+// kn abar^2 xi^2 / 2 (+ kt abar |u_t|^2 / 2 and kr abar |u_r|^2 / 2 when state >= 2), per
+// interaction with repulsion G lambda exp(-h/lambda) (h > 0) or G lambda (1 - h) (h <= 0),
+// G = a0 a1/(a0 + a1), without the amplitude (LF_DEM's RepulsiveForce::calcEnergy). Of the
+// current pair table, geometry and contact histories.
+template <class Exec, int DIM>
+double SimImpl<Exec, DIM>::contact_energy() const {
+  double energy = 0;
+  if (pt_.npairs == 0) return energy;
+  auto p0 = pt_.p0, p1 = pt_.p1;
+  auto dist = pt_.dist;
+  auto xiv = pt_.xi;
+  const ContactHistory<Mem>& hist = springs_->history();
+  auto st = hist.state;
+  auto ut = hist.ut, ur = hist.ur;
+  auto rad = parts_.radius;
+  const double lmg = q_.lub_max_gap;
+  const ContactParams& cp = springs_->params();
+  const double ekn = cp.kn, ekt = cp.kt, ekr = cp.kr, elam = rp_.length;
+  const bool erep = rp_.active(), eroll = cp.rolling() && ur.extent(0) > 0;
+  // The energy is a sum of doubles: gathered per particle over its sorted pair row (half of
+  // each pair from either side), then summed over particles, so that neither the pair
+  // table's length nor its skin pairs (a table rebuilt at a restart holds other ones) change
+  // the rounding. A flat sum over pairs split between threads did, at 2 threads.
+  auto offs = pt_.full_offsets;
+  auto fp = pt_.full_pairs;
+  if (offs.extent(0) > 0)
+    Kokkos::parallel_reduce(
+        "lfdem::contact_energy", Kokkos::RangePolicy<Exec>(0, n_),
+        KOKKOS_LAMBDA(const int r, double& en) {
+          double e = 0;
+          for (int q = offs(r); q < offs(r + 1); ++q) {
+            const int k = fp(q);
+            const int i = p0(k), j = p1(k);
+            const double xi = xiv(k);
+            const bool in_range = pair_in_range(dist(k), rad(i), rad(j), lmg);
+            double ek = 0;
+            if ((in_range || st(k) >= 1) && erep) {
+              const double a0 = rad(i), a1 = rad(j), h = dist(k) - a0 - a1, G = a0 * a1 / (a0 + a1);
+              ek += h > 0 ? G * elam * kx::exp(-h / elam) : G * elam * (1 - h);
+            }
+            if (st(k) >= 1) {
+              const double t2 = ut(k, 0) * ut(k, 0) + ut(k, 1) * ut(k, 1) + ut(k, 2) * ut(k, 2);
+              const double ab = 0.5 * (rad(i) + rad(j));
+              ek += 0.5 * ekn * ab * ab * xi * xi;
+              if (st(k) >= 2) {
+                ek += 0.5 * ekt * ab * t2;
+                if (eroll) ek += 0.5 * ekr * ab * (ur(k, 0) * ur(k, 0) + ur(k, 1) * ur(k, 1) + ur(k, 2) * ur(k, 2));
+              }
+            }
+            e += 0.5 * ek;
+          }
+          en += e;
+        },
+        Kokkos::Sum<double>(energy));
+  return energy;
 }
 
 template <class Exec, int DIM>
@@ -277,7 +336,7 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
     max_wna_ = std::sqrt(std::max(wmax2, 0.0));
   }
   // --- contact statistics: sliding speed, min gap, max overlap, interacting pairs, max |u_t|
-  double smax2 = 0, gmin = 1e300, omax = 0, utmax2 = 0, energy = 0;
+  double smax2 = 0, gmin = 1e300, omax = 0, utmax2 = 0;
   int ninter = 0;
   if (pt_.npairs > 0) {
     auto p0 = pt_.p0, p1 = pt_.p1;
@@ -287,18 +346,12 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
     auto image = pt_.image;
     const ContactHistory<Mem>& hist = springs_->history();
     auto st = hist.state;
-    auto ut = hist.ut, ur = hist.ur;
+    auto ut = hist.ut;
     auto vel = parts_.vel, om = parts_.omega;
     auto rad = parts_.radius;
     const double dv = rate * box_.lz, lmg = q_.lub_max_gap;
     const ContactParams& cp = springs_->params();
     const bool fr = cp.frictional();
-    // LF_DEM's potential energy (its getPotentialEnergy, internal units): per contact
-    // kn abar^2 xi^2 / 2 (+ kt abar |u_t|^2 / 2 and kr abar |u_r|^2 / 2 when state >= 2), per
-    // interaction with repulsion G lambda exp(-h/lambda) (h > 0) or G lambda (1 - h) (h <= 0),
-    // G = a0 a1/(a0 + a1), without the amplitude (LF_DEM's RepulsiveForce::calcEnergy)
-    const double ekn = cp.kn, ekt = cp.kt, ekr = cp.kr, elam = rp_.length;
-    const bool erep = rp_.active(), eroll = cp.rolling() && ur.extent(0) > 0;
     Kokkos::parallel_reduce(
         "lfdem::contact_stats", Kokkos::RangePolicy<Exec>(0, pt_.npairs),
         KOKKOS_LAMBDA(const int k, double& s2, double& gm, double& om_, double& u2, int& ni) {
@@ -323,41 +376,6 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
         },
         Kokkos::Max<double>(smax2), Kokkos::Min<double>(gmin), Kokkos::Max<double>(omax),
         Kokkos::Max<double>(utmax2), Kokkos::Sum<int>(ninter));
-    // The energy is a sum of doubles: gathered per particle over its sorted pair row (half of
-    // each pair from either side), then summed over particles, so that neither the pair
-    // table's length nor its skin pairs (a table rebuilt at a restart holds other ones) change
-    // the rounding. A flat sum over pairs split between threads did, at 2 threads.
-    auto offs = pt_.full_offsets;
-    auto fp = pt_.full_pairs;
-    if (offs.extent(0) > 0)
-      Kokkos::parallel_reduce(
-          "lfdem::contact_energy", Kokkos::RangePolicy<Exec>(0, n_),
-          KOKKOS_LAMBDA(const int r, double& en) {
-            double e = 0;
-            for (int q = offs(r); q < offs(r + 1); ++q) {
-              const int k = fp(q);
-              const int i = p0(k), j = p1(k);
-              const double xi = xiv(k);
-              const bool in_range = pair_in_range(dist(k), rad(i), rad(j), lmg);
-              double ek = 0;
-              if ((in_range || st(k) >= 1) && erep) {
-                const double a0 = rad(i), a1 = rad(j), h = dist(k) - a0 - a1, G = a0 * a1 / (a0 + a1);
-                ek += h > 0 ? G * elam * kx::exp(-h / elam) : G * elam * (1 - h);
-              }
-              if (st(k) >= 1) {
-                const double t2 = ut(k, 0) * ut(k, 0) + ut(k, 1) * ut(k, 1) + ut(k, 2) * ut(k, 2);
-                const double ab = 0.5 * (rad(i) + rad(j));
-                ek += 0.5 * ekn * ab * ab * xi * xi;
-                if (st(k) >= 2) {
-                  ek += 0.5 * ekt * ab * t2;
-                  if (eroll) ek += 0.5 * ekr * ab * (ur(k, 0) * ur(k, 0) + ur(k, 1) * ur(k, 1) + ur(k, 2) * ur(k, 2));
-                }
-              }
-              e += 0.5 * ek;
-            }
-            en += e;
-          },
-          Kokkos::Sum<double>(energy));
   }
   // Kokkos reducers start from their identity (-DBL_MAX for Max), not from the initial value
   smax2 = std::max(smax2, 0.0);
@@ -385,7 +403,9 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
   o.max_velocity = max_vna_ * u_.X;   // input units: v_in = v_internal X (rate control)
   o.max_angular_velocity = max_wna_ * u_.X;
   o.max_tangential_displacement = std::sqrt(utmax2);
-  o.energy = energy;
+  // the energy is an output observable only: between output strains (light) it is left to
+  // complete_observables, like the full stress tensor (5 % of a step at N = 500, its exp())
+  o.energy = light ? std::numeric_limits<double>::quiet_NaN() : contact_energy();
   o.min_gap = gmin < 1e299 ? gmin : 0.0;
   o.max_overlap = omax;
   o.cg_iterations = cg.total_iterations();
@@ -559,6 +579,7 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
   X template void SimImpl<E, D>::stress_observables(const double[2][kNumStressGroups][6], double, Observables&) const; \
   X template void SimImpl<E, D>::make_operator_current();                                     \
   X template void SimImpl<E, D>::complete_observables();                                      \
+  X template double SimImpl<E, D>::contact_energy() const;                                    \
   X template void SimImpl<E, D>::stress_columns(StressColumn[2]) const;                       \
   X template void SimImpl<E, D>::remove_drift(const MultiVec<E::memory_space>&, int);         \
   X template void SimImpl<E, D>::stress_parts(Observables&);

@@ -487,6 +487,7 @@ class SimImpl final : public SimulationBase {
   void scaled_stress(const StressSums& ss, double S[2][kNumStressGroups][6]) const;
   void stress_observables(const double S[2][kNumStressGroups][6], double rate, Observables& o) const;
   void complete_observables();
+  double contact_energy() const;  // LF_DEM's potential energy of the current state (an output observable)
   // the forces and operator of the current state, rebuilt after an import or a restore (the
   // evaluation's own otherwise); what stress_parts and complete_observables work on
   void make_operator_current();

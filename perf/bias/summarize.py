@@ -52,6 +52,14 @@ def mean_se(xs):
     return m, sd / math.sqrt(n), n
 
 
+def knob_value(text):
+    """A knob's value: a number, or a boolean (false = 0 < true = 1)."""
+    t = text.strip().lower()
+    if t in ("false", "true"):
+        return float(t == "true")
+    return float(t)
+
+
 def main():
     args = sys.argv[1:]
     md = "--md" in args
@@ -59,7 +67,7 @@ def main():
     ref = None
     if "--ref" in args:
         i = args.index("--ref")
-        ref = float(args[i + 1])
+        ref = knob_value(args[i + 1])
         del args[i:i + 2]
     if len(args) != 2:
         sys.exit(__doc__)
@@ -68,10 +76,13 @@ def main():
     if not rows or knob not in rows[0]:
         sys.exit(f"{sweep}/sweep.csv has no column {knob}")
     groups = {}
+    labels = {}
+
     for r in rows:
         if r["state"] != "done":
             continue
-        v = float(r[knob])
+        v = knob_value(r[knob])
+        labels[v] = r[knob].strip()
         c = cost(os.path.join(sweep, "points", r["name"]))
         r.update({k: str(x) for k, x in c.items()})
         groups.setdefault(v, []).append(r)
@@ -90,7 +101,7 @@ def main():
     lines = []
     for v in sorted(groups):
         n = len(groups[v])
-        cells = [f"{v:g}", str(n)]
+        cells = [labels.get(v, f"{v:g}"), str(n)]
         for col, fmt in (("steps_per_strain", "{:.0f}"), ("ms_per_step", "{:.2f}"), ("cg_per_step", "{:.1f}"),
                          ("s_per_strain", "{:.0f}")):
             m, _, _ = stat(v, col)

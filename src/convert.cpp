@@ -700,7 +700,10 @@ LfdemParamConversion convert_lfdem_parameters(const std::string& param_path,
   set_term_value(p, "repulsion", "length", 0.05);
   p.integrator = Integrator::PredictorCorrector;
   p.disp_max = 1e-3;
-  p.dt_slide_lag = true;  // LF_DEM's adaptTimeStep: the sliding speed of the previous step
+  // LF_DEM's adaptTimeStep: the sliding speed of the previous step. To reproduce LF_DEM's run,
+  // its bias included (at low stress <Z> a fifth low: perf/bias/README.md); the default scene
+  // keeps the strict rule
+  p.dt_slide_lag = true;
   p.strain_end = 10;
   p.data_every = 0.01;
   p.frame_every = 0.1;

@@ -297,7 +297,8 @@ const std::vector<KeyDef>& key_table() {
                   "disp_max rule: bound the step by the contacts' sliding speed of the previous "
                   "evaluation, as LF_DEM does (its sliding speed is updated while a step moves), "
                   "instead of the current one (false: the displacement bound holds at every step); "
-                  "`lfdem convert` of an LF_DEM parameter file sets true"));
+                  "`lfdem convert` of an LF_DEM parameter file sets true. Biased at low stress "
+                  "(phi 0.70, sigma/sigma0 1: <Z> 25 % low at disp_max 1e-3; perf/bias/README.md)"));
     v.push_back(R("integration", "local_error_tol", &P::local_error_tol, 0, true, 1, false,
                   "dt_rule = \"local_error\": target local position error per step (a_s), in (0, 1]"));
     v.push_back(R("integration", "dt_min", &P::dt_min, 0, false, kInf, true,

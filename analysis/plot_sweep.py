@@ -108,7 +108,9 @@ class Sweep:
     def from_sweep(cls, d, **kw):
         sw = cls(**kw)
         S = L.read_sweep_dir(d)
-        sw.source = f"{os.path.relpath(S['file'])} (lfdem sweep collect)"
+        # the sweep folder's name, not where it lies on this machine (figures get committed)
+        f = os.path.abspath(S["file"])
+        sw.source = f"{os.path.basename(os.path.dirname(f))}/{os.path.basename(f)} (lfdem sweep collect)"
         sw.from_strain = S["from_strain"]
         sw.states = []
         for p in S["points"]:

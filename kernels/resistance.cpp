@@ -11,7 +11,7 @@ namespace lfdem {
 template <class Exec, int DIM>
 void ResistanceOperator<Exec, DIM>::refresh_coeffs(const Particles<Mem>& p, const PairTable<Mem>& table) {
   const int np = table.npairs;
-  if (table.generation != 0 && table.generation == coef_generation_ && (int)rcoef.extent(0) == np) return;
+  if (table.generation != 0 && table.generation == coef_generation_) return;  // one number, one table
   if ((int)rcoef.extent(0) != np) {
     rcoef = Kokkos::View<lub::ResistanceCoeffs*, Mem>(
         Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rcoef"), np);

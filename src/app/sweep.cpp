@@ -562,7 +562,7 @@ void prepare_folder(const Spec& s, bool write) {
         throw InputError(sf + ": the scene of state point " + p.name + " differs from what the sweep "
                          "file asks now:" + diff_lines(scene_identity(pw), scene_identity(p.params)) +
                          "\n  Use another folder for the changed sweep.");
-      if (!write || scene_to_toml(pw) == now) continue;  // the same scene in older words: keep it
+      if (scene_to_toml(pw) == now) continue;  // the same scene in older words: keep it
     }
     if (!write) continue;
     make_dirs(d);

@@ -159,9 +159,25 @@ std::pair<long long, double> check_same_run(const std::string& out, const std::s
   if (r.run_id() != ck.run_id)
     throw InputError(both + ": " + out + " belongs to run " + r.run_id() + ", the checkpoint to run " +
                      ck.run_id + hint);
-  if (r.scene_hash() != ck.scene_hash)
-    throw InputError(both + ": their scenes differ (scene hash " + r.scene_hash() + " vs " +
-                     ck.scene_hash + ")" + hint);
+  if (r.scene_hash() != ck.scene_hash) {
+    // The same run id with another hash: an lfdem before this check kept the run id across a
+    // restart but hashed the scene in its own words, so a newer binary's new keys (at their
+    // defaults) changed the hash. Both scenes are read again here and compared as this lfdem
+    // resolves them; only a real difference refuses.
+    std::string ht, hc;
+    try {
+      ht = scene_identity_hash(parse_scene(r.scene_toml(), out + " (its scene)", "", false));
+      hc = scene_identity_hash(parse_scene(ck.scene_toml, ckpt_path + " (its scene)", "", false));
+    } catch (const std::exception&) {
+      ht = "?";
+    }
+    if (ht != hc)
+      throw InputError(both + ": their scenes differ (scene hash " + r.scene_hash() + " vs " +
+                       ck.scene_hash + ")" + hint);
+    warn("note: " + out + " and " + ckpt_path + " carry different scene hashes (" + r.scene_hash() +
+         ", " + ck.scene_hash + ": written by different lfdem versions) but resolve to the same "
+         "scene; appending");
+  }
   auto fi = ck.run_ints.find("traj_frames");
   auto ls = ck.run_ints.find("last_frame_step");
   if (fi == ck.run_ints.end() || ls == ck.run_ints.end()) return last_kept;
@@ -349,7 +365,10 @@ int run(const RunOptions& opt) {
   // run identity: a new run draws its id, a restart keeps the checkpoint's
   const std::string run_id =
       restart && !ck.run_id.empty() ? ck.run_id : hex64(random_u64());
-  const std::string scene_hash = scene_identity_hash(p);
+  // (and its scene hash: the trajectory being continued carries the hash its first binary
+  // computed, which a newer binary's key table may word differently)
+  const std::string scene_hash =
+      restart && !ck.scene_hash.empty() ? ck.scene_hash : scene_identity_hash(p);
   if (restart && !ck.has_checksum)
     log("warning: " + opt.restart_path + " has no checksum (written by an older lfdem); its "
         "contents are validated but bit errors cannot be detected");

@@ -1,6 +1,7 @@
 // Fault paths ("nothing lost, nothing silent"): files named twice, bad scenes, a
 // checkpoint of another run, dilute boxes, corrupt checkpoints and configurations, endless
 // runs, concurrent writers, a full disk. Every case is a few seconds at most.
+#include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 #include <catch2/matchers/catch_matchers_string.hpp>
 
@@ -225,6 +226,79 @@ TEST_CASE("faults: a checkpoint does not continue into another run's trajectory"
   rm(r.output_path);
   CHECK(lfdem::run(r) == 0);
   CHECK(lfdem::TrajectoryReader(r.output_path).run_id() == ck.run_id);
+}
+
+// ---------------------------------------------------------------------------------------------
+namespace {
+// Rewrite a trajectory's run identity attributes as another lfdem version would have written them.
+void set_traj_identity(const std::string& path, const std::string& hash, const std::string& scene) {
+  hid_t f = H5Fopen(path.c_str(), H5F_ACC_RDWR, H5P_DEFAULT);
+  REQUIRE(f >= 0);
+  hid_t g = H5Gopen2(f, "parameters", H5P_DEFAULT);
+  REQUIRE(g >= 0);
+  for (const char* a : {"scene_hash", "scene_toml"})
+    if (H5Aexists(g, a) > 0) H5Adelete(g, a);
+  lfdem::h5::write_string_attr(g, "scene_hash", hash);
+  lfdem::h5::write_string_attr(g, "scene_toml", scene);
+  H5Gclose(g);
+  H5Fclose(f);
+}
+// The scene text without the lines of one key (as a binary that did not know the key wrote it).
+std::string without_key(const std::string& text, const std::string& key) {
+  std::istringstream in(text);
+  std::string line, out;
+  while (std::getline(in, line))
+    if (line.rfind(key + " =", 0) != 0) out += line + "\n";
+  return out;
+}
+}  // namespace
+
+TEST_CASE("faults: a run written by an older lfdem continues across several restarts", "[faults]") {
+  // An older binary wrote the trajectory and the checkpoint with its own scene words (no
+  // serial_below key) and its own scene hash. Each restart by this binary must keep that
+  // hash, so that the next restart still recognises the trajectory (session 12: a restarted
+  // run hashed the scene again and its next restart was refused).
+  const std::string sc = tiny_scene("old.toml");
+  const std::string A = tp("old.h5"), ckA = lfdem::default_checkpoint_for_output(A);
+  rm(A);
+  rm(ckA);
+  REQUIRE(lfdem::run(quiet_opts(sc, A)) == 0);
+  lfdem::Checkpoint ck = lfdem::read_checkpoint(ckA);
+  const std::string old_scene = without_key(ck.scene_toml, "serial_below");
+  REQUIRE(old_scene.size() < ck.scene_toml.size());
+  const std::string old_hash = "0123456789abcdef";
+  REQUIRE(ck.scene_hash != old_hash);
+  ck.scene_toml = old_scene;
+  ck.scene_hash = old_hash;
+  lfdem::write_checkpoint(ckA, ck);
+  set_traj_identity(A, old_hash, old_scene);
+  const int frames0 = lfdem::TrajectoryReader(A).n_frames();
+  // two restarts in a row, each appending
+  REQUIRE(lfdem::run(lfdem_test::quiet_restart(ckA, 0.006)) == 0);
+  CHECK(lfdem::read_checkpoint(ckA).scene_hash == old_hash);
+  REQUIRE(lfdem::run(lfdem_test::quiet_restart(ckA, 0.008)) == 0);
+  CHECK(lfdem::read_checkpoint(ckA).scene_hash == old_hash);
+  {
+    lfdem::TrajectoryReader r(A);
+    CHECK(r.n_frames() > frames0);
+    CHECK(r.frame_strains().back() == Catch::Approx(0.008).margin(1e-3));
+    CHECK(r.scene_hash() == old_hash);
+  }
+  // a trajectory whose hash an older restart rewrote, the scene being the same: appended, noted
+  ck = lfdem::read_checkpoint(ckA);
+  set_traj_identity(A, "fedcba9876543210", ck.scene_toml);
+  REQUIRE(lfdem::run(lfdem_test::quiet_restart(ckA, 0.010)) == 0);
+  // the same run id with a scene that really differs: refused, the trajectory untouched
+  ck = lfdem::read_checkpoint(ckA);
+  std::string other = ck.scene_toml;
+  const size_t at = other.find("phi = 0.7");
+  REQUIRE(at != std::string::npos);
+  other.replace(at, 9, "phi = 0.65");
+  set_traj_identity(A, "fedcba9876543210", other);
+  const int frames1 = lfdem::TrajectoryReader(A).n_frames();
+  const std::string e = error_of_run(lfdem_test::quiet_restart(ckA, 0.012));
+  CHECK_THAT(e, ContainsSubstring("their scenes differ"));
+  CHECK(lfdem::TrajectoryReader(A).n_frames() == frames1);
 }
 
 // ---------------------------------------------------------------------------------------------

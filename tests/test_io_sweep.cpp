@@ -263,6 +263,23 @@ TEST_CASE("lfdem sweep: resume after SIGKILL is bitwise the uninterrupted sweep;
         for (const char* p : kPoints)
           interrupted += slurp(d + "/out/points/" + p + "/status.toml").find("interrupted") != std::string::npos;
         CHECK(interrupted >= 1);
+        // a resume whose run fails before it writes its status (here: a damaged checkpoint)
+        // is a failure naming the cause, not the interruption the previous run's
+        // progress file still records; with the checkpoint restored it continues
+        std::string victim;
+        for (const char* p : kPoints)
+          if (victim.empty() && slurp(d + "/out/points/" + p + "/status.toml").find("interrupted") != std::string::npos)
+            victim = p;
+        REQUIRE(!victim.empty());
+        const std::string ck = d + "/out/points/" + victim + "/traj.ckpt.h5";
+        const std::string good = slurp(ck);
+        REQUIRE(!good.empty());
+        std::ofstream(ck, std::ios::binary | std::ios::trunc) << "not an HDF5 file";
+        CHECK(run_binary({"sweep", sb, "-d", d + "/out", "-j", "2", "--threads", "1", "--progress-lines"}, err) != 0);
+        const std::string vs = slurp(d + "/out/points/" + victim + "/status.toml");
+        CHECK_THAT(vs, ContainsSubstring("state = 'failed'"));
+        CHECK_THAT(vs, ContainsSubstring("traj.ckpt.h5"));
+        std::ofstream(ck, std::ios::binary | std::ios::trunc) << good;
       } else {
         REQUIRE(WIFSIGNALED(st));
       }

@@ -480,6 +480,14 @@ Progress_ read_progress(const std::string& path) {
   return p;
 }
 
+// The modification time of a file in nanoseconds (-1 when it does not exist): a progress file
+// a child never touched still holds the previous run's state.
+long long mtime_ns(const std::string& path) {
+  struct stat sb;
+  if (::stat(path.c_str(), &sb) != 0) return -1;
+  return (long long)sb.st_mtim.tv_sec * 1000000000LL + sb.st_mtim.tv_nsec;
+}
+
 bool finished_state(const std::string& s) { return s == "done" || s == "jammed" || s == "diverged"; }
 
 // ----------------------------------------------------------------------------- the folder
@@ -676,6 +684,7 @@ struct Child {
   enum Phase { Run, Analyze } phase = Run;
   bool continued = false;
   double strain_at_start = 0;
+  long long progress_mtime = -1;  // of progress.toml when the child was started
   std::chrono::steady_clock::time_point t0;
   std::deque<std::pair<double, double>> samples;  // (seconds since t0, strain)
 };
@@ -796,6 +805,7 @@ int run_pool(const Spec& s, const std::vector<size_t>& todo, int jobs, int threa
       args.insert(args.end(), {"--status-file", "progress.toml", "--progress-lines"});
       Progress_ pr = read_progress(d + "/progress.toml");
       c.strain_at_start = need == Need::Continue && pr.ok ? pr.strain : 0.0;
+      c.progress_mtime = mtime_ns(d + "/progress.toml");
       append_log(d + "/log.txt", "== lfdem sweep " + now_iso() + ": " +
                                      (need == Need::Continue ? "continue from the checkpoint" : "start") +
                                      " (" + std::to_string(threads) + " thread" + (threads == 1 ? "" : "s") + ")");
@@ -830,6 +840,9 @@ int run_pool(const Spec& s, const std::vector<size_t>& todo, int jobs, int threa
       return;
     }
     Progress_ pr = read_progress(d + "/progress.toml");
+    // a run that failed before its first status write left the previous run's file: its
+    // state ("interrupted", say) is not this run's outcome
+    if (pr.ok && mtime_ns(d + "/progress.toml") == c.progress_mtime) pr.ok = false;
     st.rc = rc;
     st.target = s.strain;
     if (pr.ok) st.strain = pr.strain;

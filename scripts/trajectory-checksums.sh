@@ -5,7 +5,8 @@
 #   scripts/trajectory-checksums.sh [LFDEM] [WORKDIR]      (default build/lfdem, a temp dir)
 # Prints "name threads sha256" lines; run it before and after a change and diff the output.
 # Runs: 2D and 3D, stress and rate control, Euler and predictor-corrector, frictional contacts
-# from overlaps, LF_DEM conventions, IC(0) in 4 domains (on 2 threads; one domain on 1), and a restart (its checksum must equal the uninterrupted
+# from overlaps, LF_DEM conventions (the others pin the seed's, lfdem_compat = false: the
+# default before session 12, so that the references of earlier sessions still compare), IC(0) in 4 domains (on 2 threads; one domain on 1), and a restart (its checksum must equal the uninterrupted
 # run's: the line "restart ... same as 2d-stress-euler" says so), each on 1 and on 2 threads
 # (the thread count changes the rounding of reductions, so the two columns differ from each
 # other but each must stay the same across the change). ~1 min on 2 cores.
@@ -18,12 +19,12 @@ cd "$W"
 Q="$ROOT/scenes/quick.toml" M="$ROOT/scenes/monolayer-2d.toml" B="$ROOT/scenes/bulk-3d.toml"
 # name | scene | overrides
 RUNS=(
-  "2d-stress-euler|$Q|--set run.strain=0.04 --set output.frame_every=0.01"
-  "2d-rate-pc|$Q|--set run.strain=0.04 --set control.mode=rate --set control.value=1 --set integration.method=predictor_corrector"
+  "2d-stress-euler|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set conventions.lfdem_compat=false"
+  "2d-rate-pc|$Q|--set run.strain=0.04 --set control.mode=rate --set control.value=1 --set integration.method=predictor_corrector --set conventions.lfdem_compat=false"
   "2d-contacts-lfdem|$M|--set system.N=200 --set system.phi=0.79 --set run.strain=0.01 --set conventions.lfdem_compat=true --set output.frame_every=0.005"
-  "3d-stress-pc|$B|--set system.N=150 --set run.strain=0.01 --set integration.method=predictor_corrector --set output.frame_every=0.005"
-  "3d-rate-euler|$B|--set system.N=150 --set system.phi=0.6 --set run.strain=0.01 --set control.mode=rate --set control.value=1 --set output.frame_every=0.005"
-  "2d-ic0-domains|$M|--set system.N=600 --set system.phi=0.78 --set run.strain=0.01 --set solver.ic0_chunk=100 --set output.frame_every=0.005"
+  "3d-stress-pc|$B|--set system.N=150 --set run.strain=0.01 --set integration.method=predictor_corrector --set output.frame_every=0.005 --set conventions.lfdem_compat=false"
+  "3d-rate-euler|$B|--set system.N=150 --set system.phi=0.6 --set run.strain=0.01 --set control.mode=rate --set control.value=1 --set output.frame_every=0.005 --set conventions.lfdem_compat=false"
+  "2d-ic0-domains|$M|--set system.N=600 --set system.phi=0.78 --set run.strain=0.01 --set solver.ic0_chunk=100 --set output.frame_every=0.005 --set conventions.lfdem_compat=false"
 )
 sum() {
   /usr/bin/python3 - "$1" <<'EOF'

@@ -67,13 +67,15 @@ struct SimParams {
   // Read and set them with term_value / set_term_value (src/terms.hpp).
   std::map<std::string, double> term_values;
 
-  // LF_DEM conventions (docs/physics.md §11): when true, every one of the switches below takes LF_DEM's
-  // value. They can also be set one by one.
-  bool lfdem_compat = false;
-  bool repulsion_prefactor_lfdem = false;  // a_i a_j/(a_i+a_j) instead of the seed's D*
-  bool ym_in_su = false;                   // Y^M instead of Y^H in R_SU (stresslet)
-  bool approx_dashpot_torque = false;      // LF_DEM's approximate -R_dash U_inf torque
-  bool einstein_term = true;               // 5 phi/(6 pi) E in Sigma_RP (seed formula)
+  // LF_DEM conventions (docs/physics.md §11). true (the default since session 12, because the
+  // paper's data follow them: results/README.md): every one of the switches below takes
+  // LF_DEM's value. false: the seed's formulas, each switch then settable one by one (a scene
+  // that sets lfdem_compat = false and no switch gets the seed's value of every switch).
+  bool lfdem_compat = true;
+  bool repulsion_prefactor_lfdem = true;   // a_i a_j/(a_i+a_j) instead of the seed's D*
+  bool ym_in_su = true;                    // Y^M instead of Y^H in R_SU (stresslet)
+  bool approx_dashpot_torque = true;       // LF_DEM's approximate -R_dash U_inf torque
+  bool einstein_term = false;              // 5 phi/(6 pi) E in Sigma_RP (seed formula)
 
   // integration
   Integrator integrator = Integrator::Euler;
@@ -113,6 +115,14 @@ struct SimParams {
     ym_in_su = true;
     approx_dashpot_torque = true;
     einstein_term = false;
+  }
+  // The seed's formulas for every convention switch (what lfdem_compat = false starts from).
+  void apply_seed_conventions() {
+    lfdem_compat = false;
+    repulsion_prefactor_lfdem = false;
+    ym_in_su = false;
+    approx_dashpot_torque = false;
+    einstein_term = true;
   }
 };
 

@@ -62,7 +62,10 @@ amplitude = 1.0
 length = 0.05
 
 [conventions]
-lfdem_compat = false
+# LF_DEM's conventions (repulsion prefactor a_i a_j/(a_i+a_j), Y^M stresslet, approximate
+# dashpot torque, no Einstein term): the paper's data follow them (results/README.md).
+# false: the seed's formulas as the paper writes them.
+lfdem_compat = true
 
 [integration]
 method = "euler"
@@ -269,7 +272,8 @@ const std::vector<KeyDef>& key_table() {
       }
     // conventions
     v.push_back(B("conventions", "lfdem_compat", &P::lfdem_compat,
-                  "take LF_DEM's value for every switch below (docs/physics.md §11)"));
+                  "true (default): LF_DEM's value for every switch below; false: the seed's formulas, "
+                  "each switch settable (docs/physics.md §11)"));
     v.push_back(B("conventions", "repulsion_prefactor_lfdem", &P::repulsion_prefactor_lfdem,
                   "repulsion prefactor a_i a_j/(a_i+a_j) (LF_DEM) instead of the seed's D*"));
     v.push_back(B("conventions", "ym_in_su", &P::ym_in_su,
@@ -698,7 +702,15 @@ SimParams parse_scene(const std::string& text, const std::string& source,
     }
     apply(*find_key(o.section, o.key), *t.get("v"), pre, "");
   }
-  if (p.lfdem_compat) {
+  if (!p.lfdem_compat) {
+    // lfdem_compat = false: the seed's value for every switch the scene did not set
+    SimParams seed;
+    seed.apply_seed_conventions();
+    for (const auto& d : key_table())
+      if (d.section == "conventions" && d.key != "lfdem_compat" &&
+          std::none_of(conv_set.begin(), conv_set.end(), [&](const auto& c) { return c.first == &d; }))
+        p.*(d.bp) = seed.*(d.bp);
+  } else {
     SimParams ref = p;
     ref.apply_lfdem_compat();
     for (auto& [d, pre] : conv_set)

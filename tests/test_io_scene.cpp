@@ -103,11 +103,41 @@ TEST_CASE("scene: lfdem_compat sets every convention switch", "[io][scene]") {
   CHECK(p.ym_in_su);
   CHECK(p.approx_dashpot_torque);
   CHECK_FALSE(p.einstein_term);
-  // switches one by one
-  auto q = parse_scene("[conventions]\nym_in_su = true\n", "c.toml");
-  CHECK(q.ym_in_su);
-  CHECK_FALSE(q.repulsion_prefactor_lfdem);
-  CHECK(q.einstein_term);
+  // the default: LF_DEM's conventions (the paper's data follow them)
+  auto d = parse_scene("[system]\nphi = 0.7\n", "c.toml");
+  CHECK(d.lfdem_compat);
+  CHECK(d.repulsion_prefactor_lfdem);
+  CHECK(d.ym_in_su);
+  CHECK(d.approx_dashpot_torque);
+  CHECK_FALSE(d.einstein_term);
+  // lfdem_compat = false: the seed's formula for every switch not set
+  auto s = parse_scene("[conventions]\nlfdem_compat = false\n", "c.toml");
+  CHECK_FALSE(s.repulsion_prefactor_lfdem);
+  CHECK_FALSE(s.ym_in_su);
+  CHECK_FALSE(s.approx_dashpot_torque);
+  CHECK(s.einstein_term);
+  // switches one by one on top of the seed's formulas, in either order
+  for (const char* text : {"[conventions]\nlfdem_compat = false\nym_in_su = true\n",
+                           "[conventions]\nym_in_su = true\nlfdem_compat = false\n"}) {
+    auto q = parse_scene(text, "c.toml");
+    CHECK(q.ym_in_su);
+    CHECK_FALSE(q.repulsion_prefactor_lfdem);
+    CHECK(q.einstein_term);
+  }
+  auto o = parse_scene("[conventions]\nlfdem_compat = false\n", "c.toml", "", true,
+                       {"conventions.einstein_term=false"});
+  CHECK_FALSE(o.einstein_term);
+  CHECK_FALSE(o.repulsion_prefactor_lfdem);
+  // a switch against the default lfdem_compat = true is refused, naming both keys
+  try {
+    parse_scene("[conventions]\nym_in_su = false\n", "c.toml");
+    FAIL("no error");
+  } catch (const InputError& x) {
+    CHECK_THAT(std::string(x.what()), ContainsSubstring("contradicts [conventions].lfdem_compat = true"));
+  }
+  // the resolved scene reads back to the same switches
+  CHECK(lfdem::scene_to_toml(parse_scene(lfdem::scene_to_toml(s), "r.toml")) == lfdem::scene_to_toml(s));
+  CHECK(lfdem::scene_to_toml(parse_scene(lfdem::scene_to_toml(o), "r.toml")) == lfdem::scene_to_toml(o));
 }
 
 TEST_CASE("scene: embedded default = scenes/monolayer-2d.toml = SimParams defaults", "[io][scene]") {

@@ -249,6 +249,7 @@ void squeeze_case(int dim, double delta) {
       p.integrator = Integrator::PredictorCorrector;
       p.disp_max = 2e-4;
       p.cg_tol = 1e-13;
+      p.apply_seed_conventions();  // F = 1 between unit discs (the seed's D* = 1; LF_DEM's 1/2)
       p.einstein_term = false;
       const double L = 20, xi0 = 0.01;
       const double y = dim == 3 ? 10.0 : 0.0;
@@ -294,6 +295,7 @@ BACKEND_TEST_CASE("N=2, N=3 free particles: affine motion, Omega = gamma_dot/2, 
       p.N = 3;
       p.control = Control::Stress;
       p.control_value = 2.0;
+      p.apply_seed_conventions();  // the switches one by one
       p.einstein_term = einstein;
       p.integrator = Integrator::Euler;
       p.disp_max = 1e-2;

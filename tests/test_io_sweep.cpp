@@ -359,7 +359,8 @@ TEST_CASE("lfdem sweep: resume after SIGKILL is bitwise the uninterrupted sweep;
   while (std::getline(in, line)) rows += !line.empty();
   CHECK(rows == 4);
   for (const char* c : {"eta_r", "eta_r_sem", "gammadot", "stationary", "Z_net", "m_rig_member", "chi_rig_err_interior",
-                        "f_perc_k3", "r0_vx", "omega_kurtosis", "C_omega_near", "s_per_strain"})
+                        "f_perc_k3", "r0_vx", "omega_kurtosis", "C_omega_near", "s_per_strain",
+                        "m_rig_sem_member", "m_rig_sem_interior", "N_C_sem"})
     CHECK_THAT(header, ContainsSubstring(c));
   CHECK(exists(root + "/a/out/sweep.h5"));
   CHECK_THAT(slurp(root + "/a/out/sweep_lines.csv"), StartsWith("sigma,phiJ"));

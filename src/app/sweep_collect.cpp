@@ -112,13 +112,19 @@ void point_analysis(const std::string& dir, double W, Row& r) {
                         "omega_kurtosis", "omega_prime_std", "f_perc_k3", "f_perc_k4", "f_perc_k5"})
     r.a[k] = attr(k);
   const int N = r.N;
+  // the uncertainty of the mean number of rigid clusters per frame (10 blocks of frames)
+  r.a["N_C_sem"] = h5::exists(F, "/frames/n_clusters")
+                       ? analysis::block_mean(h5::read_doubles(F, "/frames/n_clusters")).sem
+                       : (double)NAN;
   for (int q = 0; q < 4; ++q) {
     std::string rd = kReadings[q];
     r.a["m_rig_" + rd] = attr("m_rig_" + rd);
     r.a["m_rig_std_" + rd] = attr("m_rig_std_" + rd);
     double chi = NAN, err = NAN;
+    r.a["m_rig_sem_" + rd] = NAN;
     if (h5::exists(F, "/frames/m_rig_" + rd)) {
       auto m = h5::read_doubles(F, "/frames/m_rig_" + rd);
+      r.a["m_rig_sem_" + rd] = analysis::block_mean(m).sem;
       auto cb = analysis::chi_bootstrap(m, N, 1000, 1000 + q);
       chi = cb.chi;
       err = cb.err;
@@ -213,10 +219,12 @@ std::vector<Col> columns(const std::vector<std::string>& axes) {
     std::string s = rd;
     A("m_rig_" + s, "mean rigid fraction, reading " + s);
     A("m_rig_std_" + s, "std of m_rig over frames, reading " + s);
+    A("m_rig_sem_" + s, "block standard error of the mean m_rig (10 blocks of frames), reading " + s);
     A("chi_rig_" + s, "chi_rig = N (<m^2> - <m>^2), reading " + s);
     A("chi_rig_err_" + s, "moving-block bootstrap error of chi_rig, reading " + s);
   }
   A("N_C", "mean number of rigid clusters per frame");
+  A("N_C_sem", "block standard error of N_C (10 blocks of frames)");
   A("largest_cluster", "mean size of the largest rigid cluster (particles)");
   A("f_perc_k3", "fraction of frames with a winding k >= 3 cluster (2D)");
   A("f_perc_k4", "fraction of frames with a winding k >= 4 cluster (3D)");

@@ -375,18 +375,26 @@ class Sweep:
         cols = self.colours(len(self.sigmas))
         ins = ax.inset_axes([0.1, 0.56, 0.32, 0.38])
         top = 0.0
+        left = 0.0  # the band's top under the inset (the left 45 % of the phi range)
+        lo, hi = self.phi_range
         for (sig, ss), col in zip(self.by_sigma(), cols):
             phi = np.array([s["phi"] for s in ss])
             m = np.array([self.q(s, f"m_rig_{rd}") for s in ss])
             sd = np.array([self.q(s, f"m_rig_std_{rd}") for s in ss])
             ax.plot(phi, m, "o-", color=col, ms=4, label=f"{S_LAB} = {sig:g}")
             ax.fill_between(phi, np.clip(m - sd, 0, 1), np.clip(m + sd, 0, 1), color=col, alpha=0.2, lw=0)
-            top = max(top, np.nanmax(np.clip(m + sd, 0, 1)))
+            up = np.clip(m + sd, 0, 1)
+            top = max(top, np.nanmax(up))
+            under = phi <= lo + 0.45 * (hi - lo)
+            if under.any() and np.isfinite(up[under]).any():
+                left = max(left, np.nanmax(up[under]))
             ins.plot(phi, [self.q(s, "N_C") for s in ss], "o-", color=col, ms=3)
             pc = self.phic.get(sig)
             if pc and pc["found"]:
                 ax.axvline(pc["phic"], color=col, ls="--", lw=1)
-        ax.set_ylim(0, max(top, 1e-3) * 1.9)  # headroom for the inset
+        # a fraction: the axis ends at 1 at most; below that, headroom for the inset above the
+        # band on the left
+        ax.set_ylim(0, min(1.02, max(max(top, 1e-3) * 1.15, left / 0.5, 1e-3)))
         if top == 0:
             ax.text(0.5, 0.3, r"$m_\mathrm{rig}$" + f" ({rd}) = 0 at every point", transform=ax.transAxes,
                     ha="center", fontsize=8, color="0.3")

@@ -717,8 +717,9 @@ SimParams parse_scene(const std::string& text, const std::string& source,
       if (p.*(d->bp) != ref.*(d->bp))
         throw InputError(pre + "[conventions]." + d->key + " = " +
                          (p.*(d->bp) ? "true" : "false") +
-                         " contradicts [conventions].lfdem_compat = true (LF_DEM's value is " +
-                         (ref.*(d->bp) ? "true" : "false") + ")");
+                         " contradicts [conventions].lfdem_compat = true, the default (LF_DEM's "
+                         "value is " + (ref.*(d->bp) ? "true" : "false") + "); set "
+                         "[conventions].lfdem_compat = false to choose the switches one by one");
     p.apply_lfdem_compat();
   }
   validate_impl(p, source, lines);

@@ -133,7 +133,9 @@ TEST_CASE("scene: lfdem_compat sets every convention switch", "[io][scene]") {
     parse_scene("[conventions]\nym_in_su = false\n", "c.toml");
     FAIL("no error");
   } catch (const InputError& x) {
-    CHECK_THAT(std::string(x.what()), ContainsSubstring("contradicts [conventions].lfdem_compat = true"));
+    CHECK_THAT(std::string(x.what()), ContainsSubstring("contradicts [conventions].lfdem_compat = true") &&
+                                          ContainsSubstring("c.toml:2:") &&
+                                          ContainsSubstring("set [conventions].lfdem_compat = false"));
   }
   // the resolved scene reads back to the same switches
   CHECK(lfdem::scene_to_toml(parse_scene(lfdem::scene_to_toml(s), "r.toml")) == lfdem::scene_to_toml(s));

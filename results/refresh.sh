@@ -8,7 +8,7 @@
 # sweep.h5 in the sweep folder; nothing there is rewritten but these three), the two CSVs copied
 # to results/NAME/, and for the sweeps with more than a few points every figure of
 # analysis/plot_sweep_dir.py in results/NAME/figures/. A sweep still running is collected with
-# its unfinished points marked as such (collect reads only finished points' trajectories).
+# its unfinished points listed as such.
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/.." && pwd)
 [ $# -ge 2 ] || { echo "usage: results/refresh.sh LFDEM RUNS_DIR [NAME ...]" >&2; exit 2; }

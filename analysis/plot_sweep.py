@@ -394,7 +394,7 @@ class Sweep:
                 ax.axvline(pc["phic"], color=col, ls="--", lw=1)
         # a fraction: the axis ends at 1 at most; below that, headroom for the inset above the
         # band on the left
-        ax.set_ylim(0, min(1.02, max(max(top, 1e-3) * 1.15, left / 0.5, 1e-3)))
+        ax.set_ylim(0, min(1.02, max(max(top, 1e-3) * 1.15, left / 0.5)))
         if top == 0:
             ax.text(0.5, 0.3, r"$m_\mathrm{rig}$" + f" ({rd}) = 0 at every point", transform=ax.transAxes,
                     ha="center", fontsize=8, color="0.3")

@@ -164,14 +164,15 @@ std::pair<long long, double> check_same_run(const std::string& out, const std::s
     // restart but hashed the scene in its own words, so a newer binary's new keys (at their
     // defaults) changed the hash. Both scenes are read again here and compared as this lfdem
     // resolves them; only a real difference refuses.
-    std::string ht, hc;
-    try {
-      ht = scene_identity_hash(parse_scene(r.scene_toml(), out + " (its scene)", "", false));
-      hc = scene_identity_hash(parse_scene(ck.scene_toml, ckpt_path + " (its scene)", "", false));
-    } catch (const std::exception&) {
-      ht = "?";
-    }
-    if (ht != hc)
+    auto resolved = [](const std::string& text, const std::string& origin) -> std::string {
+      try {
+        return scene_identity_hash(parse_scene(text, origin, "", false));
+      } catch (const std::exception&) {
+        return "";  // unreadable here: no evidence that the scenes agree
+      }
+    };
+    const std::string ht = resolved(r.scene_toml(), out + " (its scene)");
+    if (ht.empty() || ht != resolved(ck.scene_toml, ckpt_path + " (its scene)"))
       throw InputError(both + ": their scenes differ (scene hash " + r.scene_hash() + " vs " +
                        ck.scene_hash + ")" + hint);
     warn("note: " + out + " and " + ckpt_path + " carry different scene hashes (" + r.scene_hash() +

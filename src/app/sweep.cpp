@@ -30,6 +30,7 @@
 #include <vector>
 
 #include "src/core/errors.hpp"
+#include "src/io/file_guard.hpp"
 #include "src/progress.hpp"
 #include "src/scene.hpp"
 #include "src/app/sweep_collect.hpp"
@@ -478,14 +479,6 @@ Progress_ read_progress(const std::string& path) {
   } catch (const toml::parse_error&) {
   }
   return p;
-}
-
-// The modification time of a file in nanoseconds (-1 when it does not exist): a progress file
-// a child never touched still holds the previous run's state.
-long long mtime_ns(const std::string& path) {
-  struct stat sb;
-  if (::stat(path.c_str(), &sb) != 0) return -1;
-  return (long long)sb.st_mtim.tv_sec * 1000000000LL + sb.st_mtim.tv_nsec;
 }
 
 bool finished_state(const std::string& s) { return s == "done" || s == "jammed" || s == "diverged"; }

@@ -22,6 +22,7 @@
 #include "analysis/state_diagram.hpp"
 #include "analysis/statistics.hpp"
 #include "src/core/errors.hpp"
+#include "src/io/file_guard.hpp"
 #include "src/io/h5md.hpp"
 #include "src/scene.hpp"
 
@@ -34,11 +35,6 @@ const char* const kReadings[4] = {"member", "interior", "allnbr_rigid", "isolate
 bool exists(const std::string& p) {
   struct stat st;
   return ::stat(p.c_str(), &st) == 0;
-}
-double mtime(const std::string& p) {
-  struct stat st;
-  if (::stat(p.c_str(), &st) != 0) return 0;
-  return (double)st.st_mtim.tv_sec + 1e-9 * (double)st.st_mtim.tv_nsec;
 }
 std::string read_text(const std::string& p) {
   std::ifstream f(p, std::ios::binary);
@@ -64,7 +60,7 @@ struct Row {
 void point_analysis(const std::string& dir, double W, Row& r) {
   const std::string traj = dir + "/traj.h5", ana = dir + "/analysis.h5";
   bool fresh = false;
-  if (exists(ana) && mtime(ana) >= mtime(traj)) {
+  if (exists(ana) && mtime_ns(ana) >= mtime_ns(traj)) {
     h5::quiet_errors();
     hid_t f = H5Fopen(ana.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
     if (f >= 0) {

@@ -117,6 +117,12 @@ void FileLock::release() {
   lock_path_.clear();
 }
 
+long long mtime_ns(const std::string& path) {
+  struct stat sb;
+  if (::stat(path.c_str(), &sb) != 0) return -1;
+  return (long long)sb.st_mtim.tv_sec * 1000000000LL + sb.st_mtim.tv_nsec;
+}
+
 long long free_bytes(const std::string& path) {
   struct statvfs v;
   std::string p = path;

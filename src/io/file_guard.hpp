@@ -46,6 +46,9 @@ class FileLock {
 // it does not exist); -1 when unknown.
 long long free_bytes(const std::string& path);
 
+// The modification time of `path` in nanoseconds since the epoch; -1 when it does not exist.
+long long mtime_ns(const std::string& path);
+
 // FNV-1a 64-bit, chainable: h = fnv1a(data, n, h).
 constexpr std::uint64_t kFnvOffset = 1469598103934665603ull;
 std::uint64_t fnv1a(const void* data, std::size_t n, std::uint64_t h = kFnvOffset);

@@ -6,8 +6,11 @@
 # Prints "name threads sha256" lines; run it before and after a change and diff the output.
 # Runs: 2D and 3D, stress and rate control, Euler and predictor-corrector, frictional contacts
 # from overlaps, LF_DEM conventions (the others pin the seed's, lfdem_compat = false: the
-# default before session 12, so that the references of earlier sessions still compare), IC(0) in 4 domains (on 2 threads; one domain on 1), and a restart (its checksum must equal the uninterrupted
-# run's: the line "restart ... same as 2d-stress-euler" says so), each on 1 and on 2 threads
+# default before session 12, so that the references of earlier sessions still compare; for the
+# same reason every run pins [solver] cg_rate_error = 0, the fixed tolerance before session 13,
+# except 2d-stress-rate-error, which runs the rule), IC(0) in 4 domains (on 2 threads; one domain
+# on 1), and two restarts (each checksum must equal the uninterrupted run's: the lines
+# "restart ... same as 2d-stress-euler" / "... same as 2d-stress-rate-error" say so), each on 1 and on 2 threads
 # (the thread count changes the rounding of reductions, so the two columns differ from each
 # other but each must stay the same across the change). ~1 min on 2 cores.
 set -euo pipefail
@@ -25,7 +28,15 @@ RUNS=(
   "3d-stress-pc|$B|--set system.N=150 --set run.strain=0.01 --set integration.method=predictor_corrector --set output.frame_every=0.005 --set conventions.lfdem_compat=false"
   "3d-rate-euler|$B|--set system.N=150 --set system.phi=0.6 --set run.strain=0.01 --set control.mode=rate --set control.value=1 --set output.frame_every=0.005 --set conventions.lfdem_compat=false"
   "2d-ic0-domains|$M|--set system.N=600 --set system.phi=0.78 --set run.strain=0.01 --set solver.ic0_chunk=100 --set output.frame_every=0.005 --set conventions.lfdem_compat=false"
+  "2d-stress-rate-error|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set solver.cg_rate_error=5e-3 --set solver.cg_tol_max=1e-3"
 )
+# the key list read once (grep -q on a pipe would end lfdem with SIGPIPE, which pipefail reports)
+KEYS=$("$L" scene --keys 2>/dev/null || true)
+SB="--set run.serial_below=0"
+grep -q "serial_below" <<<"$KEYS" || SB=""  # an older lfdem: no such key
+# an older lfdem (no cg_rate_error key) skips that run; the others pin the rule off
+RE="--set solver.cg_rate_error=0"
+grep -q "cg_rate_error" <<<"$KEYS" || { RE=""; unset 'RUNS[6]'; }
 sum() {
   /usr/bin/python3 - "$1" <<'EOF'
 import hashlib, sys
@@ -46,20 +57,24 @@ EOF
 }
 # every run on the threads asked for (these systems are below [run].serial_below, which would
 # otherwise put the 2-thread column on one thread)
-SB="--set run.serial_below=0"
-"$L" scene --keys 2>/dev/null | grep -q "serial_below" || SB=""  # an older lfdem: no such key
 for t in 1 2; do
   for r in "${RUNS[@]}"; do
     IFS='|' read -r name scene over <<<"$r"
+    pin=$RE; [ "$name" = 2d-stress-rate-error ] && pin=""
     # shellcheck disable=SC2086
-    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over $SB -o "$name.t$t.h5" --force -q
+    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over $pin $SB -o "$name.t$t.h5" --force -q
     echo "$name $t $(sum "$name.t$t.h5")"
   done
-  # restart: the first run stopped at strain 0.02 and continued to 0.04 in a new file
-  IFS='|' read -r name scene over <<<"${RUNS[0]}"
-  # shellcheck disable=SC2086
-  env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over $SB --strain 0.02 -o "restart.t$t.h5" --force -q
-  env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run --restart "restart.t$t.ckpt.h5" --strain 0.04 -q
-  a=$(sum "restart.t$t.h5") b=$(sum "$name.t$t.h5")
-  echo "restart $t $a $([ "$a" = "$b" ] && echo "same as $name" || echo "DIFFERS from $name")"
+  # restart: the first run (and the rule's) stopped at strain 0.02 and continued to 0.04 in a new file
+  for k in 0 6; do
+    [ -n "${RUNS[$k]:-}" ] || continue
+    IFS='|' read -r name scene over <<<"${RUNS[$k]}"
+    pin=$RE; [ "$k" = 6 ] && pin=""
+    rs=restart; [ "$k" = 6 ] && rs=restart-rate-error
+    # shellcheck disable=SC2086
+    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over $pin $SB --strain 0.02 -o "$rs.t$t.h5" --force -q
+    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run --restart "$rs.t$t.ckpt.h5" --strain 0.04 -q
+    a=$(sum "$rs.t$t.h5") b=$(sum "$name.t$t.h5")
+    echo "$rs $t $a $([ "$a" = "$b" ] && echo "same as $name" || echo "DIFFERS from $name")"
+  done
 done

@@ -92,6 +92,12 @@ struct SimParams {
   // solver
   double cg_tol = 1e-4;       // relative residual (perf/bias/README.md: no bias against 1e-10)
   double cg_tol_start = 1e-10;  // ... of the starting configuration's evaluation (no warm start; its strain-0 row)
+  // Stress control: the shear rate's error budget. Each solve's tolerance is
+  // clamp(cg_rate_error / (1 + A), cg_tol, cg_tol_max), A = |sigma_RI| / (sigma - sigma_RI) the
+  // amplification of the rate-independent column's xz stress into gamma_dot in the previous
+  // evaluation (docs/physics.md §7). 0, or cg_tol_max <= cg_tol: every solve at cg_tol.
+  double cg_rate_error = 5e-3;
+  double cg_tol_max = 1e-3;
   int cg_max_iter = 2000;
   Preconditioner preconditioner = Preconditioner::Auto;
   int ic0_chunk = 1000;       // at least this many particles per IC(0) domain (kernels/ic0.hpp; more than one thread)

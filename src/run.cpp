@@ -623,6 +623,14 @@ int run(const RunOptions& opt) {
                     100 * ph.resistance / tt, 100 * ph.precond / tt, 100 * ph.solve / tt,
                     100 * ph.stress / tt, 100 * ph.update / tt, (double)ph.cg_iterations / ph.steps);
       o << b;
+      if (ph.cg_step_solves > 0) {
+        if (ph.cg_tol_max > ph.cg_tol_min)
+          std::snprintf(b, sizeof b, " at tolerance %.2g to %.2g, geometric mean %.2g ([solver] cg_rate_error)",
+                        ph.cg_tol_min, ph.cg_tol_max, std::pow(10.0, ph.cg_log_tol_sum / ph.cg_step_solves));
+        else
+          std::snprintf(b, sizeof b, " at tolerance %.2g", ph.cg_tol_max);
+        o << b;
+      }
       if (ph.stress_parts_rows > 0) {
         std::snprintf(b, sizeof b,
                       "\n  per-force stress groups of %ld written rows: %.3g s (%.2g%% of the time in step()), "

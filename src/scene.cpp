@@ -74,6 +74,8 @@ disp_max = 1e-3
 [solver]
 cg_tol = 1e-4
 cg_tol_start = 1e-10
+cg_rate_error = 5e-3     # stress control: looser solves where contacts carry little stress
+cg_tol_max = 1e-3
 cg_max_iter = 2000
 preconditioner = "auto"
 ic0_chunk = 1000
@@ -317,6 +319,18 @@ const std::vector<KeyDef>& key_table() {
     v.push_back(R("solver", "cg_tol_start", &P::cg_tol_start, 0, true, 1, true,
                   "CG tolerance of the starting configuration's evaluation (its strain-0 row, no "
                   "warm start), in (0, 1); the tighter of it and cg_tol is used"));
+    v.push_back(R("solver", "cg_rate_error", &P::cg_rate_error, 0, false, 1, true,
+                  "stress control: the shear rate's error budget, in [0, 1). Each step's solve runs to "
+                  "tolerance cg_rate_error / (1 + A), clamped to [cg_tol, cg_tol_max], where A = "
+                  "|sigma_RI| / (sigma - sigma_RI) of the previous step (sigma_RI: the xz stress of the "
+                  "rate-independent column, which gamma_dot = (sigma - sigma_RI) / sigma_RP amplifies A "
+                  "times): loose where contacts carry little of the stress, cg_tol near jamming. 0: every "
+                  "solve at cg_tol. A scene that sets cg_tol but neither this nor cg_tol_max gets 0 (a "
+                  "fixed tolerance, as asked). Unbiased against cg_tol 1e-10 at phi 0.70-0.76 "
+                  "(perf/bias/README.md)"));
+    v.push_back(R("solver", "cg_tol_max", &P::cg_tol_max, 0, true, 1, true,
+                  "the loosest tolerance cg_rate_error's rule may use, in (0, 1); at or below cg_tol "
+                  "the rule is off"));
     v.push_back(I("solver", "cg_max_iter", &P::cg_max_iter, 1, 100000000,
                   "CG iteration limit, >= 1"));
     v.push_back(E("solver", "preconditioner", {"auto", "block_jacobi", "ic0"},
@@ -722,6 +736,11 @@ SimParams parse_scene(const std::string& text, const std::string& source,
                          "[conventions].lfdem_compat = false to choose the switches one by one");
     p.apply_lfdem_compat();
   }
+  // a scene that fixes cg_tol and says nothing of the rule gets that tolerance for every solve
+  // (scenes written before cg_rate_error existed resume as they ran)
+  if (lines.count("[solver].cg_tol") && !lines.count("[solver].cg_rate_error") &&
+      !lines.count("[solver].cg_tol_max"))
+    p.cg_rate_error = 0;
   validate_impl(p, source, lines);
   return p;
 }

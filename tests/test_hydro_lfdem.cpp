@@ -42,6 +42,7 @@ lfdem::SimParams lfdem_check_params(double sd) {
   p.integrator = lfdem::Integrator::PredictorCorrector;
   p.disp_max = 1e-3;
   p.cg_tol = 1e-10;
+  p.cg_rate_error = 0;  // a trajectory compared with LF_DEM's digits: every solve at cg_tol
   p.cg_max_iter = 5000;
   return p;
 }

@@ -529,6 +529,74 @@ BACKEND_TEST_CASE("dt_rule local_error: the error estimate follows the tolerance
   check_restart_continues(q, c, 40);
 }
 
+// [solver] cg_rate_error (src/sim/sim_impl.hpp solve_tol): under stress control each step's
+// solve runs to cg_rate_error / (1 + A) clamped to [cg_tol, cg_tol_max]; at a state where
+// contacts carry little of the stress that is looser than cg_tol, so fewer CG iterations than
+// the fixed tolerance over the same steps; the rule off (0, or cg_tol_max <= cg_tol) is
+// bitwise the fixed tolerance; rate control always solves at cg_tol; the amplification the
+// next solve uses is restart state.
+BACKEND_TEST_CASE("cg_rate_error: looser solves within [cg_tol, cg_tol_max], off is the fixed tolerance, restarts bit-identically",
+                  "[hydro][sim]") {
+  auto p = euler_params();
+  p.phi = 0.70;            // few contacts: A ~ 1, the rule loosens
+  p.control_value = 5.0;
+  p.cg_tol = 1e-8;
+  p.cg_tol_max = 1e-2;  // wide: the rule's own value decides each tolerance (no clamp)
+  auto c = small_config(p);
+  auto run = [&](const SimParams& q, int steps, std::vector<double>* eta) {
+    Simulation s(q, c);
+    for (int k = 0; k < steps; ++k) {
+      s.step();
+      if (eta) eta->push_back(s.observables().viscosity);
+      REQUIRE(s.observables().cg_residual <= q.cg_tol_max);
+    }
+    return s.phase_times();
+  };
+  auto off = p;
+  off.cg_rate_error = 0;
+  auto on = p;
+  on.cg_rate_error = 1e-4;
+  auto capped = on;
+  capped.cg_tol_max = off.cg_tol;  // the ceiling at the floor: the rule is off
+  std::vector<double> e_off, e_on, e_capped;
+  const PhaseTimes a = run(off, 60, &e_off), b = run(on, 60, &e_on), d = run(capped, 60, &e_capped);
+  INFO("fixed: " << a.cg_iterations << " CG it; rule: " << b.cg_iterations << " CG it, tolerance " << b.cg_tol_min
+                 << " to " << b.cg_tol_max << ", geometric mean " << std::pow(10.0, b.cg_log_tol_sum / b.cg_step_solves));
+  CHECK(a.cg_tol_min == p.cg_tol);
+  CHECK(a.cg_tol_max == p.cg_tol);
+  CHECK(b.cg_tol_min >= p.cg_tol);
+  CHECK(b.cg_tol_max <= p.cg_tol_max);
+  CHECK(std::pow(10.0, b.cg_log_tol_sum / b.cg_step_solves) > 100 * p.cg_tol);  // loosened
+  CHECK(b.cg_tol_max < on.cg_rate_error);  // 1 + A > 1
+  CHECK(b.cg_tol_min < b.cg_tol_max);      // A changes from step to step
+  CHECK(b.cg_iterations < a.cg_iterations);
+  CHECK(e_capped == e_off);  // bitwise
+  CHECK(e_on != e_off);
+  // the same physics: eta_r within 1e-2 relative over 60 steps from the same state
+  for (size_t k = 0; k < e_on.size(); ++k) REQUIRE(std::fabs(e_on[k] - e_off[k]) <= 1e-2 * std::fabs(e_off[k]));
+  // rate control: every solve at cg_tol
+  auto r = on;
+  r.control = Control::Rate;
+  r.control_value = 1.0;
+  const PhaseTimes rr = run(r, 20, nullptr);
+  CHECK(rr.cg_tol_min == r.cg_tol);
+  CHECK(rr.cg_tol_max == r.cg_tol);
+  check_restart_continues(on, c, 30);
+  // the restarted run's solves use the continuing run's tolerances (A is restart state)
+  {
+    Simulation x(on, c);
+    const RestartState st = state_after(x, 30);
+    Simulation y(on, c);
+    y.import_state(st);
+    for (int k = 0; k < 10; ++k) {
+      x.step();
+      y.step();
+      REQUIRE(x.observables().cg_tol == y.observables().cg_tol);
+      REQUIRE(x.observables().cg_tol > on.cg_tol);
+    }
+  }
+}
+
 // Between output strains an evaluation sums only the xz stresses (what the shear rate needs):
 // the trajectory and every xz-derived observable are bitwise those of full sums, the other
 // stress observables are NaN until output_observables() completes them (then bitwise equal).

@@ -142,6 +142,21 @@ TEST_CASE("scene: lfdem_compat sets every convention switch", "[io][scene]") {
   CHECK(lfdem::scene_to_toml(parse_scene(lfdem::scene_to_toml(o), "r.toml")) == lfdem::scene_to_toml(o));
 }
 
+TEST_CASE("scene: a scene that fixes cg_tol gets no cg_rate_error rule unless it asks", "[io][scene]") {
+  const double def = lfdem::SimParams{}.cg_rate_error;
+  REQUIRE(def > 0);
+  CHECK(parse_scene("[system]\nphi = 0.7\n", "c.toml").cg_rate_error == def);
+  CHECK(parse_scene("[solver]\ncg_tol = 1e-8\n", "c.toml").cg_rate_error == 0);
+  CHECK(parse_scene("[system]\nphi = 0.7\n", "c.toml", "", true, {"solver.cg_tol=1e-8"}).cg_rate_error == 0);
+  CHECK(parse_scene("[solver]\ncg_tol = 1e-8\ncg_rate_error = 1e-2\n", "c.toml").cg_rate_error == 1e-2);
+  CHECK(parse_scene("[solver]\ncg_tol = 1e-5\ncg_tol_max = 1e-2\n", "c.toml").cg_rate_error == def);
+  // a resolved scene (every key written) reads back with its rule
+  auto p = parse_scene("[solver]\ncg_tol = 1e-5\ncg_rate_error = 2e-3\n", "c.toml");
+  CHECK(parse_scene(lfdem::scene_to_toml(p), "r.toml").cg_rate_error == 2e-3);
+  CHECK_THROWS_AS(parse_scene("[solver]\ncg_rate_error = 1.5\n", "c.toml"), InputError);
+  CHECK_THROWS_AS(parse_scene("[solver]\ncg_rate_error = -1e-3\n", "c.toml"), InputError);
+}
+
 TEST_CASE("scene: embedded default = scenes/monolayer-2d.toml = SimParams defaults", "[io][scene]") {
   CHECK(lfdem_test::read_file(kScenes + "monolayer-2d.toml") == lfdem::default_scene_toml());
   auto p = parse_scene(lfdem::default_scene_toml(), "<default>");

@@ -41,6 +41,7 @@ struct Observables {
   double stress[kStressGroups][6] = {};
   int cg_iterations = 0;   // total over the right-hand sides of this evaluation
   double cg_residual = 0;
+  double cg_tol = 0;       // the CG tolerance of this evaluation ([solver] cg_rate_error's rule or cg_tol)
   int n_contacts = 0;
   long step = 0;
 };
@@ -57,6 +58,9 @@ struct PhaseTimes {
   double update = 0;      // velocities, contact statistics, moves, step backup
   long steps = 0, evaluations = 0;
   long cg_iterations = 0;  // summed over right-hand sides
+  long cg_step_solves = 0;     // evaluations of steps (not the starting configuration's), and
+  double cg_log_tol_sum = 0;   // ... the sum of log10 of their CG tolerances ([solver] cg_rate_error)
+  double cg_tol_min = 0, cg_tol_max = 0;  // ... their range (0 before the first)
   long ic0_shifted = 0;    // IC(0) factorisations that needed a diagonal shift
   long ic0_failed = 0;     // ... that failed even shifted (block Jacobi used instead)
   long ic0_factors = 0;    // IC(0) factorisations, and their domains and separator particles summed

@@ -83,6 +83,7 @@ std::vector<ObservableDef> make_registry() {
   // checkpoint-only state of the last evaluation
   r.push_back({"time", "1/gammadot0", "simulated time", "", false, LFDEM_OBS(time)});
   r.push_back({"cg_residual", "1", "largest relative CG residual of this evaluation", "", false, LFDEM_OBS(cg_residual)});
+  r.push_back({"cg_tol", "1", "CG tolerance of this evaluation ([solver] cg_rate_error)", "", false, LFDEM_OBS(cg_tol)});
   r.push_back({"n_contacts", "1", "number of contacts (state >= 1)", "", false, LFDEM_OBS_INT(n_contacts, int)});
   r.push_back({"step", "1", "time steps taken", "", false, LFDEM_OBS_INT(step, long)});
   return r;

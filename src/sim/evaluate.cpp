@@ -211,8 +211,8 @@ void SimImpl<Exec, DIM>::make_operator_current() {
 
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::evaluate(double tol) {
-  const double cg_tol = tol > 0 ? tol : p_.cg_tol;
   const bool stress = !u_.rate;
+  const double cg_tol = tol > 0 ? tol : solve_tol(stress);
   // --- rate-independent forces: the pair force terms (springs with their torques, repulsion, ...)
   term_forces();
   {
@@ -236,6 +236,12 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
   CGResult cg;
   cg.ncols = ncols;
   ++pht_.evaluations;
+  if (!(tol > 0)) {  // a step's own solve (not the starting configuration's cg_tol_start)
+    ++pht_.cg_step_solves;
+    pht_.cg_log_tol_sum += std::log10(cg_tol);
+    pht_.cg_tol_min = pht_.cg_tol_min > 0 ? std::min(pht_.cg_tol_min, cg_tol) : cg_tol;
+    pht_.cg_tol_max = std::max(pht_.cg_tol_max, cg_tol);
+  }
   if (R_.has_pair_blocks()) {
     bool ic = use_ic0_;
     if (ic) {
@@ -291,6 +297,10 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
       rpz += S[1][g][2];
     }
     rate = (target_stress_ - ri) / rpz;
+    // the amplification of the rate-independent column's xz stress error into gamma_dot:
+    // d(gamma_dot)/gamma_dot = A d(sigma_RI)/|sigma_RI|; the next solve's tolerance (solve_tol)
+    const double den = target_stress_ - ri;
+    cg_amp_ = den > 0 && std::isfinite(ri) ? std::fabs(ri) / den : kAmpUnknown;
     if (!std::isfinite(rate))
       throw DivergenceError("non-finite shear rate (" + fmtg(rate) + ") at strain " + fmtg(strain_));
     if (!(rate > 0) && p_.jam_steps == 0)
@@ -409,6 +419,7 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
   o.min_gap = gmin < 1e299 ? gmin : 0.0;
   o.max_overlap = omax;
   o.cg_iterations = cg.total_iterations();
+  o.cg_tol = cg_tol;
   o.cg_residual = cg.ncols > 0 ? (ncols == 2 ? cg.max_residual() : cg.residual[0]) : 0.0;
   o.step = step_;
   obs_ = o;

@@ -363,6 +363,7 @@ class SimImpl final : public SimulationBase {
     v.real("jam_window_strain", s.jam_win_strain_, s.strain_);
     v.real("dt_next", s.dt_next_, 0.0);
     v.real("max_slide_prev", s.max_slide_prev_, 0.0);  // absent before dt_slide_lag existed
+    v.real("cg_amplification", s.cg_amp_, kAmpUnknown);  // absent before cg_rate_error: cg_tol for the first solve
     v.integer("stress_light", s.stress_light_, false);  // absent before xz-only sums: full observables  // dt_rule local_error; absent before it existed: the disp_max rule starts
     v.solver("cg_warm_start", s.x_);
     v.solver("u_nonaffine", s.una_);
@@ -493,6 +494,20 @@ class SimImpl final : public SimulationBase {
   void make_operator_current();
   // the CG tolerance of the starting configuration (its evaluation and its row's stress groups)
   double start_cg_tol() const { return std::min(p_.cg_tol, p_.cg_tol_start); }
+  // the tolerance of a step's solve: [solver] cg_rate_error's rule under stress control (the
+  // shear rate's relative error budget over 1 + A, A of the previous evaluation, clamped to
+  // [cg_tol, cg_tol_max]); cg_tol under rate control, when the rule is off, or before the first
+  // evaluation (A unknown)
+  double solve_tol(bool stress) const {
+    if (!stress || !(p_.cg_rate_error > 0) || !(p_.cg_tol_max > p_.cg_tol) || !(cg_amp_ >= 0) ||
+        cg_amp_ >= kAmpUnknown)
+      return p_.cg_tol;
+    return std::min(p_.cg_tol_max, std::max(p_.cg_tol, p_.cg_rate_error / (1.0 + cg_amp_)));
+  }
+  // A of the last evaluation (stress control): |sigma_RI,xz| / (sigma - sigma_RI,xz); kAmpUnknown
+  // when gamma_dot <= 0 or before the first evaluation
+  static constexpr double kAmpUnknown = 1e300;
+  double cg_amp_ = kAmpUnknown;
   // the last evaluation summed only the xz stresses (between output strains): obs_ holds NaN
   // for the other components until complete_observables()
   bool stress_light_ = false;

@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
@@ -16,6 +17,11 @@ bool omp_oversubscribed(double load1, int threads, int cpus) {
   return load1 + threads > cpus + 0.5;
 }
 
+int omp_free_core_threads(double other, int cpus) {
+  const int busy = (int)std::lround(std::max(0.0, other));
+  return std::max(1, std::min(cpus, cpus - busy));
+}
+
 namespace {
 int usable_cpus() {
   cpu_set_t s;
@@ -23,9 +29,9 @@ int usable_cpus() {
   long n = ::sysconf(_SC_NPROCESSORS_ONLN);
   return n > 0 ? (int)n : 1;
 }
-// The thread count Kokkos will use: --kokkos-num-threads / --kokkos-threads, then
-// KOKKOS_NUM_THREADS, OMP_NUM_THREADS (first entry), else every usable core.
-int planned_threads(int argc, char** argv, int cpus) {
+// The thread count the user chose: --kokkos-num-threads / --kokkos-threads, then
+// KOKKOS_NUM_THREADS, OMP_NUM_THREADS (first entry); 0 when none (Kokkos: every usable core).
+int user_threads(int argc, char** argv) {
   for (int i = 1; i < argc; ++i) {
     const char* a = argv[i];
     for (const char* k : {"--kokkos-num-threads=", "--kokkos-threads="})
@@ -34,7 +40,7 @@ int planned_threads(int argc, char** argv, int cpus) {
   for (const char* v : {"KOKKOS_NUM_THREADS", "OMP_NUM_THREADS"})
     if (const char* s = std::getenv(v))
       if (std::atoi(s) > 0) return std::atoi(s);
-  return cpus;
+  return 0;
 }
 // Other runnable work now: the median over 5 samples 10 ms apart of the kernel's count of
 // runnable tasks (/proc/stat procs_running) less this process. Not the 1-minute load average:
@@ -75,12 +81,38 @@ void apply_omp_env_defaults(int argc, char** argv) {
   if (mark && !force) return;  // second start, or the user opted out
   ::setenv("LFDEM_OMP_ENV", "1", 1);
   if (!std::getenv("OMP_PROC_BIND")) ::setenv("OMP_PROC_BIND", "false", 1);  // read by Kokkos later
-  if (std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT")) return;
-  if (!force) {
+  const bool policy_set = std::getenv("OMP_WAIT_POLICY") || std::getenv("GOMP_SPINCOUNT");
+  bool reexec = false;
+  if (force) {
+    if (policy_set) return;
+    ::setenv("OMP_WAIT_POLICY", "passive", 1);
+    reexec = true;
+  } else {
     const int cpus = usable_cpus();
-    if (!omp_oversubscribed(other_runnable(), planned_threads(argc, argv, cpus), cpus)) return;
+    int threads = user_threads(argc, argv);
+    double other = -1;
+    if (threads == 0) {
+      // no count chosen: the cores that are free at start (a thread on a busy core makes every
+      // one of a step's ~80 parallel regions wait for it: perf/README.md "Shared machines")
+      other = other_runnable();
+      threads = omp_free_core_threads(other, cpus);
+      if (threads < cpus) {
+        const std::string t = std::to_string(threads);
+        ::setenv("OMP_NUM_THREADS", t.c_str(), 1);
+        const std::string note = t + " of " + std::to_string(cpus) + " cores: " +
+                                 std::to_string((int)std::lround(other)) + " other runnable task" +
+                                 (std::lround(other) == 1 ? "" : "s") + " at start";
+        ::setenv("LFDEM_OMP_FREE_CORES", note.c_str(), 1);
+        reexec = true;
+      }
+    }
+    if (!policy_set && threads > 1 &&
+        omp_oversubscribed(other >= 0 ? other : other_runnable(), threads, cpus)) {
+      ::setenv("OMP_WAIT_POLICY", "passive", 1);
+      reexec = true;
+    }
   }
-  ::setenv("OMP_WAIT_POLICY", "passive", 1);
+  if (!reexec) return;
   ::execv("/proc/self/exe", argv);  // libgomp reads its environment again at load
   // exec failed (no /proc): run with libgomp's defaults
 }

@@ -3,6 +3,11 @@
 // applied at the very start of main() when the user set none:
 //   OMP_PROC_BIND=false      Kokkos otherwise prints a binding warning on stdout (libgomp does
 //                            not bind by default either, so this changes no placement)
+//   OMP_NUM_THREADS=free     when the user chose no thread count and other runnable work holds
+//                            cores at start: the free cores only (omp_free_core_threads). On
+//                            the 2-core VM with one competing process, N = 2000: 2 threads
+//                            3.3 ms/step (passive) against 2.4 on the free core, 1.75 alone
+//                            (perf/README.md "Shared machines").
 //   OMP_WAIT_POLICY=passive  only when the machine is oversubscribed at start (see
 //                            omp_oversubscribed): threads waiting at the end of a parallel
 //                            region then sleep at once instead of spinning. With a competing
@@ -24,5 +29,10 @@ void apply_omp_env_defaults(int argc, char** argv);
 // the lagging 1-minute load average) plus our threads exceeds the cores we may run on by more
 // than half a core.
 bool omp_oversubscribed(double load1, int threads, int cpus);
+
+// The thread count when the user chose none: the cores not taken by other runnable work at
+// start (`other`, rounded), at least 1. With it OMP_NUM_THREADS is set for the re-exec and
+// LFDEM_OMP_FREE_CORES says why (`lfdem run` prints it).
+int omp_free_core_threads(double other, int cpus);
 
 }  // namespace lfdem

@@ -333,6 +333,10 @@ int run(const RunOptions& opt) {
                              (Kokkos::DefaultExecutionSpace().concurrency() == 1 ? " thread" : " threads")
                        : std::string())
       << ")";
+    if (const char* fc = std::getenv("LFDEM_OMP_FREE_CORES")) {  // src/omp_env.hpp
+      if (!serial) o << "\nthreads: " << fc << " (OMP_NUM_THREADS chooses the count)";
+      ::unsetenv("LFDEM_OMP_FREE_CORES");
+    }
     log(o.str());
   }
 

@@ -599,12 +599,43 @@ TEST_CASE("faults: OpenMP defaults reach libgomp (re-exec) and silence Kokkos' b
   CHECK(lfdem::omp_oversubscribed(0.2, 4, 2));   // more threads than cores
   CHECK_FALSE(lfdem::omp_oversubscribed(0.1, 2, 2));  // an idle machine
   CHECK_FALSE(lfdem::omp_oversubscribed(3.0, 4, 16));
+  // no thread count chosen: the free cores, at least one
+  CHECK(lfdem::omp_free_core_threads(0.0, 2) == 2);
+  CHECK(lfdem::omp_free_core_threads(0.4, 2) == 2);
+  CHECK(lfdem::omp_free_core_threads(1.0, 2) == 1);
+  CHECK(lfdem::omp_free_core_threads(5.0, 2) == 1);
+  CHECK(lfdem::omp_free_core_threads(3.0, 16) == 13);
+  CHECK(lfdem::omp_free_core_threads(-1.0, 4) == 4);
   // the user's own choice is kept, and LFDEM_OMP_ENV=0 turns the defaults off
   out = run_clean_env("OMP_DISPLAY_ENV=verbose OMP_WAIT_POLICY=active", args, rc);
   CHECK_THAT(out, !ContainsSubstring("GOMP_SPINCOUNT = '0'"));
   CHECK_THAT(out, ContainsSubstring("OMP_WAIT_POLICY = 'ACTIVE'"));
   out = run_clean_env("OMP_DISPLAY_ENV=verbose LFDEM_OMP_ENV=0", args, rc);
   CHECK_THAT(out, !ContainsSubstring("GOMP_SPINCOUNT = '0'"));
+  // beside a competing CPU-bound process, without a thread count: fewer threads than cores
+  // (libgomp's view after the re-exec); a count the user chose is kept
+  const long cpus = ::sysconf(_SC_NPROCESSORS_ONLN);
+  if (cpus >= 2) {
+    const pid_t hog = ::fork();
+    if (hog == 0) {
+      for (volatile unsigned long k = 0;; ++k) {
+      }
+    }
+    REQUIRE(hog > 0);
+    ::usleep(200000);
+    out = run_clean_env("OMP_DISPLAY_ENV=verbose", args, rc);
+    const std::string chosen = run_clean_env("OMP_DISPLAY_ENV=verbose OMP_NUM_THREADS=" + std::to_string(cpus), args, rc);
+    ::kill(hog, SIGKILL);
+    ::waitpid(hog, nullptr, 0);
+    auto nthreads = [](const std::string& text) {
+      const auto k = text.rfind("OMP_NUM_THREADS = '");  // the re-executed start's (printed last)
+      return k == std::string::npos ? -1 : std::atoi(text.c_str() + k + 19);
+    };
+    INFO(out);
+    CHECK(nthreads(out) >= 1);
+    CHECK(nthreads(out) < cpus);
+    CHECK(nthreads(chosen) == cpus);
+  }
 }
 
 TEST_CASE("faults: a second --force run does not destroy a live run's output", "[faults]") {

@@ -326,8 +326,8 @@ const std::vector<KeyDef>& key_table() {
                   "rate-independent column, which gamma_dot = (sigma - sigma_RI) / sigma_RP amplifies A "
                   "times): loose where contacts carry little of the stress, cg_tol near jamming. 0: every "
                   "solve at cg_tol. A scene that sets cg_tol but neither this nor cg_tol_max gets 0 (a "
-                  "fixed tolerance, as asked). Unbiased against cg_tol 1e-10 at phi 0.70-0.76 "
-                  "(perf/bias/README.md)"));
+                  "fixed tolerance, as asked), and so does a 3D scene that does not set it. Bias "
+                  "sweeps against cg_tol 1e-10 in 2D, phi 0.70-0.78: perf/bias/README.md"));
     v.push_back(R("solver", "cg_tol_max", &P::cg_tol_max, 0, true, 1, true,
                   "the loosest tolerance cg_rate_error's rule may use, in (0, 1); at or below cg_tol "
                   "the rule is off"));
@@ -737,9 +737,10 @@ SimParams parse_scene(const std::string& text, const std::string& source,
     p.apply_lfdem_compat();
   }
   // a scene that fixes cg_tol and says nothing of the rule gets that tolerance for every solve
-  // (scenes written before cg_rate_error existed resume as they ran)
-  if (lines.count("[solver].cg_tol") && !lines.count("[solver].cg_rate_error") &&
-      !lines.count("[solver].cg_tol_max"))
+  // (scenes written before cg_rate_error existed resume as they ran); in 3D the rule is off
+  // unless asked for (its bias sweeps are 2D: perf/bias/README.md)
+  if (!lines.count("[solver].cg_rate_error") &&
+      ((lines.count("[solver].cg_tol") && !lines.count("[solver].cg_tol_max")) || p.dim == 3))
     p.cg_rate_error = 0;
   validate_impl(p, source, lines);
   return p;

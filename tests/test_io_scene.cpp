@@ -150,6 +150,9 @@ TEST_CASE("scene: a scene that fixes cg_tol gets no cg_rate_error rule unless it
   CHECK(parse_scene("[system]\nphi = 0.7\n", "c.toml", "", true, {"solver.cg_tol=1e-8"}).cg_rate_error == 0);
   CHECK(parse_scene("[solver]\ncg_tol = 1e-8\ncg_rate_error = 1e-2\n", "c.toml").cg_rate_error == 1e-2);
   CHECK(parse_scene("[solver]\ncg_tol = 1e-5\ncg_tol_max = 1e-2\n", "c.toml").cg_rate_error == def);
+  // 3D: off unless asked for (the bias sweeps are 2D)
+  CHECK(parse_scene("[system]\ndimension = 3\nphi = 0.5\n", "c.toml").cg_rate_error == 0);
+  CHECK(parse_scene("[system]\ndimension = 3\nphi = 0.5\n[solver]\ncg_rate_error = 5e-3\n", "c.toml").cg_rate_error == 5e-3);
   // a resolved scene (every key written) reads back with its rule
   auto p = parse_scene("[solver]\ncg_tol = 1e-5\ncg_rate_error = 2e-3\n", "c.toml");
   CHECK(parse_scene(lfdem::scene_to_toml(p), "r.toml").cg_rate_error == 2e-3);

@@ -32,9 +32,12 @@ RUNS=(
 )
 # the key list read once (grep -q on a pipe would end lfdem with SIGPIPE, which pipefail reports)
 KEYS=$("$L" scene --keys 2>/dev/null || true)
+# every run on the threads asked for (these systems are below [run].serial_below, which would
+# otherwise put the 2-thread column on one thread)
 SB="--set run.serial_below=0"
 grep -q "serial_below" <<<"$KEYS" || SB=""  # an older lfdem: no such key
-# an older lfdem (no cg_rate_error key) skips that run; the others pin the rule off
+# the rule pinned off before each run's own overrides (the last --set of a key wins, so
+# 2d-stress-rate-error keeps its rule); an older lfdem (no cg_rate_error key) skips that run
 RE="--set solver.cg_rate_error=0"
 grep -q "cg_rate_error" <<<"$KEYS" || { RE=""; unset 'RUNS[6]'; }
 sum() {
@@ -55,24 +58,20 @@ with h5py.File(sys.argv[1], "r") as f:
 print(h.hexdigest())
 EOF
 }
-# every run on the threads asked for (these systems are below [run].serial_below, which would
-# otherwise put the 2-thread column on one thread)
 for t in 1 2; do
   for r in "${RUNS[@]}"; do
     IFS='|' read -r name scene over <<<"$r"
-    pin=$RE; [ "$name" = 2d-stress-rate-error ] && pin=""
     # shellcheck disable=SC2086
-    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over $pin $SB -o "$name.t$t.h5" --force -q
+    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $RE $over $SB -o "$name.t$t.h5" --force -q
     echo "$name $t $(sum "$name.t$t.h5")"
   done
   # restart: the first run (and the rule's) stopped at strain 0.02 and continued to 0.04 in a new file
   for k in 0 6; do
     [ -n "${RUNS[$k]:-}" ] || continue
     IFS='|' read -r name scene over <<<"${RUNS[$k]}"
-    pin=$RE; [ "$k" = 6 ] && pin=""
     rs=restart; [ "$k" = 6 ] && rs=restart-rate-error
     # shellcheck disable=SC2086
-    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $over $pin $SB --strain 0.02 -o "$rs.t$t.h5" --force -q
+    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $RE $over $SB --strain 0.02 -o "$rs.t$t.h5" --force -q
     env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run --restart "$rs.t$t.ckpt.h5" --strain 0.04 -q
     a=$(sum "$rs.t$t.h5") b=$(sum "$name.t$t.h5")
     echo "$rs $t $a $([ "$a" = "$b" ] && echo "same as $name" || echo "DIFFERS from $name")"

@@ -90,24 +90,25 @@ void apply_omp_env_defaults(int argc, char** argv) {
   } else {
     const int cpus = usable_cpus();
     int threads = user_threads(argc, argv);
-    double other = -1;
-    if (threads == 0) {
+    const bool chosen = threads > 0;
+    // sampled only when a decision needs it (40 ms): a chosen count keeps its threads, and one
+    // thread or a policy of the user's own leaves nothing to decide
+    const double other = chosen && (policy_set || threads == 1) ? 0.0 : other_runnable();
+    if (!chosen) {
       // no count chosen: the cores that are free at start (a thread on a busy core makes every
       // one of a step's ~80 parallel regions wait for it: perf/README.md "Shared machines")
-      other = other_runnable();
       threads = omp_free_core_threads(other, cpus);
       if (threads < cpus) {
         const std::string t = std::to_string(threads);
+        const long busy = std::lround(other);
         ::setenv("OMP_NUM_THREADS", t.c_str(), 1);
-        const std::string note = t + " of " + std::to_string(cpus) + " cores: " +
-                                 std::to_string((int)std::lround(other)) + " other runnable task" +
-                                 (std::lround(other) == 1 ? "" : "s") + " at start";
+        const std::string note = t + " of " + std::to_string(cpus) + " cores: " + std::to_string(busy) +
+                                 " other runnable task" + (busy == 1 ? "" : "s") + " at start";
         ::setenv("LFDEM_OMP_FREE_CORES", note.c_str(), 1);
         reexec = true;
       }
     }
-    if (!policy_set && threads > 1 &&
-        omp_oversubscribed(other >= 0 ? other : other_runnable(), threads, cpus)) {
+    if (!policy_set && threads > 1 && omp_oversubscribed(other, threads, cpus)) {
       ::setenv("OMP_WAIT_POLICY", "passive", 1);
       reexec = true;
     }

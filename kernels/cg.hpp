@@ -341,8 +341,8 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
   }
   if (zero_col[0] || zero_col[1]) {  // b = 0: x = 0 exactly
     const bool z0 = zero_col[0], z1 = zero_col[1];
-    Kokkos::parallel_for(
-        "lfdem::cg_zero_cols", Kokkos::RangePolicy<Exec>(0, nrows), KOKKOS_LAMBDA(const int r) {
+    for_rows<Exec>(
+        "lfdem::cg_zero_cols", nrows, KOKKOS_LAMBDA(const int r) {
           if (z0) X(r, 0) = R(r, 0) = 0;
           if (z1 && two) X(r, 1) = R(r, 1) = 0;
         });
@@ -353,8 +353,8 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
   rz[1] = red[1];
   {  // p = z for active columns, 0 for converged ones
     const double g0 = done[0] ? 0.0 : 1.0, g1 = done[1] ? 0.0 : 1.0;
-    Kokkos::parallel_for(
-        "lfdem::cg_p0", Kokkos::RangePolicy<Exec>(0, nrows), KOKKOS_LAMBDA(const int r) {
+    for_rows<Exec>(
+        "lfdem::cg_p0", nrows, KOKKOS_LAMBDA(const int r) {
           P(r, 0) = g0 * Z(r, 0);
           if (two) P(r, 1) = g1 * Z(r, 1);
         });
@@ -394,8 +394,8 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
     cg_detail::cg_directions(done, rz, red, ncols, g, beta);
     {  // p = z + beta p
       const double g0 = g[0], g1 = g[1], b0 = beta[0], b1 = beta[1];
-      Kokkos::parallel_for(
-          "lfdem::cg_update_p", Kokkos::RangePolicy<Exec>(0, nrows), KOKKOS_LAMBDA(const int r) {
+      for_rows<Exec>(
+          "lfdem::cg_update_p", nrows, KOKKOS_LAMBDA(const int r) {
             P(r, 0) = g0 * Z(r, 0) + b0 * P(r, 0);
             if (two) P(r, 1) = g1 * Z(r, 1) + b1 * P(r, 1);
           });

@@ -1,5 +1,6 @@
 // Block IC(0) preconditioner of the resistance operator. See kernels/ic0.hpp.
 #include "kernels/ic0.hpp"
+#include "kernels/row_reduce.hpp"
 
 #include <stdexcept>
 
@@ -26,8 +27,10 @@ struct RowFactor {
   int n;
   bool has_sep;
   double sc;
+  bool local;  // a pivot block that is not SPD is replaced by its row's own (shifted) A_ii
   KOKKOS_INLINE_FUNCTION int key(int j) const { return rank_key(sep, j, n, has_sep); }
-  KOKKOS_INLINE_FUNCTION bool operator()(const int i, const bool pairs) const {
+  // 0: row factored; 1: its pivot replaced (local); -1: breakdown
+  KOKKOS_INLINE_FUNCTION int operator()(const int i, const bool pairs) const {
     double D[ND][ND];
     for (int a = 0; a < ND; ++a)
       for (int b = 0; b < ND; ++b) D[a][b] = DG(i, a, b);
@@ -91,14 +94,27 @@ struct RowFactor {
         D[b][a] = s;
       }
     double Di[ND][ND];
-    if (!spd_inverse<ND>(D, Di)) return false;
+    int fixed = 0;
+    if (!spd_inverse<ND>(D, Di)) {
+      if (!local) return -1;
+      // D_i := A_ii (its diagonal times sc where the factorisation is shifted, sc > 1): a
+      // principal block of the SPD R, so SPD, and M = (D + W) D^-1 (D + W)^T stays SPD with
+      // every W kept; only this row's Schur update is dropped
+      const double g = sc > 1 ? sc : 1.0;
+      for (int a = 0; a < ND; ++a)
+        for (int b = 0; b < ND; ++b) D[a][b] = DG(i, a, b) * (a == b ? g : 1.0);
+      if (!spd_inverse<ND>(D, Di)) return -1;
+      fixed = 1;
+    }
     for (int a = 0; a < ND; ++a)
       for (int b = 0; b < ND; ++b) DI(i, a, b) = Di[a][b];
-    return true;
+    return fixed;
   }
 };
 
-// The sweeps' row operations on columns c0 .. c0+nc-1.
+// The sweeps' row operations on columns c0 .. c0+nc-1. Force-inlined: a sweep's work item is a
+// loop over rows, and with the row loop called from two places (for_rows: inline on a host-task
+// thread, else Kokkos) GCC 12 stopped inlining them, +20 % instructions in the sweeps (callgrind).
 template <int ND, class IV, class BV, class RV, class ZV, class TV>
 struct RowSweep {
   IV lo, col;
@@ -111,7 +127,7 @@ struct RowSweep {
   // the accumulators stay in registers: with a run-time count the N = 500 sweeps took 34 us per
   // call (perf/README.md "IC(0) sweeps"); the arithmetic and its order are the same either way.
   template <int NC>
-  KOKKOS_INLINE_FUNCTION void forward_nc(const int i, const int c0, const bool pairs) const {
+  KOKKOS_FORCEINLINE_FUNCTION void forward_nc(const int i, const int c0, const bool pairs) const {
     double s[NC][ND];
     for (int c = 0; c < NC; ++c)
       for (int a = 0; a < ND; ++a) s[c][a] = R(i * ND + a, c0 + c);
@@ -137,14 +153,14 @@ struct RowSweep {
       for (int c = 0; c < NC; ++c) Z(i * ND + a, c0 + c) = acc[c];
     }
   }
-  KOKKOS_INLINE_FUNCTION void forward(const int i, const int c0, const int nc, const bool pairs) const {
+  KOKKOS_FORCEINLINE_FUNCTION void forward(const int i, const int c0, const int nc, const bool pairs) const {
     if (nc == 2) forward_nc<2>(i, c0, pairs);
     else forward_nc<1>(i, c0, pairs);
   }
   // backward: z_i = u_i - D_i^-1 t_i with t_i = sum_{j after i} W_ji^T z_j, scattered from row
   // j to its lower neighbours once z_j is final
   template <int NC>
-  KOKKOS_INLINE_FUNCTION void backward_nc(const int i, const int c0) const {
+  KOKKOS_FORCEINLINE_FUNCTION void backward_nc(const int i, const int c0) const {
     double zi[NC][ND];
     for (int a = 0; a < ND; ++a) {
       double acc[NC];
@@ -171,7 +187,7 @@ struct RowSweep {
       }
     }
   }
-  KOKKOS_INLINE_FUNCTION void backward(const int i, const int c0, const int nc) const {
+  KOKKOS_FORCEINLINE_FUNCTION void backward(const int i, const int c0, const int nc) const {
     if (nc == 2) backward_nc<2>(i, c0);
     else backward_nc<1>(i, c0);
   }
@@ -305,38 +321,44 @@ bool BlockIC0<Exec, DIM>::numeric(const ResistanceOperator<Exec, DIM>& R, double
   const int n = n_, m = m_;
   const bool pairs = nnz_ > 0;
   const ic0_detail::RowFactor<ND, IView1D<Mem>, BlockView, IView1D<Mem>> row{
-      lo_offsets, lo_col, lo_pair, R.pt.p1, R.diag, R.off, W, Dinv, sep, n, m > 1, 1.0 + alpha};
+      lo_offsets, lo_col, lo_pair, R.pt.p1, R.diag, R.off, W, Dinv, sep, n, m > 1, 1.0 + alpha, local_pivots_};
   auto S = sep;
-  int bad = 0;
+  int bad = 0, fix = 0, fix_sep = 0;
   // One work item per domain: within it the factorisation is a sequential recurrence over its
   // interior particles; then the separator, in one work item after every domain.
   Kokkos::parallel_reduce(
       "lfdem::ic0_factor", Kokkos::RangePolicy<Exec>(0, m),
-      KOKKOS_LAMBDA(const int d, int& nbad) {
+      KOKKOS_LAMBDA(const int d, int& nbad, int& nfix) {
         const int i_end = ic0_detail::domain_begin(d + 1, n, m);
         for (int i = ic0_detail::domain_begin(d, n, m); i < i_end; ++i) {
           if (m > 1 && S(i)) continue;
-          if (!row(i, pairs)) {
+          const int st = row(i, pairs);
+          if (st < 0) {
             nbad += 1;
             return;
           }
+          nfix += st;
         }
       },
-      Kokkos::Sum<int>(bad));
+      bad, fix);
   if (bad == 0 && nsep_ > 0) {
     auto SL = sep_list;
     const int ns = nsep_;
     Kokkos::parallel_reduce(
         "lfdem::ic0_factor_separator", Kokkos::RangePolicy<Exec>(0, 1),
-        KOKKOS_LAMBDA(const int, int& nbad) {
-          for (int s = 0; s < ns; ++s)
-            if (!row(SL(s), pairs)) {
+        KOKKOS_LAMBDA(const int, int& nbad, int& nfix) {
+          for (int s = 0; s < ns; ++s) {
+            const int st = row(SL(s), pairs);
+            if (st < 0) {
               nbad += 1;
               return;
             }
+            nfix += st;
+          }
         },
-        Kokkos::Sum<int>(bad));
+        bad, fix_sep);
   }
+  local_fixed_ = fix + fix_sep;
   return bad == 0;
 }
 
@@ -364,6 +386,24 @@ bool BlockIC0<Exec, DIM>::factor(const ResistanceOperator<Exec, DIM>& R) {
 }
 
 template <class Exec, int DIM>
+void BlockIC0<Exec, DIM>::share_factor(const BlockIC0& f) {
+  // all of f (its views shared), then this object's own scratch back
+  const Scratch t = t_;
+  const auto d = dots_;
+  const auto dh = dots_host_;
+  *this = f;
+  t_ = t;
+  dots_ = d;
+  dots_host_ = dh;
+  zs_ = Scratch();  // apply_dot's column split is for two columns in one call
+  if ((int)t_.extent(0) != n_ * ND) t_ = Scratch("lfdem::ic0_t", n_ * ND, 2);
+  if ((int)dots_.extent(0) != chunks()) {
+    dots_ = Kokkos::View<double* [2], Mem>("lfdem::ic0_dots", chunks());
+    dots_host_ = Kokkos::create_mirror_view(dots_);
+  }
+}
+
+template <class Exec, int DIM>
 void BlockIC0<Exec, DIM>::apply(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols) const {
   double rz[2];
   apply_dot(r, z, ncols, rz);
@@ -387,15 +427,26 @@ void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>&
     sweeps(r, zs_, ncols, 2);
     auto Z = z;
     auto ZS = zs_;
-    Kokkos::parallel_for(
-        "lfdem::ic0_scatter_cols", Kokkos::RangePolicy<Exec>(0, n_ * ND), KOKKOS_LAMBDA(const int q) {
+    for_rows<Exec>(
+        "lfdem::ic0_scatter_cols", n_ * ND, KOKKOS_LAMBDA(const int q) {
           Z(q, 0) = ZS(q, 0);
           Z(q, 1) = ZS(q, 1);
         });
   }
+  // domain order: deterministic. A host-task thread (kernels/host_tasks.hpp) reads dots_ in
+  // place: no deep_copy, which may fence or call profiling hooks from two threads.
+  if constexpr (RowChunk<Exec>::host) {
+    if (inline_dispatch()) {
+      for (int q = 0; q < chunks(); ++q) {
+        rz[0] += dots_(q, 0);
+        if (ncols > 1) rz[1] += dots_(q, 1);
+      }
+      return;
+    }
+  }
   auto hd = dots_host_;
   Kokkos::deep_copy(hd, dots_);
-  for (int q = 0; q < chunks(); ++q) {  // domain order: deterministic
+  for (int q = 0; q < chunks(); ++q) {
     rz[0] += hd(q, 0);
     if (ncols > 1) rz[1] += hd(q, 1);
   }
@@ -410,8 +461,8 @@ void BlockIC0<Exec, DIM>::sweeps(const MultiVec<Mem>& r, const ZV& z, int ncols,
       lo_offsets, lo_col, W, Dinv, r, z, t_};
   const bool pairs = nnz_ > 0;
   const int cpw = ncols / ngroups;
-  Kokkos::parallel_for(
-      "lfdem::ic0_sweeps", Kokkos::RangePolicy<Exec>(0, ngroups), KOKKOS_LAMBDA(const int w) {
+  for_rows<Exec>(
+      "lfdem::ic0_sweeps", ngroups, KOKKOS_LAMBDA(const int w) {
         const int c0 = w * cpw, nc = cpw;
         for (int i = 0; i < n; ++i) rs.forward(i, c0, nc, pairs);
         if (pairs) {
@@ -432,8 +483,8 @@ void BlockIC0<Exec, DIM>::sweeps_domains(const MultiVec<Mem>& r, const MultiVec<
       lo_offsets, lo_col, W, Dinv, r, z, t_};
   const bool pairs = nnz_ > 0;
   // 1. forward over each domain's interior (in parallel), clearing the backward accumulator
-  Kokkos::parallel_for(
-      "lfdem::ic0_sweeps_forward", Kokkos::RangePolicy<Exec>(0, m), KOKKOS_LAMBDA(const int d) {
+  for_rows<Exec>(
+      "lfdem::ic0_sweeps_forward", m, KOKKOS_LAMBDA(const int d) {
         const int i_beg = ic0_detail::domain_begin(d, n, m), i_end = ic0_detail::domain_begin(d + 1, n, m);
         for (int i = i_beg; i < i_end; ++i)
           if (!S(i)) rs.forward(i, 0, ncols, pairs);
@@ -441,14 +492,14 @@ void BlockIC0<Exec, DIM>::sweeps_domains(const MultiVec<Mem>& r, const MultiVec<
       });
   // 2. the separator: forward, then backward (scattering into every domain's interior)
   if (ns > 0)
-    Kokkos::parallel_for(
-        "lfdem::ic0_sweeps_separator", Kokkos::RangePolicy<Exec>(0, 1), KOKKOS_LAMBDA(const int) {
+    for_rows<Exec>(
+        "lfdem::ic0_sweeps_separator", 1, KOKKOS_LAMBDA(const int) {
           for (int s = 0; s < ns; ++s) rs.forward(SL(s), 0, ncols, pairs);
           for (int s = ns - 1; s >= 0; --s) rs.backward(SL(s), 0, ncols);
         });
   // 3. backward over each domain's interior (in parallel), then its rows' r.z
-  Kokkos::parallel_for(
-      "lfdem::ic0_sweeps_backward", Kokkos::RangePolicy<Exec>(0, m), KOKKOS_LAMBDA(const int d) {
+  for_rows<Exec>(
+      "lfdem::ic0_sweeps_backward", m, KOKKOS_LAMBDA(const int d) {
         const int i_beg = ic0_detail::domain_begin(d, n, m), i_end = ic0_detail::domain_begin(d + 1, n, m);
         if (pairs)
           for (int i = i_end - 1; i >= i_beg; --i)

@@ -42,6 +42,9 @@
 //   M.apply(r, z, ncols);                  // z = M^-1 r, first ncols columns
 //   M.shift(); M.lower_blocks(); M.set_chunk_rows(r); M.chunks() (the domains m);
 //   M.separator_size()
+//   M2.share_factor(M);                    // M2 = M's factor (views shared) with scratch of its
+//                                          // own, so that M and M2 can sweep different columns
+//                                          // on two host threads at once (kernels/host_tasks.hpp)
 #include "kernels/resistance.hpp"
 #include "kernels/instantiate.hpp"
 
@@ -59,7 +62,11 @@ class BlockIC0 {
   // the same, also returning rz[c] = r(:,c) . z(:,c) (CG's r.z, summed in the sweep's order)
   void apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>& z, int ncols, double rz[2]) const;
 
+  void share_factor(const BlockIC0& f);
+
   double shift() const { return shift_; }
+  void set_local_pivots(bool on) { local_pivots_ = on; }
+  int local_pivots() const { return local_fixed_; }
   int lower_blocks() const { return nnz_; }
   int n() const { return n_; }
   void set_chunk_rows(int r) { chunk_rows_ = r > 0 ? r : 1; }
@@ -91,6 +98,8 @@ class BlockIC0 {
  private:
   int n_ = 0, nnz_ = 0, chunk_rows_ = 1000, m_ = 1, nsep_ = 0;
   double shift_ = 0;
+  bool local_pivots_ = true;
+  int local_fixed_ = 0;  // pivots replaced in the last factorisation
   Scratch t_;   // backward-sweep accumulator
   Scratch zs_;  // the sweeps' output when the two columns are swept by different work items
   Kokkos::View<double* [2], Mem> dots_;  // r.z per domain and column

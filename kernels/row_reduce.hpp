@@ -13,20 +13,49 @@
 //   reduce_rows<Exec>(label, n, f, s0, s1)           f(int row, double& a0, double& a1)
 //   reduce_rows<Exec>(label, n, f, s0, s1, s2, s3)   f(int row, double& a0, ..., double& a3)
 // f adds its row's contributions to the a's (a KOKKOS_LAMBDA or functor, not a generic lambda).
+//   for_rows<Exec>(label, n, f)                      f(int row), a parallel_for over rows
+// On a thread inside run_host_tasks (kernels/host_tasks.hpp) both run inline: plain loops over
+// the same chunks in order, i.e. Kokkos::Serial's arithmetic, without Kokkos dispatch.
 #include <Kokkos_Core.hpp>
+
+#include "kernels/host_tasks.hpp"
 
 namespace lfdem {
 
 template <class Exec>
 struct RowChunk {
-  static constexpr int rows = Kokkos::SpaceAccessibility<Exec, Kokkos::HostSpace>::accessible ? 64 : 1;
+  static constexpr bool host = Kokkos::SpaceAccessibility<Exec, Kokkos::HostSpace>::accessible;
+  static constexpr int rows = host ? 64 : 1;
 };
+
+// for_rows<Exec>(label, n, f): f(row) for every row; inline on a host-task thread
+template <class Exec, class F>
+void for_rows(const char* label, int n, const F& f) {
+  if constexpr (RowChunk<Exec>::host) {
+    if (inline_dispatch()) {
+      for (int r = 0; r < n; ++r) f(r);
+      return;
+    }
+  }
+  Kokkos::parallel_for(label, Kokkos::RangePolicy<Exec>(0, n), f);
+}
 
 template <class Exec, class F>
 void reduce_rows(const char* label, int n, const F& f, double& s0) {
   constexpr int CH = RowChunk<Exec>::rows;
   const int items = (n + CH - 1) / CH;
   s0 = 0;
+  if constexpr (RowChunk<Exec>::host) {
+    if (inline_dispatch()) {
+      for (int it = 0; it < items; ++it) {
+        double l0 = 0;
+        const int r0 = it * CH, r1 = r0 + CH < n ? r0 + CH : n;
+        for (int r = r0; r < r1; ++r) f(r, l0);
+        s0 += l0;
+      }
+      return;
+    }
+  }
   Kokkos::parallel_reduce(
       label, Kokkos::RangePolicy<Exec>(0, items),
       KOKKOS_LAMBDA(const int it, double& t0) {
@@ -44,6 +73,18 @@ void reduce_rows(const char* label, int n, const F& f, double& s0, double& s1) {
   constexpr int CH = RowChunk<Exec>::rows;
   const int items = (n + CH - 1) / CH;
   s0 = s1 = 0;
+  if constexpr (RowChunk<Exec>::host) {
+    if (inline_dispatch()) {
+      for (int it = 0; it < items; ++it) {
+        double l0 = 0, l1 = 0;
+        const int r0 = it * CH, r1 = r0 + CH < n ? r0 + CH : n;
+        for (int r = r0; r < r1; ++r) f(r, l0, l1);
+        s0 += l0;
+        s1 += l1;
+      }
+      return;
+    }
+  }
   Kokkos::parallel_reduce(
       label, Kokkos::RangePolicy<Exec>(0, items),
       KOKKOS_LAMBDA(const int it, double& t0, double& t1) {
@@ -62,6 +103,20 @@ void reduce_rows(const char* label, int n, const F& f, double& s0, double& s1, d
   constexpr int CH = RowChunk<Exec>::rows;
   const int items = (n + CH - 1) / CH;
   s0 = s1 = s2 = s3 = 0;
+  if constexpr (RowChunk<Exec>::host) {
+    if (inline_dispatch()) {
+      for (int it = 0; it < items; ++it) {
+        double l0 = 0, l1 = 0, l2 = 0, l3 = 0;
+        const int r0 = it * CH, r1 = r0 + CH < n ? r0 + CH : n;
+        for (int r = r0; r < r1; ++r) f(r, l0, l1, l2, l3);
+        s0 += l0;
+        s1 += l1;
+        s2 += l2;
+        s3 += l3;
+      }
+      return;
+    }
+  }
   Kokkos::parallel_reduce(
       label, Kokkos::RangePolicy<Exec>(0, items),
       KOKKOS_LAMBDA(const int it, double& t0, double& t1, double& t2, double& t3) {

@@ -8,7 +8,9 @@
 # from overlaps, LF_DEM conventions (the others pin the seed's, lfdem_compat = false: the
 # default before session 12, so that the references of earlier sessions still compare; for the
 # same reason every run pins [solver] cg_rate_error = 0, the fixed tolerance before session 13,
-# except 2d-stress-rate-error, which runs the rule), IC(0) in 4 domains (on 2 threads; one domain
+# except 2d-stress-rate-error, which runs the rule; and ic0_local_pivots = false, columns_apart =
+# false, the behaviour before session 14, except in 2d-columns-apart, whose 2-thread line must
+# equal its 1-thread line), IC(0) in 4 domains (on 2 threads; one domain
 # on 1), and two restarts (each checksum must equal the uninterrupted run's: the lines
 # "restart ... same as 2d-stress-euler" / "... same as 2d-stress-rate-error" say so), each on 1 and on 2 threads
 # (the thread count changes the rounding of reductions, so the two columns differ from each
@@ -29,6 +31,7 @@ RUNS=(
   "3d-rate-euler|$B|--set system.N=150 --set system.phi=0.6 --set run.strain=0.01 --set control.mode=rate --set control.value=1 --set output.frame_every=0.005 --set conventions.lfdem_compat=false"
   "2d-ic0-domains|$M|--set system.N=600 --set system.phi=0.78 --set run.strain=0.01 --set solver.ic0_chunk=100 --set output.frame_every=0.005 --set conventions.lfdem_compat=false"
   "2d-stress-rate-error|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set solver.cg_rate_error=5e-3 --set solver.cg_tol_max=1e-3"
+  "2d-columns-apart|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set run.serial_below=1000 --set solver.columns_apart=true --set solver.ic0_local_pivots=true"
 )
 # the key list read once (grep -q on a pipe would end lfdem with SIGPIPE, which pipefail reports)
 KEYS=$("$L" scene --keys 2>/dev/null || true)
@@ -40,6 +43,16 @@ grep -q "serial_below" <<<"$KEYS" || SB=""  # an older lfdem: no such key
 # 2d-stress-rate-error keeps its rule); an older lfdem (no cg_rate_error key) skips that run
 RE="--set solver.cg_rate_error=0"
 grep -q "cg_rate_error" <<<"$KEYS" || { RE=""; unset 'RUNS[6]'; }
+# likewise IC(0)'s shifts, the only breakdown remedy before session 14, and the columns together
+# (2d-columns-apart runs today's defaults: below serial_below on 2 threads the columns apart,
+# which must give its 1-thread line bitwise); an older lfdem skips that run. No run here meets
+# an IC(0) breakdown (they need a sheared, contact-rich state: tests/test_hydro_ic0.cpp forces
+# them), so the pin leaves their arithmetic as it was.
+if grep -q "ic0_local_pivots" <<<"$KEYS"; then
+  RE="$RE --set solver.ic0_local_pivots=false --set solver.columns_apart=false"
+else
+  unset 'RUNS[7]'
+fi
 sum() {
   /usr/bin/python3 - "$1" <<'EOF'
 import hashlib, sys
@@ -62,16 +75,20 @@ for t in 1 2; do
   for r in "${RUNS[@]}"; do
     IFS='|' read -r name scene over <<<"$r"
     # shellcheck disable=SC2086
-    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $RE $over $SB -o "$name.t$t.h5" --force -q
+    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $RE $SB $over -o "$name.t$t.h5" --force -q
     echo "$name $t $(sum "$name.t$t.h5")"
   done
+  if [ "$t" = 2 ] && [ -n "${RUNS[7]:-}" ]; then
+    a=$(sum 2d-columns-apart.t2.h5) b=$(sum 2d-columns-apart.t1.h5)
+    echo "2d-columns-apart 2 $([ "$a" = "$b" ] && echo "same as 1 thread" || echo "DIFFERS from 1 thread")"
+  fi
   # restart: the first run (and the rule's) stopped at strain 0.02 and continued to 0.04 in a new file
   for k in 0 6; do
     [ -n "${RUNS[$k]:-}" ] || continue
     IFS='|' read -r name scene over <<<"${RUNS[$k]}"
     rs=restart; [ "$k" = 6 ] && rs=restart-rate-error
     # shellcheck disable=SC2086
-    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $RE $over $SB --strain 0.02 -o "$rs.t$t.h5" --force -q
+    env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $RE $SB $over --strain 0.02 -o "$rs.t$t.h5" --force -q
     env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run --restart "$rs.t$t.ckpt.h5" --strain 0.04 -q
     a=$(sum "$rs.t$t.h5") b=$(sum "$name.t$t.h5")
     echo "$rs $t $a $([ "$a" = "$b" ] && echo "same as $name" || echo "DIFFERS from $name")"

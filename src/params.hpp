@@ -101,6 +101,16 @@ struct SimParams {
   int cg_max_iter = 2000;
   Preconditioner preconditioner = Preconditioner::Auto;
   int ic0_chunk = 1000;       // at least this many particles per IC(0) domain (kernels/ic0.hpp; more than one thread)
+  // IC(0): a pivot block that is not SPD is replaced by the row's own diagonal block (one
+  // factorisation, kernels/ic0.hpp) instead of refactoring everything with a diagonal shift
+  bool ic0_local_pivots = true;
+  // Stress control with the step on one thread (Kokkos Serial, e.g. below serial_below) and
+  // host_task_threads >= 2: the two columns' CG solves run side by side, one host thread each
+  // (kernels/host_tasks.hpp), bitwise the arithmetic of solving them together on one thread
+  bool columns_apart = true;
+  // not a scene key: the host threads the run may use beside a one-thread step (lfdem run sets
+  // the OpenMP count it was given where serial_below made the step Serial); 1 = none
+  int host_task_threads = 1;
 
   // run and output (strain units)
   double strain_end = 2.0;

@@ -123,13 +123,15 @@ const char* sig_name(int s) { return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SI
 
 // The scene hash of a run's identity: the resolved scene without the keys a restart may change
 // on the command line (end strain, sampling start, backend, preconditioner) or that only pick
-// the backend (serial_below).
+// the backend or the preconditioner's details (serial_below, columns_apart, ic0_local_pivots).
 std::string scene_identity_hash(const SimParams& p0) {
   SimParams p = p0;
   p.strain_end = 1;
   p.sample_from = 0;
   p.backend = "default";
   p.serial_below = 1000;
+  p.columns_apart = true;  // where the columns are solved: the same arithmetic
+  p.ic0_local_pivots = true;  // a preconditioner detail, like the preconditioner
   p.preconditioner = Preconditioner::Auto;
   return hex64(fnv1a(scene_to_toml(p)));
 }
@@ -313,6 +315,8 @@ int run(const RunOptions& opt) {
   const bool host_space = std::is_same<Kokkos::DefaultExecutionSpace, Kokkos::DefaultHostExecutionSpace>::value;
   const bool small_serial = p.backend == "default" && host_space && p.N < p.serial_below;
   if (small_serial) ps.backend = "serial";
+  // ... whose threads may still solve the two stress-control columns side by side
+  if (small_serial) ps.host_task_threads = (int)Kokkos::DefaultExecutionSpace().concurrency();
   const bool serial = ps.backend == "serial";
   std::string space = serial ? "Serial" : Kokkos::DefaultExecutionSpace::name();
   int threads = serial ? 1 : (int)Kokkos::DefaultHostExecutionSpace().concurrency();
@@ -330,7 +334,10 @@ int run(const RunOptions& opt) {
       << (threads == 1 ? "" : "s")
       << (small_serial ? "; N < [run].serial_below = " + std::to_string(p.serial_below) +
                              ": instead of OpenMP on " + std::to_string(Kokkos::DefaultExecutionSpace().concurrency()) +
-                             (Kokkos::DefaultExecutionSpace().concurrency() == 1 ? " thread" : " threads")
+                             (Kokkos::DefaultExecutionSpace().concurrency() == 1 ? " thread" : " threads") +
+                             (ps.columns_apart && ps.host_task_threads >= 2 && p.control == Control::Stress
+                                  ? "; the two CG columns side by side on 2 of them"
+                                  : "")
                        : std::string())
       << ")";
     if (const char* fc = std::getenv("LFDEM_OMP_FREE_CORES")) {  // src/omp_env.hpp
@@ -635,6 +642,8 @@ int run(const RunOptions& opt) {
           std::snprintf(b, sizeof b, " at tolerance %.2g", ph.cg_tol_max);
         o << b;
       }
+      if (ph.cg_apart_solves > 0)
+        o << "; the two columns solved side by side on 2 threads ([solver] columns_apart)";
       if (ph.stress_parts_rows > 0) {
         std::snprintf(b, sizeof b,
                       "\n  per-force stress groups of %ld written rows: %.3g s (%.2g%% of the time in step()), "
@@ -651,6 +660,11 @@ int run(const RunOptions& opt) {
       }
       if (ph.ic0_shifted || ph.ic0_failed)
         o << "; IC(0) shifted " << ph.ic0_shifted << "x, failed (block Jacobi used) " << ph.ic0_failed << "x";
+      if (ph.ic0_local_pivots > 0 && ph.ic0_factors > 0) {
+        std::snprintf(b, sizeof b, "; IC(0) pivots replaced by A_ii %.3g per factorisation",
+                      (double)ph.ic0_local_pivots / ph.ic0_factors);
+        o << b;
+      }
       if (p.dt_rule == DtRule::LocalError && ph.steps > 0)
         o << "\n  dt_rule local_error: local error per step mean " << format_real(ph.local_error_sum / ph.steps) << " max "
           << format_real(ph.local_error_max) << " a_s; " << ph.rejected_steps << " steps taken again with a smaller dt";

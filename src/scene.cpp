@@ -343,6 +343,18 @@ const std::vector<KeyDef>& key_table() {
                   "particles are split into up to 64 domains (a power of two) whose interiors are "
                   "factored and swept in parallel, a separator of the particles coupling two domains "
                   "after them (every coupling kept); one domain on one thread, >= 1"));
+    v.push_back(B("solver", "ic0_local_pivots", &P::ic0_local_pivots,
+                  "IC(0) breakdown: a pivot block that is not positive definite is replaced by its "
+                  "row's own diagonal block of R (the preconditioner stays SPD; one factorisation "
+                  "per step). false: the whole factorisation is redone with a diagonal shift of "
+                  "1e-3, 1e-2, 1e-1, 1 until it succeeds (perf/README.md \"Session 14\")"));
+    v.push_back(B("solver", "columns_apart", &P::columns_apart,
+                  "stress control on a host backend with two or more threads: solve the two "
+                  "right-hand sides (rate-independent, rate-proportional) side by side, one thread "
+                  "each, with no synchronisation until both are done, also where [run].serial_below "
+                  "puts the rest of the step on one thread; bitwise the result of solving them "
+                  "together on one thread (perf/README.md \"Session 14\"). false: together, "
+                  "every CG kernel over all threads"));
     // run
     v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
                   "total strain to run, > 0"));
@@ -742,6 +754,10 @@ SimParams parse_scene(const std::string& text, const std::string& source,
   if (!lines.count("[solver].cg_rate_error") &&
       ((lines.count("[solver].cg_tol") && !lines.count("[solver].cg_tol_max")) || p.dim == 3))
     p.cg_rate_error = 0;
+  // a resolved scene (every key: what lfdem writes into checkpoints and sweep folders) without
+  // ic0_local_pivots was written before the key existed: it resumes as it ran, with shifts
+  if (!lines.count("[solver].ic0_local_pivots") && text.rfind("# Resolved lfdem scene:", 0) == 0)
+    p.ic0_local_pivots = false;
   validate_impl(p, source, lines);
   return p;
 }

@@ -60,6 +60,23 @@ std::vector<double> dense_factor_product(const BlockIC0<Exec, DIM>& M) {
   return Mm;
 }
 
+// M^-1 as an operator (dense_of applies it to the unit vectors)
+template <class Exec, int DIM>
+struct InverseOf {
+  using Mem = typename Exec::memory_space;
+  const BlockIC0<Exec, DIM>& m;
+  void apply(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int nc) const { m.apply(x, y, nc); }
+};
+// max |A - A^T| / max |A| of a dense nr x nr matrix
+inline double relative_asymmetry(const std::vector<double>& A, int nr) {
+  double asym = 0, amax = 0;
+  for (int r = 0; r < nr; ++r)
+    for (int c = 0; c < nr; ++c) {
+      asym = std::max(asym, std::fabs(A[(size_t)r * nr + c] - A[(size_t)c * nr + r]));
+      amax = std::max(amax, std::fabs(A[(size_t)r * nr + c]));
+    }
+  return asym / amax;
+}
 // domains > 1: the factor of the domain-then-separator ordering (kernels/ic0.hpp), which keeps
 // every coupling, so the same properties hold
 template <class Exec, int DIM>
@@ -100,11 +117,7 @@ void ic0_defining_property(int domains = 1) {
   CHECK(on_pat <= 1e-10 * amax);
   CHECK(off_pat > 1e-6 * amax);  // the scene has cycles: IC(0) is not exact
   // the sweeps invert M: (M^-1 applied) . M = I
-  struct Inv {
-    const BlockIC0<Exec, DIM>& m;
-    void apply(const MultiVec<Mem>& x, const MultiVec<Mem>& y, int nc) const { m.apply(x, y, nc); }
-  } inv{M};
-  auto Mi = hydro_test::dense_of<Exec>(inv, nr);
+  auto Mi = hydro_test::dense_of<Exec>(InverseOf<Exec, DIM>{M}, nr);
   double err = 0;
   for (int r = 0; r < nr; ++r)
     for (int c = 0; c < nr; ++c) {
@@ -115,13 +128,7 @@ void ic0_defining_property(int domains = 1) {
   INFO("max |M^-1 M - I| = " << err);
   CHECK(err < 1e-9);
   // M^-1 is symmetric (a requirement of PCG)
-  double asym = 0, mimax = 0;
-  for (int r = 0; r < nr; ++r)
-    for (int c = 0; c < nr; ++c) {
-      asym = std::max(asym, std::fabs(Mi[(size_t)r * nr + c] - Mi[(size_t)c * nr + r]));
-      mimax = std::max(mimax, std::fabs(Mi[(size_t)r * nr + c]));
-    }
-  CHECK(asym <= 1e-10 * mimax);
+  CHECK(relative_asymmetry(Mi, nr) <= 1e-10);
 }
 
 // Random right-hand sides; PCG with IC(0) against the dense solve and block Jacobi.
@@ -330,4 +337,55 @@ TEST_CASE("block IC(0) in domains: Serial = default space", "[hydro][ic0][backen
   mr.add(d.rz[1], s.rz[1]);
   INFO("r.z " << d.rz[0] << " " << d.rz[1] << " vs Serial " << s.rz[0] << " " << s.rz[1]);
   CHECK(mr.ok<D>());
+}
+
+// IC(0) breakdown. numeric(R, alpha) with alpha = kAlpha < 0 factors A + alpha diag(A) on the pattern,
+// whose IC(0) breaks down at some pivots: without local pivots the factorisation fails;
+// with them (the default) each failing pivot block becomes its row's own A_ii, and the
+// preconditioner is SPD (M^-1 symmetric, PCG converges to the dense solution of R).
+// factor() itself replaces no pivot where the unshifted IC(0) succeeds (M = R on the pattern:
+// the tests above).
+template <class Exec, int DIM>
+void ic0_local_pivots(int domains, double kAlpha) {
+  using Mem = typename Exec::memory_space;
+  constexpr int ND = DimTraits<DIM>::ndof;
+  auto s = hydro_test::jittered_scene<Exec>(DIM, 41 + DIM);
+  auto R = hydro_test::operator_of<Exec, DIM>(s);
+  const int n = s.parts.n, nr = n * ND;
+  BlockIC0<Exec, DIM> M;
+  if (domains > 1) M.set_chunk_rows(n / domains);
+  REQUIRE(M.factor(R));
+  CHECK(M.local_pivots() == 0);
+  CHECK(M.shift() == 0.0);
+  M.set_local_pivots(false);
+  CHECK_FALSE(M.numeric(R, kAlpha));
+  M.set_local_pivots(true);
+  REQUIRE(M.numeric(R, kAlpha));
+  INFO("pivots replaced: " << M.local_pivots() << " of " << n << ", domains " << M.chunks());
+  CHECK(M.local_pivots() > 0);
+  CHECK(M.local_pivots() < n);
+  auto Mi = hydro_test::dense_of<Exec>(InverseOf<Exec, DIM>{M}, nr);
+  CHECK(relative_asymmetry(Mi, nr) <= 1e-10);
+  auto A = hydro_test::dense_of<Exec>(R, nr);
+  MultiVec<Mem> b("b", nr, 2), x("x", nr, 2);
+  std::vector<double> x0, x1;
+  REQUIRE(hydro_test::dense_solutions(A, hydro_test::fill_random(b, 23), x0, x1));
+  CGWorkspace<Exec> ws;
+  IC0PreconditionedOperator<Exec, DIM> op{R, M};
+  const auto res = pcg_solve<Exec>(op, b, x, 2, 1e-12, 10000, ws);
+  REQUIRE(res.converged);
+  CHECK_FALSE(res.breakdown);
+  auto hx = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
+  CHECK(hydro_test::rel_error(hx, 0, x0) < 1e-9);
+  CHECK(hydro_test::rel_error(hx, 1, x1) < 1e-9);
+}
+
+BACKEND_TEST_CASE("block IC(0) breakdown: local pivots keep M SPD in one factorisation (1, 2, 4 domains)",
+                  "[hydro][ic0]") {
+  // alpha -0.3: 6 of 16 pivots replaced in 2D, 11 of 27 in 3D (the scenes of this seed)
+  ic0_local_pivots<Exec, 2>(1, -0.3);
+  ic0_local_pivots<Exec, 2>(2, -0.3);
+  ic0_local_pivots<Exec, 2>(4, -0.3);
+  ic0_local_pivots<Exec, 3>(1, -0.3);
+  ic0_local_pivots<Exec, 3>(2, -0.3);
 }

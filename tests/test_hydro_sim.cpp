@@ -13,6 +13,7 @@
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
 #include "src/simulation.hpp"
+#include "kernels/host_tasks.hpp"
 #include "tests/test_backend.hpp"
 
 using namespace lfdem;
@@ -671,4 +672,54 @@ BACKEND_TEST_CASE("dt_slide_lag: only sliding contacts change dt; restarts bit-i
     CHECK(a.strain() != b.strain());
   }
   check_restart_continues(lagged(p), c, 40);
+}
+
+// [solver] columns_apart: with the step on one thread and two host threads beside it, the two
+// stress-control columns are solved side by side (src/sim/evaluate.cpp solve_columns_apart),
+// bitwise the trajectory of solving them together; with IC(0) and with block Jacobi. On a
+// multi-threaded Exec (openmp2, openmp4) or a device, or under rate control, they stay together.
+BACKEND_TEST_CASE("columns_apart: the two stress-control columns on two host threads, bitwise the columns together",
+                  "[hydro][sim]") {
+  const int omp_was = host_task_threads();
+#ifdef _OPENMP
+  if (omp_was < 2) omp_set_num_threads(2);  // the openmp1/serial configurations: two for the tasks
+#endif
+  const bool can = host_task_threads() >= 2 && Exec().concurrency() == 1 &&
+                   Kokkos::SpaceAccessibility<Kokkos::HostSpace, typename Exec::memory_space>::accessible;
+  for (Preconditioner pc : {Preconditioner::IC0, Preconditioner::BlockJacobi}) {
+    auto p = euler_params();
+    p.preconditioner = pc;
+    p.cg_tol = 1e-6;  // a few iterations per column, different for the two
+    auto c = small_config(p);
+    auto apart = p, together = p;
+    apart.host_task_threads = 2;
+    together.columns_apart = false;
+    together.host_task_threads = 2;
+    Simulation a(apart, c), b(together, c);
+    for (int k = 0; k < 40; ++k) {
+      a.step();
+      b.step();
+      REQUIRE(a.observables().viscosity == b.observables().viscosity);
+    }
+    check_same_state(a, b);
+    const PhaseTimes pa = a.phase_times(), pb = b.phase_times();
+    CHECK(pa.cg_iterations == pb.cg_iterations);
+    CHECK(pb.cg_apart_solves == 0);
+    if (can) {
+      CHECK(pa.cg_apart_solves >= 40);
+      CHECK(pa.cg_apart_solves == pa.evaluations);  // every solve (the starting evaluation too)
+    } else {
+      CHECK(pa.cg_apart_solves == 0);
+    }
+    // rate control: one column, nothing to split
+    auto r = apart;
+    r.control = Control::Rate;
+    r.control_value = 1.0;
+    Simulation rs(r, c);
+    for (int k = 0; k < 5; ++k) rs.step();
+    CHECK(rs.phase_times().cg_apart_solves == 0);
+  }
+#ifdef _OPENMP
+  omp_set_num_threads(omp_was);
+#endif
 }

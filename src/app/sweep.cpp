@@ -196,6 +196,10 @@ std::string scene_identity(const SimParams& p) {
     // solved nor to which tolerance (its default changed from 16384 to 1000 in session 10)
     if (section == "[solver]" && line.rfind("ic0_chunk =", 0) == 0) continue;
     if (section == "[run]" && line.rfind("serial_below =", 0) == 0) continue;  // the same kind of key
+    if (section == "[solver]" && line.rfind("columns_apart =", 0) == 0) continue;  // and this
+    // the IC(0) breakdown remedy: like the preconditioner, not what is solved nor to which
+    // tolerance (a point made before the key resumes with shifts, as it ran: src/scene.cpp)
+    if (section == "[solver]" && line.rfind("ic0_local_pivots =", 0) == 0) continue;
     if (!line.empty() && line[0] == '#') continue;
     out += line + "\n";
   }

@@ -63,6 +63,8 @@ struct PhaseTimes {
   double cg_tol_min = 0, cg_tol_max = 0;  // ... their range (0 before the first)
   long ic0_shifted = 0;    // IC(0) factorisations that needed a diagonal shift
   long ic0_failed = 0;     // ... that failed even shifted (block Jacobi used instead)
+  long cg_apart_solves = 0;   // solves with the two columns side by side ([solver] columns_apart)
+  long ic0_local_pivots = 0;  // pivot blocks replaced by their A_ii ([solver] ic0_local_pivots)
   long ic0_factors = 0;    // IC(0) factorisations, and their domains and separator particles summed
   long ic0_domains_sum = 0, ic0_separator_sum = 0, ic0_particles_sum = 0;
   long rejected_steps = 0; // dt_rule local_error: steps taken again with a smaller dt

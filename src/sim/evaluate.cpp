@@ -209,6 +209,42 @@ void SimImpl<Exec, DIM>::make_operator_current() {
   eval_current_ = true;
 }
 
+// The two columns of b_ / x_ solved side by side, one host task each (kernels/host_tasks.hpp):
+// column c is copied into bcol_[c] / xcol_[c] (the warm start), solved alone with op_c and
+// copied back. A column's CG is the same arithmetic alone as beside the other (per-column
+// scalars, per-column sums in the same row order; a converged column is frozen either way), so
+// the result is bitwise that of pcg_solve on both columns on one thread.
+template <class Exec, int DIM>
+template <class Op0, class Op1>
+CGResult SimImpl<Exec, DIM>::solve_columns_apart(const Op0& op0, const Op1& op1, double tol) {
+  CGResult one[2];
+  if constexpr (Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible) {
+    const int nrows = (int)b_.extent(0), max_iter = p_.cg_max_iter;
+    run_host_tasks(2, [&](int c) {  // plain loops: a host task's kernels run inline anyway
+      const auto &bc = bcol_[c], &xc = xcol_[c];
+      for (int r = 0; r < nrows; ++r) {
+        bc(r, 0) = b_(r, c);
+        xc(r, 0) = x_(r, c);
+      }
+      one[c] = c == 0 ? pcg_solve<Exec>(op0, bc, xc, 1, tol, max_iter, wscol_[0])
+                      : pcg_solve<Exec>(op1, bc, xc, 1, tol, max_iter, wscol_[1]);
+      for (int r = 0; r < nrows; ++r) x_(r, c) = xc(r, 0);
+    });
+  } else {
+    (void)op0, (void)op1, (void)tol;
+    throw std::logic_error("solve_columns_apart: host backends only");
+  }
+  CGResult res;
+  res.ncols = 2;
+  res.converged = one[0].converged && one[1].converged;
+  res.breakdown = one[0].breakdown || one[1].breakdown;
+  for (int c = 0; c < 2; ++c) {
+    res.iterations[c] = one[c].iterations[0];
+    res.residual[c] = one[c].residual[0];
+  }
+  return res;
+}
+
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::evaluate(double tol) {
   const bool stress = !u_.rate;
@@ -249,17 +285,28 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
       ic_current_ = ic;
       if (!ic) ++pht_.ic0_failed;  // not SPD even shifted: block Jacobi for this solve
       else if (ic_.shift() > 0) ++pht_.ic0_shifted;
+      if (ic) pht_.ic0_local_pivots += ic_.local_pivots();
       ++pht_.ic0_factors;
       pht_.ic0_domains_sum += ic_.chunks();
       pht_.ic0_separator_sum += ic_.separator_size();
       pht_.ic0_particles_sum += ic_.n();
       lap(pht_.precond);
     }
-    if (ic)
+    if (ncols == 2 && columns_apart_) {
+      ++pht_.cg_apart_solves;
+      if (ic) {
+        ic_col1_.share_factor(ic_);
+        cg = solve_columns_apart(IC0PreconditionedOperator<Exec, DIM>{R_, ic_},
+                                 IC0PreconditionedOperator<Exec, DIM>{R_, ic_col1_}, cg_tol);
+      } else {
+        cg = solve_columns_apart(R_, R_, cg_tol);
+      }
+    } else if (ic) {
       cg = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, b_, x_, ncols, cg_tol,
                            p_.cg_max_iter, ws_);
-    else
+    } else {
       cg = pcg_solve<Exec>(R_, b_, x_, ncols, cg_tol, p_.cg_max_iter, ws_);
+    }
     pht_.cg_iterations += cg.total_iterations();
     if (!cg.converged) {
       std::ostringstream m;

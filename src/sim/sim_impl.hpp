@@ -173,6 +173,13 @@ class SimImpl final : public SimulationBase {
     // IC(0) domains only where threads can use them: on one thread the separator ordering gains
     // nothing and costs ~4 % more CG iterations (perf/README.md "IC(0) domains")
     ic_.set_chunk_rows(Exec().concurrency() > 1 ? p_.ic0_chunk : std::numeric_limits<int>::max());
+    ic_.set_local_pivots(p_.ic0_local_pivots);
+    // the columns apart: stress control, a step on one host thread, two threads to run them on.
+    // Not beside a multi-threaded Exec: at N = 2000 on two OpenMP threads they were 4 % slower
+    // than both columns over both threads with the IC(0) domains (1.19-1.26 against 1.14-1.21 ms
+    // per step, 3 alternated rounds while it was written; perf/README.md "Session 14")
+    columns_apart_ = p_.columns_apart && !u_.rate && Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible &&
+                     Exec().concurrency() == 1 && std::min(p_.host_task_threads, host_task_threads()) >= 2;
     use_ic0_ = p_.preconditioner == Preconditioner::IC0 ||
                (p_.preconditioner == Preconditioner::Auto &&
                 Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible);
@@ -243,6 +250,12 @@ class SimImpl final : public SimulationBase {
     wpred_ = Vec3View<Mem>("lfdem::wpred", n_);
     cross_ = IView1D<Mem>("lfdem::cross", n_);
     ws_.resize(nrows, ncols);
+    if (columns_apart_)
+      for (int c = 0; c < 2; ++c) {
+        bcol_[c] = MultiVec<Mem>("lfdem::rhs_col", nrows, 1);
+        xcol_[c] = MultiVec<Mem>("lfdem::sol_col", nrows, 1);
+        wscol_[c].resize(nrows, 1);
+      }
   }
 
   // ---------------------------------------------------------------------------------------
@@ -578,6 +591,14 @@ class SimImpl final : public SimulationBase {
   ResistanceOperator<Exec, DIM> R_;
   CGWorkspace<Exec> ws_;
   MultiVec<Mem> b_, x_, una_;
+  // [solver] columns_apart: the two stress-control columns solved side by side (evaluate.cpp
+  // solve_columns_apart): each host thread's column copy, workspace and IC(0) scratch
+  bool columns_apart_ = false;
+  MultiVec<Mem> bcol_[2], xcol_[2];
+  CGWorkspace<Exec> wscol_[2];
+  BlockIC0<Exec, DIM> ic_col1_;  // ic_'s factor with scratch of its own (column 1's sweeps)
+  template <class Op0, class Op1>
+  CGResult solve_columns_apart(const Op0& op0, const Op1& op1, double tol);
   Vec3View<Mem> fbuf_, tbuf_, vpred_, wpred_;
   IView1D<Mem> cross_;
 };

@@ -349,12 +349,12 @@ const std::vector<KeyDef>& key_table() {
                   "per step). false: the whole factorisation is redone with a diagonal shift of "
                   "1e-3, 1e-2, 1e-1, 1 until it succeeds (perf/README.md \"Session 14\")"));
     v.push_back(B("solver", "columns_apart", &P::columns_apart,
-                  "stress control on a host backend with two or more threads: solve the two "
-                  "right-hand sides (rate-independent, rate-proportional) side by side, one thread "
-                  "each, with no synchronisation until both are done, also where [run].serial_below "
-                  "puts the rest of the step on one thread; bitwise the result of solving them "
-                  "together on one thread (perf/README.md \"Session 14\"). false: together, "
-                  "every CG kernel over all threads"));
+                  "stress control, where the step runs on one host thread ([run].serial_below) "
+                  "but two or more threads were given: solve the two right-hand sides "
+                  "(rate-independent, rate-proportional) side by side, one thread each, with no "
+                  "synchronisation until both are done; bitwise the result of solving them together "
+                  "(perf/README.md \"Session 14\"). Not used beside a multi-threaded step (slower "
+                  "there). false: together"));
     // run
     v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
                   "total strain to run, > 0"));

@@ -433,19 +433,13 @@ void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>&
           Z(q, 1) = ZS(q, 1);
         });
   }
-  // domain order: deterministic. A host-task thread (kernels/host_tasks.hpp) reads dots_ in
-  // place: no deep_copy, which may fence or call profiling hooks from two threads.
-  if constexpr (RowChunk<Exec>::host) {
-    if (inline_dispatch()) {
-      for (int q = 0; q < chunks(); ++q) {
-        rz[0] += dots_(q, 0);
-        if (ncols > 1) rz[1] += dots_(q, 1);
-      }
-      return;
-    }
-  }
+  // domain order: deterministic. A host-task thread (kernels/host_tasks.hpp) skips the
+  // deep_copy, which may fence or call profiling hooks from two threads: on a host space the
+  // mirror is dots_ itself
+  bool copy = true;
+  if constexpr (RowChunk<Exec>::host) copy = !inline_dispatch();
   auto hd = dots_host_;
-  Kokkos::deep_copy(hd, dots_);
+  if (copy) Kokkos::deep_copy(hd, dots_);
   for (int q = 0; q < chunks(); ++q) {
     rz[0] += hd(q, 0);
     if (ncols > 1) rz[1] += hd(q, 1);

@@ -18,6 +18,8 @@
 // the same chunks in order, i.e. Kokkos::Serial's arithmetic, without Kokkos dispatch.
 #include <Kokkos_Core.hpp>
 
+#include <utility>
+
 #include "kernels/host_tasks.hpp"
 
 namespace lfdem {
@@ -40,22 +42,36 @@ void for_rows(const char* label, int n, const F& f) {
   Kokkos::parallel_for(label, Kokkos::RangePolicy<Exec>(0, n), f);
 }
 
+// On a host-task thread: the chunks of reduce_rows in order, each chunk's partial sums added to
+// the results once (Kokkos Serial's arithmetic); returns false (nothing done) anywhere else.
+namespace row_reduce_detail {
+template <int CH, class F, class... S, std::size_t... I>
+void inline_chunks(int n, const F& f, std::index_sequence<I...>, S&... s) {
+  for (int r0 = 0; r0 < n; r0 += CH) {
+    const int r1 = r0 + CH < n ? r0 + CH : n;
+    double l[sizeof...(S)] = {};
+    for (int r = r0; r < r1; ++r) f(r, l[I]...);
+    ((s += l[I]), ...);
+  }
+}
+}  // namespace row_reduce_detail
+template <class Exec, class F, class... S>
+bool reduce_rows_inline(int n, const F& f, S&... s) {
+  if constexpr (RowChunk<Exec>::host) {
+    if (inline_dispatch()) {
+      row_reduce_detail::inline_chunks<RowChunk<Exec>::rows>(n, f, std::index_sequence_for<S...>{}, s...);
+      return true;
+    }
+  }
+  return false;
+}
+
 template <class Exec, class F>
 void reduce_rows(const char* label, int n, const F& f, double& s0) {
   constexpr int CH = RowChunk<Exec>::rows;
   const int items = (n + CH - 1) / CH;
   s0 = 0;
-  if constexpr (RowChunk<Exec>::host) {
-    if (inline_dispatch()) {
-      for (int it = 0; it < items; ++it) {
-        double l0 = 0;
-        const int r0 = it * CH, r1 = r0 + CH < n ? r0 + CH : n;
-        for (int r = r0; r < r1; ++r) f(r, l0);
-        s0 += l0;
-      }
-      return;
-    }
-  }
+  if (reduce_rows_inline<Exec>(n, f, s0)) return;
   Kokkos::parallel_reduce(
       label, Kokkos::RangePolicy<Exec>(0, items),
       KOKKOS_LAMBDA(const int it, double& t0) {
@@ -73,18 +89,7 @@ void reduce_rows(const char* label, int n, const F& f, double& s0, double& s1) {
   constexpr int CH = RowChunk<Exec>::rows;
   const int items = (n + CH - 1) / CH;
   s0 = s1 = 0;
-  if constexpr (RowChunk<Exec>::host) {
-    if (inline_dispatch()) {
-      for (int it = 0; it < items; ++it) {
-        double l0 = 0, l1 = 0;
-        const int r0 = it * CH, r1 = r0 + CH < n ? r0 + CH : n;
-        for (int r = r0; r < r1; ++r) f(r, l0, l1);
-        s0 += l0;
-        s1 += l1;
-      }
-      return;
-    }
-  }
+  if (reduce_rows_inline<Exec>(n, f, s0, s1)) return;
   Kokkos::parallel_reduce(
       label, Kokkos::RangePolicy<Exec>(0, items),
       KOKKOS_LAMBDA(const int it, double& t0, double& t1) {
@@ -103,20 +108,7 @@ void reduce_rows(const char* label, int n, const F& f, double& s0, double& s1, d
   constexpr int CH = RowChunk<Exec>::rows;
   const int items = (n + CH - 1) / CH;
   s0 = s1 = s2 = s3 = 0;
-  if constexpr (RowChunk<Exec>::host) {
-    if (inline_dispatch()) {
-      for (int it = 0; it < items; ++it) {
-        double l0 = 0, l1 = 0, l2 = 0, l3 = 0;
-        const int r0 = it * CH, r1 = r0 + CH < n ? r0 + CH : n;
-        for (int r = r0; r < r1; ++r) f(r, l0, l1, l2, l3);
-        s0 += l0;
-        s1 += l1;
-        s2 += l2;
-        s3 += l3;
-      }
-      return;
-    }
-  }
+  if (reduce_rows_inline<Exec>(n, f, s0, s1, s2, s3)) return;
   Kokkos::parallel_reduce(
       label, Kokkos::RangePolicy<Exec>(0, items),
       KOKKOS_LAMBDA(const int it, double& t0, double& t1, double& t2, double& t3) {

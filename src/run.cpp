@@ -464,6 +464,7 @@ int run(const RunOptions& opt) {
   }
 
   auto save_checkpoint = [&]() {
+    traj.flush();  // every queued row up to this step on disk before the checkpoint names it
     Checkpoint c;
     sim.export_state(c.state);
     c.scene_toml = scene_toml;

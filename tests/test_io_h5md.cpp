@@ -73,6 +73,37 @@ HostFrame make_frame(int N, int t, int m) {
 
 std::vector<hsize_t> dims(hid_t f, const char* p) { return lfdem::h5::dims_of(f, p); }
 
+// A child process that runs body(write end of a pipe) and then exits; the parent reads the
+// pipe's other end (Writer::fd) and kills the child with SIGKILL (kill_child: its wait status).
+struct Writer {
+  pid_t pid = -1;
+  int fd = -1;
+};
+template <class F>
+Writer fork_writer(F body) {
+  int fds[2];
+  REQUIRE(::pipe(fds) == 0);
+  pid_t pid = ::fork();
+  REQUIRE(pid >= 0);
+  if (pid == 0) {
+    ::close(fds[0]);
+    try {
+      body(fds[1]);
+    } catch (...) {
+    }
+    ::_exit(0);
+  }
+  ::close(fds[1]);
+  return {pid, fds[0]};
+}
+int kill_child(const Writer& w) {
+  ::kill(w.pid, SIGKILL);
+  int st = 0;
+  ::waitpid(w.pid, &st, 0);
+  ::close(w.fd);
+  return st;
+}
+
 H5T_class_t tclass(hid_t f, const char* p, size_t* size) {
   hid_t d = H5Dopen2(f, p, H5P_DEFAULT);
   REQUIRE(d >= 0);
@@ -355,41 +386,104 @@ TEST_CASE("h5md: corrupt, truncated and foreign files are clear InputErrors", "[
 
 TEST_CASE("h5md: a writer killed by SIGKILL leaves every flushed frame readable", "[io][h5md]") {
   const std::string path = tmp_path("killed.h5");
-  int fds[2];
-  REQUIRE(::pipe(fds) == 0);
-  pid_t pid = ::fork();
-  REQUIRE(pid >= 0);
-  if (pid == 0) {
-    ::close(fds[0]);
-    try {
-      lfdem::TrajectoryWriter w;
-      HostFrame f = make_frame(3000, 0, 500);
-      w.create(path, f, "killed", "v", true);
-      for (int t = 0;; ++t) {
-        f.step = t;
-        f.obs.step = t;
-        w.write_observables(f.obs);
-        w.write_frame(f);
-        int n = t + 1;
-        if (::write(fds[1], &n, sizeof n) != sizeof n) break;
-      }
-    } catch (...) {
+  const Writer c = fork_writer([&](int fd) {
+    lfdem::TrajectoryWriter w;
+    HostFrame f = make_frame(3000, 0, 500);
+    w.create(path, f, "killed", "v", true);
+    for (int t = 0;; ++t) {
+      f.step = t;
+      f.obs.step = t;
+      w.write_observables(f.obs);
+      w.write_frame(f);
+      int n = t + 1;
+      if (::write(fd, &n, sizeof n) != sizeof n) break;
     }
-    ::_exit(0);
-  }
-  ::close(fds[1]);
+  });
   int n = 0, last = 0;
-  while (last < 8 && ::read(fds[0], &n, sizeof n) == sizeof n) last = n;
-  ::kill(pid, SIGKILL);
-  int st = 0;
-  ::waitpid(pid, &st, 0);
-  ::close(fds[0]);
-  CHECK(WIFSIGNALED(st));
+  while (last < 8 && ::read(c.fd, &n, sizeof n) == sizeof n) last = n;
+  CHECK(WIFSIGNALED(kill_child(c)));
   lfdem::TrajectoryReader r(path);
   CHECK(r.n_frames() >= last);
   HostFrame b;
   r.read_frame(last - 1, b);
   CHECK(b.step == last - 1);
   CHECK(b.c_p0.size() == 500);
+  std::remove(path.c_str());
+}
+
+// Observable rows are queued and written together (src/io/h5md.hpp): before the next frame, by
+// flush(), by close(), and when TrajectoryWriter::kRowBatch are queued. A child writes, tells
+// the parent how far it got, and waits to be killed with SIGKILL: what the file then holds is
+// exactly what those rules put on disk.
+TEST_CASE("h5md: queued observable rows reach the file before the next frame, at flush() and every kRowBatch rows",
+          "[io][h5md]") {
+  // stage: 0 = rows, frame, more rows (queued); 1 = rows, flush(), one more row;
+  // 2 = kRowBatch + 3 rows and no frame after the first
+  auto killed_child = [](const std::string& path, int stage) {
+    const Writer c = fork_writer([&](int fd) {
+      lfdem::TrajectoryWriter w;
+      HostFrame f = make_frame(4, 0, 1);
+      w.create(path, f, "queued", "v", true);
+      auto row = [&](int t) {
+        HostFrame g = make_frame(4, t, 0);
+        w.write_observables(g.obs);
+      };
+      if (stage == 0) {
+        row(0); row(1); row(2);
+        w.write_frame(make_frame(4, 2, 1));
+        row(3); row(4);
+      } else if (stage == 1) {
+        row(0); row(1); row(2);
+        w.flush();
+        row(3);
+      } else {
+        w.write_frame(make_frame(4, 0, 1));
+        for (int t = 0; t < lfdem::TrajectoryWriter::kRowBatch + 3; ++t) row(t);
+      }
+      int ok = 1;
+      if (::write(fd, &ok, sizeof ok) != sizeof ok) return;
+      for (;;) ::pause();
+    });
+    int ok = 0;
+    REQUIRE(::read(c.fd, &ok, sizeof ok) == sizeof ok);
+    CHECK(WIFSIGNALED(kill_child(c)));
+  };
+  const std::string path = tmp_path("queued.h5");
+  {
+    killed_child(path, 0);
+    lfdem::TrajectoryReader r(path);
+    CHECK(r.n_frames() == 1);
+    CHECK(r.n_observable_rows() == 3);  // rows 3 and 4 were queued after the frame
+    CHECK(r.observable("viscosity").value == std::vector<double>{10, 11, 12});
+    CHECK(r.observable("strain").step == std::vector<long long>{0, 10, 20});
+  }
+  {
+    killed_child(path, 1);
+    lfdem::TrajectoryReader r(path);
+    CHECK(r.n_frames() == 0);
+    CHECK(r.n_observable_rows() == 3);
+    CHECK(r.observable("cg_iterations").value == std::vector<double>{17, 18, 19});
+  }
+  {
+    killed_child(path, 2);
+    lfdem::TrajectoryReader r(path);
+    CHECK(r.n_frames() == 1);
+    CHECK(r.n_observable_rows() == lfdem::TrajectoryWriter::kRowBatch);
+    const auto& v = r.observable("viscosity").value;
+    REQUIRE(v.size() == (size_t)lfdem::TrajectoryWriter::kRowBatch);
+    CHECK(v.front() == 10);
+    CHECK(v.back() == 10 + lfdem::TrajectoryWriter::kRowBatch - 1);
+  }
+  {  // close() (and the destructor) writes what is queued
+    {
+      lfdem::TrajectoryWriter w;
+      w.create(path, make_frame(4, 0, 1), "queued", "v", true);
+      for (int t = 0; t < 5; ++t) w.write_observables(make_frame(4, t, 0).obs);
+      CHECK(w.observable_rows() == 5);
+    }
+    lfdem::TrajectoryReader r(path);
+    CHECK(r.n_observable_rows() == 5);
+    CHECK(r.observable("viscosity").value == std::vector<double>{10, 11, 12, 13, 14});
+  }
   std::remove(path.c_str());
 }

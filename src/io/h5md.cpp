@@ -4,6 +4,7 @@
 #include <sys/stat.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cerrno>
 #include <cstdio>
 #include <cstdlib>
@@ -541,6 +542,10 @@ void TrajectoryWriter::write_frames_complete(long long v) {
 
 void TrajectoryWriter::open_datasets() {
   ds_.clear();
+  obs_names_.clear();
+  q_step_.clear();
+  q_time_.clear();
+  q_val_.clear();
   for (auto& p : all_dataset_paths()) {
     hid_t d = H5Dopen2(file_, p.c_str(), H5P_DEFAULT);
     if (d < 0) throw InputError(path_ + ": not an lfdem trajectory: missing dataset " + p);
@@ -556,6 +561,7 @@ void TrajectoryWriter::open_datasets() {
       if (d < 0) throw InputError(path_ + ": not an lfdem trajectory: missing dataset " + g + s);
       ds_.emplace(g + s, Id(d));
     }
+    obs_names_.push_back(n);
   }
 }
 
@@ -640,6 +646,7 @@ void TrajectoryWriter::write_frame(const HostFrame& f) {
   if (f.c_p1.size() != M || f.c_state.size() != M || f.c_fn.size() != M ||
       f.c_ft.size() != 3 * M || f.c_image.size() != 3 * M)
     throw std::invalid_argument("TrajectoryWriter::write_frame: inconsistent contact arrays");
+  write_queued_rows();  // the rows before the frame first (never reordered)
   try {
     write_frame_rows(f);
   } catch (const std::runtime_error&) {
@@ -696,33 +703,60 @@ void TrajectoryWriter::write_frame_rows(const HostFrame& f) {
   contact_rows_ += (long long)M;
 }
 
+namespace {
+double steady_seconds() {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
+}
+}  // namespace
+
 void TrajectoryWriter::write_observables(const Observables& o) {
   check_ok();
-  long long step = o.step;
-  double time = o.time;
+  const double now = steady_seconds();
+  if (q_step_.empty()) q_since_ = now;
+  q_step_.push_back(o.step);
+  q_time_.push_back(o.time);
+  for (auto& n : obs_names_) q_val_.push_back(observable_value(o, n));
+  ++obs_rows_;
+  if ((int)q_step_.size() >= kRowBatch || now - q_since_ >= kRowFlushSeconds) flush();
+}
+
+void TrajectoryWriter::write_queued_rows() {
+  if (q_step_.empty() || !file_.valid() || failed_) return;
+  const hsize_t k = q_step_.size();
+  const size_t m = obs_names_.size();
+  const long long first = q_step_.front();
   try {
-    for (auto& n : observable_names()) {
-      const std::string g = "/observables/" + n;
-      if (!ds_.count(g + "/value")) continue;  // appending to an older trajectory
-      double v = observable_value(o, n);
-      append_rows(ds_.at(g + "/step"), H5T_NATIVE_LLONG, 1, &step);
-      append_rows(ds_.at(g + "/time"), H5T_NATIVE_DOUBLE, 1, &time);
-      append_rows(ds_.at(g + "/value"), H5T_NATIVE_DOUBLE, 1, &v);
+    std::vector<double> col(k);
+    for (size_t i = 0; i < m; ++i) {
+      const std::string g = "/observables/" + obs_names_[i];
+      for (hsize_t r = 0; r < k; ++r) col[r] = q_val_[r * m + i];
+      append_rows(ds_.at(g + "/step"), H5T_NATIVE_LLONG, k, q_step_.data());
+      append_rows(ds_.at(g + "/time"), H5T_NATIVE_DOUBLE, k, q_time_.data());
+      append_rows(ds_.at(g + "/value"), H5T_NATIVE_DOUBLE, k, col.data());
     }
   } catch (const std::runtime_error&) {
-    fail("writing observables at step " + std::to_string(o.step));
+    q_step_.clear();
+    q_time_.clear();
+    q_val_.clear();
+    fail("writing observables at step " + std::to_string(first));
   }
-  ++obs_rows_;
-  flush();
+  q_step_.clear();
+  q_time_.clear();
+  q_val_.clear();
 }
 
 void TrajectoryWriter::flush() {
   if (!file_.valid() || failed_) return;
+  write_queued_rows();
   if (H5Fflush(file_, H5F_SCOPE_GLOBAL) < 0) fail("flush");
 }
 
 void TrajectoryWriter::close() {
   if (!file_.valid()) return;
+  try {
+    write_queued_rows();  // (flush() reports a failure; here, in a destructor too, it is only left)
+  } catch (const std::runtime_error&) {
+  }
   ds_.clear();
   if (!failed_) H5Fflush(file_, H5F_SCOPE_GLOBAL);
   file_.reset();

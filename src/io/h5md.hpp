@@ -1,6 +1,7 @@
 #pragma once
 // HDF5 trajectories in the H5MD-1.1-compatible layout of docs/interfaces.md: a writer that
-// flushes after every record (a killed run leaves a readable file holding every record flushed
+// flushes after every frame and at least every TrajectoryWriter::kRowFlushSeconds of wall time
+// for observable rows (a killed run leaves a readable file holding every record flushed
 // before), and a reader back into HostFrame. Also small HDF5 helpers shared by checkpoint.cpp.
 #include <hdf5.h>
 
@@ -71,7 +72,15 @@ Id create_group(hid_t loc, const std::string& name);
 }  // namespace h5
 
 // Writes a trajectory. Usage: open (create or append), then write_observables()/write_frame()
-// as the run goes; each call flushes the file.
+// as the run goes. A frame is written and flushed at once. Observable rows are queued and
+// written together (one append per dataset, one flush): before the next frame, by flush(),
+// move_to() and close() (and so the destructor), when kRowBatch rows are queued, and when the
+// oldest queued row is kRowFlushSeconds old. So rows are never reordered against frames, a
+// caller that flush()es before its checkpoint has every row up to it on disk, and SIGKILL
+// loses at most the rows of the last kRowFlushSeconds (those after the last checkpoint are
+// re-run by a restart anyway). Measured: writing and flushing each row alone cost ~1.6 ms per
+// row, 12 % of the wall of a run at N = 500 with a row every 0.001 strain (perf/README.md
+// "Session 15").
 class TrajectoryWriter {
  public:
   TrajectoryWriter() = default;
@@ -98,14 +107,19 @@ class TrajectoryWriter {
   void write_frame(const HostFrame& f);
   // Rename the open file to `path` (same file system); later messages name `path`.
   void move_to(const std::string& path);
-  void write_observables(const Observables& o);  // one row of every /observables/<name>
+  // one row of every /observables/<name> (queued: see above). A failed write of the queue
+  // names the first queued row's step.
+  void write_observables(const Observables& o);
+  // the queued rows, then H5Fflush
   void flush();
+  static constexpr int kRowBatch = 256;
+  static constexpr double kRowFlushSeconds = 2.0;
   void close();
   bool is_open() const { return file_.valid(); }
   bool failed() const { return failed_; }
   const std::string& path() const { return path_; }
   long frames() const { return frames_; }
-  long observable_rows() const { return obs_rows_; }
+  long observable_rows() const { return obs_rows_; }  // written and queued
 
  private:
   void open_datasets();
@@ -113,7 +127,14 @@ class TrajectoryWriter {
   [[noreturn]] void fail(const std::string& what);
   void write_frames_complete(long long frames);
   void write_frame_rows(const HostFrame& f);
+  void write_queued_rows();
   bool failed_ = false;
+  // queued observable rows: step, time, then one value per entry of obs_names_ (the
+  // observables the file holds), row-major
+  std::vector<long long> q_step_;
+  std::vector<double> q_time_, q_val_;
+  std::vector<std::string> obs_names_;
+  double q_since_ = 0;  // steady-clock seconds of the oldest queued row
   h5::Id file_;
   std::string path_;
   int dim_ = 0, N_ = 0;

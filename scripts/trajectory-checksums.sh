@@ -32,6 +32,7 @@ RUNS=(
   "2d-ic0-domains|$M|--set system.N=600 --set system.phi=0.78 --set run.strain=0.01 --set solver.ic0_chunk=100 --set output.frame_every=0.005 --set conventions.lfdem_compat=false"
   "2d-stress-rate-error|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set solver.cg_rate_error=5e-3 --set solver.cg_tol_max=1e-3"
   "2d-columns-apart|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set run.serial_below=1000 --set solver.columns_apart=true --set solver.ic0_local_pivots=true"
+  "2d-columns-seq|$M|--set system.N=600 --set system.phi=0.78 --set run.strain=0.01 --set solver.ic0_chunk=100 --set output.frame_every=0.005 --set conventions.lfdem_compat=false --set solver.columns_apart=true"
 )
 # the key list read once (grep -q on a pipe would end lfdem with SIGPIPE, which pipefail reports)
 KEYS=$("$L" scene --keys 2>/dev/null || true)
@@ -45,13 +46,15 @@ RE="--set solver.cg_rate_error=0"
 grep -q "cg_rate_error" <<<"$KEYS" || { RE=""; unset 'RUNS[6]'; }
 # likewise IC(0)'s shifts, the only breakdown remedy before session 14, and the columns together
 # (2d-columns-apart runs today's defaults: below serial_below on 2 threads the columns apart,
-# which must give its 1-thread line bitwise); an older lfdem skips that run. No run here meets
+# which must give its 1-thread line bitwise; 2d-columns-seq is 2d-ic0-domains with the columns
+# one after the other, session 15, which must give that run's line bitwise); an older lfdem
+# skips those runs. No run here meets
 # an IC(0) breakdown (they need a sheared, contact-rich state: tests/test_hydro_ic0.cpp forces
 # them), so the pin leaves their arithmetic as it was.
 if grep -q "ic0_local_pivots" <<<"$KEYS"; then
   RE="$RE --set solver.ic0_local_pivots=false --set solver.columns_apart=false"
 else
-  unset 'RUNS[7]'
+  unset 'RUNS[7]' 'RUNS[8]'
 fi
 sum() {
   /usr/bin/python3 - "$1" <<'EOF'
@@ -78,6 +81,10 @@ for t in 1 2; do
     env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $RE $SB $over -o "$name.t$t.h5" --force -q
     echo "$name $t $(sum "$name.t$t.h5")"
   done
+  if [ -n "${RUNS[8]:-}" ]; then
+    a=$(sum 2d-columns-seq.t$t.h5) b=$(sum 2d-ic0-domains.t$t.h5)
+    echo "2d-columns-seq $t $([ "$a" = "$b" ] && echo "same as 2d-ic0-domains" || echo "DIFFERS from 2d-ic0-domains")"
+  fi
   if [ "$t" = 2 ] && [ -n "${RUNS[7]:-}" ]; then
     a=$(sum 2d-columns-apart.t2.h5) b=$(sum 2d-columns-apart.t1.h5)
     echo "2d-columns-apart 2 $([ "$a" = "$b" ] && echo "same as 1 thread" || echo "DIFFERS from 1 thread")"

@@ -635,6 +635,12 @@ int run(const RunOptions& opt) {
                     100 * ph.resistance / tt, 100 * ph.precond / tt, 100 * ph.solve / tt,
                     100 * ph.stress / tt, 100 * ph.update / tt, (double)ph.cg_iterations / ph.steps);
       o << b;
+      if (ph.cg_iterations_rp > 0) {
+        std::snprintf(b, sizeof b, " (rate-independent column %.1f, rate-proportional %.1f)",
+                      (double)(ph.cg_iterations - ph.cg_iterations_rp) / ph.steps,
+                      (double)ph.cg_iterations_rp / ph.steps);
+        o << b;
+      }
       if (ph.cg_step_solves > 0) {
         if (ph.cg_tol_max > ph.cg_tol_min)
           std::snprintf(b, sizeof b, " at tolerance %.2g to %.2g, geometric mean %.2g ([solver] cg_rate_error)",
@@ -645,6 +651,8 @@ int run(const RunOptions& opt) {
       }
       if (ph.cg_apart_solves > 0)
         o << "; the two columns solved side by side on 2 threads ([solver] columns_apart)";
+      if (ph.cg_seq_solves > 0)
+        o << "; the two columns solved one after the other ([solver] columns_apart)";
       if (ph.stress_parts_rows > 0) {
         std::snprintf(b, sizeof b,
                       "\n  per-force stress groups of %ld written rows: %.3g s (%.2g%% of the time in step()), "

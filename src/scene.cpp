@@ -349,12 +349,13 @@ const std::vector<KeyDef>& key_table() {
                   "per step). false: the whole factorisation is redone with a diagonal shift of "
                   "1e-3, 1e-2, 1e-1, 1 until it succeeds (perf/README.md \"Session 14\")"));
     v.push_back(B("solver", "columns_apart", &P::columns_apart,
-                  "stress control, where the step runs on one host thread ([run].serial_below) "
-                  "but two or more threads were given: solve the two right-hand sides "
-                  "(rate-independent, rate-proportional) side by side, one thread each, with no "
-                  "synchronisation until both are done; bitwise the result of solving them together "
-                  "(perf/README.md \"Session 14\"). Not used beside a multi-threaded step (slower "
-                  "there). false: together"));
+                  "stress control: solve the two right-hand sides (rate-independent, "
+                  "rate-proportional) as two one-column CGs, each stopping at its own convergence; "
+                  "where the step runs on one host thread ([run].serial_below) but two or more "
+                  "threads were given, side by side, one thread each, with no synchronisation until "
+                  "both are done, else one after the other; bitwise the result of solving them "
+                  "together (perf/README.md \"Session 14\", \"Session 15\"). false: together, "
+                  "both columns through every iteration"));
     // run
     v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
                   "total strain to run, > 0"));

@@ -674,11 +674,14 @@ BACKEND_TEST_CASE("dt_slide_lag: only sliding contacts change dt; restarts bit-i
   check_restart_continues(lagged(p), c, 40);
 }
 
-// [solver] columns_apart: with the step on one thread and two host threads beside it, the two
-// stress-control columns are solved side by side (src/sim/evaluate.cpp solve_columns_apart),
-// bitwise the trajectory of solving them together; with IC(0) and with block Jacobi. On a
-// multi-threaded Exec (openmp2, openmp4) or a device, or under rate control, they stay together.
-BACKEND_TEST_CASE("columns_apart: the two stress-control columns on two host threads, bitwise the columns together",
+// [solver] columns_apart: the two stress-control columns solved as two one-column CGs
+// (src/sim/evaluate.cpp solve_columns_apart), bitwise the trajectory of solving them together;
+// with IC(0) (in one domain, and in several where the Exec has threads) and with block Jacobi.
+// With the step on one thread and two host threads beside it they run side by side; on a
+// multi-threaded Exec (openmp2, openmp4) or a device one after the other; under rate control
+// there is one column.
+BACKEND_TEST_CASE("columns_apart: the two stress-control columns as two one-column solves (side by side on two "
+                  "host threads, else in sequence), bitwise the columns together",
                   "[hydro][sim]") {
   const int omp_was = host_task_threads();
 #ifdef _OPENMP
@@ -686,9 +689,11 @@ BACKEND_TEST_CASE("columns_apart: the two stress-control columns on two host thr
 #endif
   const bool can = host_task_threads() >= 2 && Exec().concurrency() == 1 &&
                    Kokkos::SpaceAccessibility<Kokkos::HostSpace, typename Exec::memory_space>::accessible;
-  for (Preconditioner pc : {Preconditioner::IC0, Preconditioner::BlockJacobi}) {
+  for (int variant = 0; variant < 3; ++variant) {
+    const Preconditioner pc = variant == 2 ? Preconditioner::BlockJacobi : Preconditioner::IC0;
     auto p = euler_params();
     p.preconditioner = pc;
+    if (variant == 1) p.ic0_chunk = 8;  // IC(0) domains (with a separator) on openmp2/openmp4
     p.cg_tol = 1e-6;  // a few iterations per column, different for the two
     auto c = small_config(p);
     auto apart = p, together = p;
@@ -704,13 +709,16 @@ BACKEND_TEST_CASE("columns_apart: the two stress-control columns on two host thr
     check_same_state(a, b);
     const PhaseTimes pa = a.phase_times(), pb = b.phase_times();
     CHECK(pa.cg_iterations == pb.cg_iterations);
+    CHECK(pa.cg_iterations_rp == pb.cg_iterations_rp);
+    CHECK(pa.cg_iterations_rp > 0);
+    CHECK(pa.cg_iterations_rp < pa.cg_iterations);
     CHECK(pb.cg_apart_solves == 0);
-    if (can) {
-      CHECK(pa.cg_apart_solves >= 40);
-      CHECK(pa.cg_apart_solves == pa.evaluations);  // every solve (the starting evaluation too)
-    } else {
-      CHECK(pa.cg_apart_solves == 0);
-    }
+    CHECK(pb.cg_seq_solves == 0);
+    CHECK(pa.evaluations >= 41);
+    if (variant == 1 && Exec().concurrency() > 1) CHECK(pa.ic0_domains_sum > pa.ic0_factors);
+    // every solve (the starting evaluation too), side by side where it can, else in sequence
+    CHECK(pa.cg_apart_solves == (can ? pa.evaluations : 0));
+    CHECK(pa.cg_seq_solves == (can ? 0 : pa.evaluations));
     // rate control: one column, nothing to split
     auto r = apart;
     r.control = Control::Rate;
@@ -718,6 +726,7 @@ BACKEND_TEST_CASE("columns_apart: the two stress-control columns on two host thr
     Simulation rs(r, c);
     for (int k = 0; k < 5; ++k) rs.step();
     CHECK(rs.phase_times().cg_apart_solves == 0);
+    CHECK(rs.phase_times().cg_seq_solves == 0);
   }
 #ifdef _OPENMP
   omp_set_num_threads(omp_was);

@@ -58,12 +58,14 @@ struct PhaseTimes {
   double update = 0;      // velocities, contact statistics, moves, step backup
   long steps = 0, evaluations = 0;
   long cg_iterations = 0;  // summed over right-hand sides
+  long cg_iterations_rp = 0;   // ... of which the rate-proportional column's (stress control)
   long cg_step_solves = 0;     // evaluations of steps (not the starting configuration's), and
   double cg_log_tol_sum = 0;   // ... the sum of log10 of their CG tolerances ([solver] cg_rate_error)
   double cg_tol_min = 0, cg_tol_max = 0;  // ... their range (0 before the first)
   long ic0_shifted = 0;    // IC(0) factorisations that needed a diagonal shift
   long ic0_failed = 0;     // ... that failed even shifted (block Jacobi used instead)
   long cg_apart_solves = 0;   // solves with the two columns side by side ([solver] columns_apart)
+  long cg_seq_solves = 0;     // ... one after the other ([solver] columns_apart elsewhere)
   long ic0_local_pivots = 0;  // pivot blocks replaced by their A_ii ([solver] ic0_local_pivots)
   long ic0_factors = 0;    // IC(0) factorisations, and their domains and separator particles summed
   long ic0_domains_sum = 0, ic0_separator_sum = 0, ic0_particles_sum = 0;

@@ -216,10 +216,22 @@ void SimImpl<Exec, DIM>::make_operator_current() {
 // the result is bitwise that of pcg_solve on both columns on one thread.
 template <class Exec, int DIM>
 template <class Op0, class Op1>
-CGResult SimImpl<Exec, DIM>::solve_columns_apart(const Op0& op0, const Op1& op1, double tol) {
+CGResult SimImpl<Exec, DIM>::solve_columns_apart(const Op0& op0, const Op1& op1, double tol,
+                                                 bool side_by_side) {
   CGResult one[2];
-  if constexpr (Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible) {
-    const int nrows = (int)b_.extent(0), max_iter = p_.cg_max_iter;
+  const int nrows = (int)b_.extent(0), max_iter = p_.cg_max_iter;
+  if (!side_by_side) {  // one after the other, with the kernels of Exec; op0 for both
+    for (int c = 0; c < 2; ++c) {
+      const auto B = b_, X = x_, BC = bcol_[c], XC = xcol_[c];
+      for_rows<Exec>(
+          "lfdem::cg_col_in", nrows, KOKKOS_LAMBDA(const int r) {
+            BC(r, 0) = B(r, c);
+            XC(r, 0) = X(r, c);
+          });
+      one[c] = pcg_solve<Exec>(op0, BC, XC, 1, tol, max_iter, wscol_[c]);
+      for_rows<Exec>("lfdem::cg_col_out", nrows, KOKKOS_LAMBDA(const int r) { X(r, c) = XC(r, 0); });
+    }
+  } else if constexpr (Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible) {
     run_host_tasks(2, [&](int c) {  // plain loops: a host task's kernels run inline anyway
       const auto &bc = bcol_[c], &xc = xcol_[c];
       for (int r = 0; r < nrows; ++r) {
@@ -231,8 +243,8 @@ CGResult SimImpl<Exec, DIM>::solve_columns_apart(const Op0& op0, const Op1& op1,
       for (int r = 0; r < nrows; ++r) x_(r, c) = xc(r, 0);
     });
   } else {
-    (void)op0, (void)op1, (void)tol;
-    throw std::logic_error("solve_columns_apart: host backends only");
+    (void)op1;
+    throw std::logic_error("solve_columns_apart: side by side on host backends only");
   }
   CGResult res;
   res.ncols = 2;
@@ -297,10 +309,17 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
       if (ic) {
         ic_col1_.share_factor(ic_);
         cg = solve_columns_apart(IC0PreconditionedOperator<Exec, DIM>{R_, ic_},
-                                 IC0PreconditionedOperator<Exec, DIM>{R_, ic_col1_}, cg_tol);
+                                 IC0PreconditionedOperator<Exec, DIM>{R_, ic_col1_}, cg_tol, true);
       } else {
-        cg = solve_columns_apart(R_, R_, cg_tol);
+        cg = solve_columns_apart(R_, R_, cg_tol, true);
       }
+    } else if (ncols == 2 && columns_seq_) {
+      ++pht_.cg_seq_solves;
+      if (ic)
+        cg = solve_columns_apart(IC0PreconditionedOperator<Exec, DIM>{R_, ic_},
+                                 IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, cg_tol, false);
+      else
+        cg = solve_columns_apart(R_, R_, cg_tol, false);
     } else if (ic) {
       cg = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, b_, x_, ncols, cg_tol,
                            p_.cg_max_iter, ws_);
@@ -308,6 +327,7 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
       cg = pcg_solve<Exec>(R_, b_, x_, ncols, cg_tol, p_.cg_max_iter, ws_);
     }
     pht_.cg_iterations += cg.total_iterations();
+    if (ncols == 2) pht_.cg_iterations_rp += cg.iterations[1];
     if (!cg.converged) {
       std::ostringstream m;
       m << "CG did not converge: ";

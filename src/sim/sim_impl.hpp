@@ -180,6 +180,10 @@ class SimImpl final : public SimulationBase {
     // per step, 3 alternated rounds while it was written; perf/README.md "Session 14")
     columns_apart_ = p_.columns_apart && !u_.rate && Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible &&
                      Exec().concurrency() == 1 && std::min(p_.host_task_threads, host_task_threads()) >= 2;
+    // elsewhere (stress control) one after the other: the rate-proportional column converges
+    // in 0.6-2 of the 9-16 iterations per step at N = 500, and two columns together carry it
+    // through every iteration of the other (perf/README.md "Session 15")
+    columns_seq_ = p_.columns_apart && !u_.rate && !columns_apart_;
     use_ic0_ = p_.preconditioner == Preconditioner::IC0 ||
                (p_.preconditioner == Preconditioner::Auto &&
                 Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible);
@@ -250,7 +254,7 @@ class SimImpl final : public SimulationBase {
     wpred_ = Vec3View<Mem>("lfdem::wpred", n_);
     cross_ = IView1D<Mem>("lfdem::cross", n_);
     ws_.resize(nrows, ncols);
-    if (columns_apart_)
+    if (columns_apart_ || columns_seq_)
       for (int c = 0; c < 2; ++c) {
         bcol_[c] = MultiVec<Mem>("lfdem::rhs_col", nrows, 1);
         xcol_[c] = MultiVec<Mem>("lfdem::sol_col", nrows, 1);
@@ -591,14 +595,16 @@ class SimImpl final : public SimulationBase {
   ResistanceOperator<Exec, DIM> R_;
   CGWorkspace<Exec> ws_;
   MultiVec<Mem> b_, x_, una_;
-  // [solver] columns_apart: the two stress-control columns solved side by side (evaluate.cpp
-  // solve_columns_apart): each host thread's column copy, workspace and IC(0) scratch
-  bool columns_apart_ = false;
+  // [solver] columns_apart: the two stress-control columns solved as two one-column CGs
+  // (evaluate.cpp solve_columns_apart), side by side on two host threads (columns_apart_) or
+  // one after the other (columns_seq_): each column's copy, workspace and, side by side, IC(0)
+  // scratch
+  bool columns_apart_ = false, columns_seq_ = false;
   MultiVec<Mem> bcol_[2], xcol_[2];
   CGWorkspace<Exec> wscol_[2];
   BlockIC0<Exec, DIM> ic_col1_;  // ic_'s factor with scratch of its own (column 1's sweeps)
   template <class Op0, class Op1>
-  CGResult solve_columns_apart(const Op0& op0, const Op1& op1, double tol);
+  CGResult solve_columns_apart(const Op0& op0, const Op1& op1, double tol, bool side_by_side);
   Vec3View<Mem> fbuf_, tbuf_, vpred_, wpred_;
   IView1D<Mem> cross_;
 };

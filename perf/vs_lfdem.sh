@@ -31,11 +31,11 @@ run_lfdem() {
   cd ..
   echo "$t1 - $t0" | bc
 }
-run_ours() {
+run_ours() {  # threads rep; the run's log (its summary: steps, ms/step, phases) kept as ours.tT.rR.log
   local t0 t1
   t0=$(date +%s.%N)
   # shellcheck disable=SC2086
-  env -i PATH=/usr/bin:/bin OMP_NUM_THREADS="$1" "$OURS" run ours.toml -o ours.h5 --force ${OURS_SET:-} > /dev/null 2> ours.log
+  env -i PATH=/usr/bin:/bin OMP_NUM_THREADS="$1" "$OURS" run ours.toml -o ours.h5 --force ${OURS_SET:-} > /dev/null 2> "ours.t$1.r$2.log"
   t1=$(date +%s.%N)
   echo "$t1 - $t0" | bc
 }
@@ -49,8 +49,8 @@ echo "# ours: ours.toml ${OURS_SET:-(no overrides)}"
     for p in $order; do
       case $p in
         lf) echo "LF_DEM,1,$r,$(run_lfdem),$strain" ;;
-        o1) echo "lfdem-kokkos,1,$r,$(run_ours 1),$strain" ;;
-        o2) echo "lfdem-kokkos,2,$r,$(run_ours 2),$strain" ;;
+        o1) echo "lfdem-kokkos,1,$r,$(run_ours 1 "$r"),$strain" ;;
+        o2) echo "lfdem-kokkos,2,$r,$(run_ours 2 "$r"),$strain" ;;
       esac
     done
   done

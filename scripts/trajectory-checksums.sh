@@ -11,8 +11,9 @@
 # except 2d-stress-rate-error, which runs the rule; and ic0_local_pivots = false, columns_apart =
 # false, the behaviour before session 14, except in 2d-columns-apart, whose 2-thread line must
 # equal its 1-thread line), IC(0) in 4 domains (on 2 threads; one domain
-# on 1), and two restarts (each checksum must equal the uninterrupted run's: the lines
-# "restart ... same as 2d-stress-euler" / "... same as 2d-stress-rate-error" say so), each on 1 and on 2 threads
+# on 1), and three restarts (each checksum must equal the uninterrupted run's: the lines
+# "restart ... same as 2d-stress-euler" / "... same as 2d-stress-rate-error" / "... same as
+# 2d-guess-history" say so), each on 1 and on 2 threads
 # (the thread count changes the rounding of reductions, so the two columns differ from each
 # other but each must stay the same across the change). ~1 min on 2 cores.
 set -euo pipefail
@@ -33,6 +34,7 @@ RUNS=(
   "2d-stress-rate-error|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set solver.cg_rate_error=5e-3 --set solver.cg_tol_max=1e-3"
   "2d-columns-apart|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set run.serial_below=1000 --set solver.columns_apart=true --set solver.ic0_local_pivots=true"
   "2d-columns-seq|$M|--set system.N=600 --set system.phi=0.78 --set run.strain=0.01 --set solver.ic0_chunk=100 --set output.frame_every=0.005 --set conventions.lfdem_compat=false --set solver.columns_apart=true"
+  "2d-guess-history|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set solver.cg_guess_history=3 --set solver.columns_apart=true"
 )
 # the key list read once (grep -q on a pipe would end lfdem with SIGPIPE, which pipefail reports)
 KEYS=$("$L" scene --keys 2>/dev/null || true)
@@ -55,6 +57,13 @@ if grep -q "ic0_local_pivots" <<<"$KEYS"; then
   RE="$RE --set solver.ic0_local_pivots=false --set solver.columns_apart=false"
 else
   unset 'RUNS[7]' 'RUNS[8]'
+fi
+# and CG's initial guess from the last solutions (session 15) pinned to the last solution alone,
+# except in 2d-guess-history, which also restarts (its restart line must equal its own run's)
+if grep -q "cg_guess_history" <<<"$KEYS"; then
+  RE="$RE --set solver.cg_guess_history=0"
+else
+  unset 'RUNS[9]'
 fi
 sum() {
   /usr/bin/python3 - "$1" <<'EOF'
@@ -90,10 +99,10 @@ for t in 1 2; do
     echo "2d-columns-apart 2 $([ "$a" = "$b" ] && echo "same as 1 thread" || echo "DIFFERS from 1 thread")"
   fi
   # restart: the first run (and the rule's) stopped at strain 0.02 and continued to 0.04 in a new file
-  for k in 0 6; do
+  for k in 0 6 9; do
     [ -n "${RUNS[$k]:-}" ] || continue
     IFS='|' read -r name scene over <<<"${RUNS[$k]}"
-    rs=restart; [ "$k" = 6 ] && rs=restart-rate-error
+    rs=restart; [ "$k" = 6 ] && rs=restart-rate-error; [ "$k" = 9 ] && rs=restart-guess-history
     # shellcheck disable=SC2086
     env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $RE $SB $over --strain 0.02 -o "$rs.t$t.h5" --force -q
     env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run --restart "$rs.t$t.ckpt.h5" --strain 0.04 -q

@@ -25,7 +25,9 @@ double estimated_run_bytes(const SimParams& p) {
   // Calibrated on peak resident sizes of the first steps (GCC 12, OpenMP, 1 thread): 2D
   // phi 0.76 N = 2000 / 20000: 27 / 87 MB; 3D phi 0.55 N = 2000 / 8000: 46 / 123 MB, i.e.
   // 3.3 kB (2D) and 12.7 kB (3D) per particle; +25 % for contacts forming later in a run.
-  const double per_particle = d == 2 ? 1.5e3 : 3.0e3;  // state, solver vectors, buffers
+  // + the CG guess history since session 15: 2 cg_guess_history vectors of 3 (2D) / 6 doubles
+  const double guess = p.cg_guess_history >= 2 ? 2.0 * p.cg_guess_history * (d == 2 ? 3 : 6) * 8 : 0.0;
+  const double per_particle = (d == 2 ? 1.5e3 : 3.0e3) + guess;  // state, solver vectors, buffers
   // pair table, history, R and IC(0) blocks (+ 288 B of resistance-function coefficients per
   // pair since session 11, kernels/resistance.hpp)
   const double per_pair = d == 2 ? 688.0 : 1238.0;

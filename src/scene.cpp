@@ -333,6 +333,13 @@ const std::vector<KeyDef>& key_table() {
                   "the rule is off"));
     v.push_back(I("solver", "cg_max_iter", &P::cg_max_iter, 1, 100000000,
                   "CG iteration limit, >= 1"));
+    v.push_back(I("solver", "cg_guess_history", &P::cg_guess_history, 0, 4,
+                  "the CG initial guess of the rate-independent column (under rate control the one "
+                  "column): the least-squares combination of its last cg_guess_history solutions, "
+                  "each with the operator product its own solve ended with; 0 or 1: the last "
+                  "solution. The same stopping rule either way, so the same accuracy; fewer "
+                  "iterations where the solution oscillates from step to step (perf/README.md "
+                  "\"Session 15\"), 0-4"));
     v.push_back(E("solver", "preconditioner", {"auto", "block_jacobi", "ic0"},
                   [](const P& p) { return (int)p.preconditioner; },
                   [](P& p, int i) { p.preconditioner = (Preconditioner)i; },
@@ -756,9 +763,12 @@ SimParams parse_scene(const std::string& text, const std::string& source,
       ((lines.count("[solver].cg_tol") && !lines.count("[solver].cg_tol_max")) || p.dim == 3))
     p.cg_rate_error = 0;
   // a resolved scene (every key: what lfdem writes into checkpoints and sweep folders) without
-  // ic0_local_pivots was written before the key existed: it resumes as it ran, with shifts
+  // ic0_local_pivots was written before the key existed: it resumes as it ran, with shifts ...
   if (!lines.count("[solver].ic0_local_pivots") && text.rfind("# Resolved lfdem scene:", 0) == 0)
     p.ic0_local_pivots = false;
+  // ... and likewise without cg_guess_history: with the last solution as the guess
+  if (!lines.count("[solver].cg_guess_history") && text.rfind("# Resolved lfdem scene:", 0) == 0)
+    p.cg_guess_history = 0;
   validate_impl(p, source, lines);
   return p;
 }

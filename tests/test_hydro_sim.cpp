@@ -305,6 +305,15 @@ BACKEND_TEST_CASE("a restart state in input order (checkpoints before the spatia
       old.reals["cg_warm_start"][nr + q] = x[nr + r];
       old.reals["u_nonaffine"][q] = u[r];
     }
+    // the CG guess history (K columns of nr each), like the warm start
+    for (const char* k : {"cg_guess_x", "cg_guess_p"}) {
+      const auto& v = st.reals.at(k);
+      auto& o = old.reals[k];
+      const size_t cols = v.size() / nr;
+      REQUIRE(cols * nr == v.size());
+      for (size_t c = 0; c < cols; ++c)
+        for (size_t r = 0; r < nr; ++r) o[c * nr + (size_t)perm[r / nd] * nd + r % nd] = v[c * nr + r];
+    }
   }
   const auto& keys = st.ints.at("contact_pairs");
   const size_t m = keys.size() / 2;

@@ -1,6 +1,7 @@
 // The linear solve on the backend under test: block-Jacobi PCG vs a dense Cholesky solve of the
-// same operator, the matrix-free apply vs the assembled CrsMatrix (spmv), and the analytic
-// squeeze test of docs/physics.md §12; the small dense SPD inverse (host code, once).
+// same operator, the matrix-free apply vs the assembled CrsMatrix (spmv), the initial guess from
+// earlier solutions (CGGuess), and the analytic squeeze test of docs/physics.md §12; the small
+// dense SPD inverse (host code, once).
 #include <Kokkos_Core.hpp>
 // Kokkos_Core before any Kokkos Kernels header
 #include <KokkosSparse_spmv.hpp>
@@ -9,6 +10,7 @@
 #include <cmath>
 
 #include "kernels/cg.hpp"
+#include "kernels/cg_guess.hpp"
 #include "kernels/resistance.hpp"
 #include "tests/test_backend.hpp"
 #include "tests/test_hydro_util.hpp"
@@ -94,6 +96,94 @@ void mf_vs_crs() {
 BACKEND_TEST_CASE("PCG matches a dense Cholesky solve (2D and 3D, two right-hand sides)", "[hydro][solve]") {
   cg_vs_dense<Exec, 2>();
   cg_vs_dense<Exec, 3>();
+}
+
+// CGGuess (kernels/cg_guess.hpp): from stored pairs (x_j, A x_j) the guess for b = sum c_j A x_j
+// is sum c_j x_j, a solve from it converges at once; a stored solution that repeats another is
+// left out; fewer than two stored, or history off: no guess; the oldest is dropped past K.
+BACKEND_TEST_CASE("CG initial guess: the least-squares combination of the last solutions", "[hydro][solve]") {
+  using Mem = typename Exec::memory_space;
+  constexpr int ND = DimTraits<2>::ndof;
+  auto s = hydro_test::jittered_scene<Exec>(2, 9);
+  auto R = hydro_test::operator_of<Exec, 2>(s);
+  const int nr = s.parts.n * ND;
+  MultiVec<Mem> xs("xs", nr, 2), bs("bs", nr, 2), zero("zero", nr, 1), b("b", nr, 1), x("x", nr, 1);
+  std::vector<std::vector<double>> hx, hb;
+  CGGuess<Exec> g;
+  g.resize(nr, 3);
+  REQUIRE(g.capacity() == 3);
+  CHECK_FALSE(g.guess(b, 0, x, 0));  // nothing stored
+  for (int j = 0; j < 4; ++j) {  // 4 random solutions, their products b_j = A x_j, residual 0
+    hydro_test::fill_random(xs, 31 + j);
+    R.apply(xs, bs, 1);
+    auto h = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), xs);
+    auto hbj = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), bs);
+    hx.emplace_back(nr);
+    hb.emplace_back(nr);
+    for (int r = 0; r < nr; ++r) hx[j][r] = h(r, 0), hb[j][r] = hbj(r, 0);
+    g.record(xs, 0, bs, 0, zero, 0);
+    if (j == 0) CHECK_FALSE(g.guess(b, 0, x, 0));  // one stored: the caller's warm start stays
+  }
+  CHECK(g.count() == 3);  // x_0 dropped: x_3, x_2, x_1 kept, newest first
+  {
+    auto hxs = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), g.x());
+    for (int r = 0; r < nr; ++r) REQUIRE(hxs(r, 0) == hx[3][r]);
+    for (int r = 0; r < nr; ++r) REQUIRE(hxs(r, 2) == hx[1][r]);
+  }
+  auto set_b = [&](const double c[4]) {
+    auto h = Kokkos::create_mirror_view(b);
+    std::vector<double> ref(nr, 0.0);
+    for (int r = 0; r < nr; ++r) {
+      h(r, 0) = 0;
+      for (int j = 0; j < 4; ++j) h(r, 0) += c[j] * hb[j][r], ref[r] += c[j] * hx[j][r];
+    }
+    Kokkos::deep_copy(b, h);
+    return ref;
+  };
+  const double c[4] = {0.0, 0.3, -2.0, 1.0};
+  const auto ref = set_b(c);
+  REQUIRE(g.guess(b, 0, x, 0));
+  auto hxg = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
+  CHECK(hydro_test::rel_error(hxg, 0, ref) < 1e-8);
+  CGWorkspace<Exec> ws;
+  auto res = pcg_solve<Exec>(R, b, x, 1, 1e-7, 1000, ws);
+  CHECK(res.converged);
+  CHECK(res.iterations[0] <= 1);
+  // the dropped x_0 is not in the span any more: its b gets only an approximation
+  const double c0[4] = {1.0, 0.0, 0.0, 0.0};
+  const auto ref0 = set_b(c0);
+  REQUIRE(g.guess(b, 0, x, 0));
+  hxg = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
+  CHECK(hydro_test::rel_error(hxg, 0, ref0) > 1e-3);
+  // a repeated solution (x_1 again, newest): left out, the guess stays exact and finite
+  {
+    auto h = Kokkos::create_mirror_view(xs);
+    auto hbj = Kokkos::create_mirror_view(bs);
+    for (int r = 0; r < nr; ++r) h(r, 0) = hx[1][r], hbj(r, 0) = hb[1][r];
+    Kokkos::deep_copy(xs, h);
+    Kokkos::deep_copy(bs, hbj);
+    g.record(xs, 0, bs, 0, zero, 0);  // stored now: x_1, x_3, x_2
+    const double c2[4] = {0.0, 1.5, 0.5, -0.25};
+    const auto ref2 = set_b(c2);
+    REQUIRE(g.guess(b, 0, x, 0));
+    hxg = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
+    CHECK(hydro_test::rel_error(hxg, 0, ref2) < 1e-8);
+    g.record(xs, 0, bs, 0, zero, 0);  // x_1, x_1, x_3: two independent
+    const double c3[4] = {0.0, 2.0, 0.0, 1.0};
+    const auto ref3 = set_b(c3);
+    REQUIRE(g.guess(b, 0, x, 0));
+    hxg = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), x);
+    CHECK(hydro_test::rel_error(hxg, 0, ref3) < 1e-8);
+  }
+  // history off (K < 2) and cleared: no guess
+  g.clear();
+  CHECK_FALSE(g.guess(b, 0, x, 0));
+  CGGuess<Exec> off;
+  off.resize(nr, 1);
+  CHECK(off.capacity() == 0);
+  off.record(xs, 0, bs, 0, zero, 0);
+  off.record(xs, 0, bs, 0, zero, 0);
+  CHECK_FALSE(off.guess(b, 0, x, 0));
 }
 
 BACKEND_TEST_CASE("matrix-free apply equals the assembled CrsMatrix spmv", "[hydro][solve]") {

@@ -200,6 +200,9 @@ std::string scene_identity(const SimParams& p) {
     // the IC(0) breakdown remedy: like the preconditioner, not what is solved nor to which
     // tolerance (a point made before the key resumes with shifts, as it ran: src/scene.cpp)
     if (section == "[solver]" && line.rfind("ic0_local_pivots =", 0) == 0) continue;
+    // CG's initial guess: the same stopping rule from another starting point (src/scene.cpp:
+    // a point made before the key resumes with the last solution as the guess)
+    if (section == "[solver]" && line.rfind("cg_guess_history =", 0) == 0) continue;
     if (!line.empty() && line[0] == '#') continue;
     out += line + "\n";
   }

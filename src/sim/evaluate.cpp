@@ -304,6 +304,9 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
       pht_.ic0_particles_sum += ic_.n();
       lap(pht_.precond);
     }
+    // column 0 (rate-independent; rate control: the one column) from its last solutions
+    if (guess_.guess(b_, 0, x_, 0)) ++pht_.cg_guesses;
+    const bool alone = ncols == 2 && (columns_apart_ || columns_seq_);  // column 0 in wscol_[0]
     if (ncols == 2 && columns_apart_) {
       ++pht_.cg_apart_solves;
       if (ic) {
@@ -338,9 +341,11 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
         << ") at strain " << fmtg(strain_);
       throw DivergenceError(m.str());
     }
+    guess_.record(x_, 0, b_, 0, alone ? wscol_[0].r : ws_.r, 0);
     remove_drift(x_, ncols);
   } else {
     R_.precondition(b_, x_, ncols);  // exact: block-diagonal operator
+    guess_.clear();  // no CG: what is stored would be of another operator's kind
   }
   lap(pht_.solve);
   // --- stresses

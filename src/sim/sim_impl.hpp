@@ -35,6 +35,7 @@
 #include <sstream>
 
 #include "kernels/cg.hpp"
+#include "kernels/cg_guess.hpp"
 #include "kernels/contact.hpp"
 #include "kernels/ic0.hpp"
 #include "kernels/neighbor_list.hpp"
@@ -247,6 +248,7 @@ class SimImpl final : public SimulationBase {
     const int ncols = u_.rate ? 1 : 2;
     b_ = MultiVec<Mem>("lfdem::rhs", nrows, ncols);
     x_ = MultiVec<Mem>("lfdem::sol", nrows, ncols);
+    guess_.resize(nrows, p_.cg_guess_history);
     una_ = MultiVec<Mem>("lfdem::u_na", nrows, 1);
     fbuf_ = Vec3View<Mem>("lfdem::fbuf", n_);
     tbuf_ = Vec3View<Mem>("lfdem::tbuf", n_);
@@ -383,6 +385,11 @@ class SimImpl final : public SimulationBase {
     v.real("cg_amplification", s.cg_amp_, kAmpUnknown);  // absent before cg_rate_error: cg_tol for the first solve
     v.integer("stress_light", s.stress_light_, false);  // absent before xz-only sums: full observables  // dt_rule local_error; absent before it existed: the disp_max rule starts
     v.solver("cg_warm_start", s.x_);
+    // [solver] cg_guess_history: the last solutions and products (absent before it existed:
+    // none stored, the next guess is the last solution)
+    v.integer("cg_guess_count", s.guess_.count_state(), 0);
+    v.solver_opt("cg_guess_x", s.guess_.x());
+    v.solver_opt("cg_guess_p", s.guess_.p());
     v.solver("u_nonaffine", s.una_);
     v.pair_terms(s.pt_, s.terms_);
     v.observables(s.obs_, s.max_wna_);
@@ -415,6 +422,7 @@ class SimImpl final : public SimulationBase {
       if (!std::strcmp(name, "u_nonaffine")) b.una = (int)ns;
       copy_into(b.solver[ns++], v, "lfdem::bk_solver");
     }
+    void solver_opt(const char* name, const MultiVec<Mem>& v) { solver(name, v); }
     void box(const Box& x) { b.box = x; }
     void reals(const char*, std::initializer_list<double*> ps) {
       for (double* p : ps) b.reals.push_back(*p);
@@ -437,6 +445,7 @@ class SimImpl final : public SimulationBase {
     size_t np = 0, ns = 0, nr = 0, ni = 0;
     void particles(const char*, const Vec3View<Mem>& v) { Kokkos::deep_copy(v, b.particles[np++]); }
     void solver(const char*, const MultiVec<Mem>& v) { Kokkos::deep_copy(v, b.solver[ns++]); }
+    void solver_opt(const char* name, const MultiVec<Mem>& v) { solver(name, v); }
     void box(Box& x) { x = b.box; }
     void reals(const char*, std::initializer_list<double*> ps) {
       for (double* p : ps) *p = b.reals[nr++];
@@ -595,6 +604,7 @@ class SimImpl final : public SimulationBase {
   ResistanceOperator<Exec, DIM> R_;
   CGWorkspace<Exec> ws_;
   MultiVec<Mem> b_, x_, una_;
+  CGGuess<Exec> guess_;  // [solver] cg_guess_history: column 0's initial guess (kernels/cg_guess.hpp)
   // [solver] columns_apart: the two stress-control columns solved as two one-column CGs
   // (evaluate.cpp solve_columns_apart), side by side on two host threads (columns_apart_) or
   // one after the other (columns_seq_): each column's copy, workspace and, side by side, IC(0)

@@ -48,6 +48,7 @@ struct SimImpl<Exec, DIM>::ExportVisitor {
       for (size_t r = 0; r < rows; ++r) o[c * rows + r] = h(r, c);
     s.reals[name] = o;
   }
+  void solver_opt(const char* name, const MultiVec<Mem>& v) { solver(name, v); }
   void pair_terms(const PairTable<Mem>& pt, const PairTermList<Exec, DIM>& terms) {
     for (const auto& t : terms) t->export_history(pt, s);
   }
@@ -135,6 +136,12 @@ struct SimImpl<Exec, DIM>::ImportVisitor {
     for (size_t c = 0; c < cols; ++c)
       for (size_t r = 0; r < rows; ++r) h((size_t)map[r / ND] * ND + r % ND, c) = o[c * rows + r];
     Kokkos::deep_copy(v, h);
+  }
+  // an entry added since older checkpoints: absent, the view keeps its contents (the count
+  // visited with it says how much of it is state)
+  void solver_opt(const char* name, const MultiVec<Mem>& v) {
+    if (!s.reals.count(name)) return;
+    solver(name, v);
   }
   void pair_terms(PairTable<Mem>& pt, PairTermList<Exec, DIM>& terms) {
     // rebuild the pair table (results do not depend on when it was built), re-attach histories

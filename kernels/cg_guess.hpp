@@ -10,8 +10,8 @@
 //   g.record(x, xc, b, bc, r, rc)   the end of a solve: X_0 := x(:,xc), P_0 := b(:,bc) - r(:,rc)
 //                                (A x from CG's own residual, no extra operator apply), the older
 //                                ones shifted down, the oldest dropped
-//   g.count(), g.clear(); g.x(), g.p() (nrows x K: newest in column 0) and count_state() for the
-//   checkpoint and the step backup
+//   g.count(), g.clear(); g.x(), g.p() (nrows x K: newest in column 0) and count_state() for
+//   checkpoints (SimImpl::visit_unbacked_state)
 // Why: under stress control the rate-independent column's solution oscillates from one step to
 // the next (an explicit step at its stability limit; perf/README.md "Extrapolated initial
 // guesses"), so the last solution alone is a poor guess and linear extrapolation a worse one;
@@ -50,7 +50,7 @@ class CGGuess {
   int capacity() const { return k_; }
   int count() const { return n_; }
   void set_count(int n) { n_ = n < 0 ? 0 : (n > k_ ? k_ : n); }
-  // the count as state (SimImpl::visit_state: the step backup and checkpoints)
+  // the count as checkpoint state (SimImpl::visit_unbacked_state)
   int& count_state() { return n_; }
   const int& count_state() const { return n_; }
   void clear() { n_ = 0; }

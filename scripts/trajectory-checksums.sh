@@ -34,7 +34,7 @@ RUNS=(
   "2d-stress-rate-error|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set solver.cg_rate_error=5e-3 --set solver.cg_tol_max=1e-3"
   "2d-columns-apart|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set run.serial_below=1000 --set solver.columns_apart=true --set solver.ic0_local_pivots=true"
   "2d-columns-seq|$M|--set system.N=600 --set system.phi=0.78 --set run.strain=0.01 --set solver.ic0_chunk=100 --set output.frame_every=0.005 --set conventions.lfdem_compat=false --set solver.columns_apart=true"
-  "2d-guess-history|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set solver.cg_guess_history=3 --set solver.columns_apart=true"
+  "2d-guess-history|$M|--set system.N=200 --set system.phi=0.79 --set run.strain=0.04 --set output.frame_every=0.01 --set output.data_every=0.002 --set solver.cg_guess_history=3 --set solver.columns_apart=true"
 )
 # the key list read once (grep -q on a pipe would end lfdem with SIGPIPE, which pipefail reports)
 KEYS=$("$L" scene --keys 2>/dev/null || true)
@@ -59,7 +59,8 @@ else
   unset 'RUNS[7]' 'RUNS[8]'
 fi
 # and CG's initial guess from the last solutions (session 15) pinned to the last solution alone,
-# except in 2d-guess-history, which also restarts (its restart line must equal its own run's)
+# except in 2d-guess-history (contacts, so the per-force stress groups' solves use it too),
+# which also restarts (its restart line must equal its own run's)
 if grep -q "cg_guess_history" <<<"$KEYS"; then
   RE="$RE --set solver.cg_guess_history=0"
 else

@@ -99,9 +99,10 @@ struct SimParams {
   double cg_rate_error = 5e-3;
   double cg_tol_max = 1e-3;
   int cg_max_iter = 2000;
-  // the initial guess of the rate-independent column (rate control: the one column): the
-  // least-squares combination of the last cg_guess_history solutions (kernels/cg_guess.hpp);
-  // 0 or 1: the last solution alone
+  // the initial guess of the rate-independent column (rate control: the one column) and of the
+  // per-force stress groups' solves: the least-squares combination of the last
+  // cg_guess_history solutions (kernels/cg_guess.hpp); 0 or 1: the last solution alone (the
+  // per-force solves: zero)
   int cg_guess_history = 3;
   Preconditioner preconditioner = Preconditioner::Auto;
   int ic0_chunk = 1000;       // at least this many particles per IC(0) domain (kernels/ic0.hpp; more than one thread)

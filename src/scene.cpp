@@ -335,7 +335,8 @@ const std::vector<KeyDef>& key_table() {
                   "CG iteration limit, >= 1"));
     v.push_back(I("solver", "cg_guess_history", &P::cg_guess_history, 0, 4,
                   "the CG initial guess of the rate-independent column (under rate control the one "
-                  "column): the least-squares combination of its last cg_guess_history solutions, "
+                  "column) and of the per-force stress groups' solves of written rows: the "
+                  "least-squares combination of its last cg_guess_history solutions, "
                   "each with the operator product its own solve ended with; 0 or 1: the last "
                   "solution. The same stopping rule either way, so the same accuracy; fewer "
                   "iterations where the solution oscillates from step to step (perf/README.md "

@@ -655,6 +655,61 @@ BACKEND_TEST_CASE("xz-only stress sums between output strains: same trajectory, 
     for (int k = 0; k < 6; ++k) CHECK(x.stress[g][k] == y.stress[g][k]);
 }
 
+// [solver] cg_guess_history for the per-force stress groups: the written rows' solves start from
+// their last rows' solutions. Output only: a restart from a checkpoint (which carries that
+// history) writes bitwise the rows of the uninterrupted run; one without it (an older
+// checkpoint) writes the same totals and the same groups to the CG tolerance.
+BACKEND_TEST_CASE("per-force stress groups from the last rows' solutions: bitwise across a restart, the groups "
+                  "of a zero start to the tolerance",
+                  "[hydro][sim]") {
+  auto p = euler_params();
+  p.stress_parts = StressParts::PerForce;
+  REQUIRE(p.cg_guess_history == 3);
+  auto c = small_config(p);
+  auto rows = [](Simulation& s, int n, std::vector<Observables>& out) {
+    for (int k = 0; k < n; ++k) {
+      s.step();
+      if (k % 3 == 2) out.push_back(s.output_observables());
+    }
+  };
+  Simulation a(p, c);
+  std::vector<Observables> ra, rb, rc;
+  rows(a, 30, ra);
+  REQUIRE(a.phase_times().stress_parts_rows == 10);
+  RestartState st;
+  a.export_state(st);
+  REQUIRE(st.ints.at("parts_guess_count0").at(0) == 3);
+  RestartState old = st;  // a checkpoint from before the history existed
+  for (auto it = old.reals.begin(); it != old.reals.end();)
+    it = it->first.rfind("parts_guess", 0) == 0 ? old.reals.erase(it) : std::next(it);
+  for (auto it = old.ints.begin(); it != old.ints.end();)
+    it = it->first.rfind("parts_guess", 0) == 0 ? old.ints.erase(it) : std::next(it);
+  Simulation b(p, c), d(p, c);
+  b.import_state(st);
+  d.import_state(old);
+  ra.clear();
+  rows(a, 15, ra);
+  rows(b, 15, rb);
+  rows(d, 15, rc);
+  REQUIRE(ra.size() == 5);
+  check_same_state(a, b);
+  check_same_state(a, d);  // the groups feed nothing back
+  bool some_contact = false;
+  for (size_t r = 0; r < ra.size(); ++r)
+    for (int g = 0; g < Observables::kStressGroups; ++g)
+      for (int k = 0; k < 6; ++k) {
+        REQUIRE(ra[r].stress[g][k] == rb[r].stress[g][k]);
+        if (g == 0) REQUIRE(ra[r].stress[g][k] == rc[r].stress[g][k]);  // the total: bitwise
+        // a group: to the CG tolerance of its solves (cg_tol 1e-4) against the row's total scale
+        const double scale = std::fabs(ra[r].stress[0][2]) + std::fabs(ra[r].stress[0][0]) + 1e-300;
+        CHECK(std::fabs(ra[r].stress[g][k] - rc[r].stress[g][k]) < 1e-2 * scale);
+        if (g == 1 + GroupContact && k == 2 && ra[r].stress[g][k] != 0) some_contact = true;
+      }
+  CHECK(some_contact);
+  // the restarted runs' per-force solves: with the history no more CG iterations than from zero
+  CHECK(b.phase_times().stress_parts_cg_iterations <= d.phase_times().stress_parts_cg_iterations);
+}
+
 // [integration] dt_slide_lag (LF_DEM's adaptTimeStep): the step is bounded by the sliding speed
 // of the previous evaluation. Frictionless contacts do not slide: the same trajectory as without
 // it; frictional ones: another trajectory; and the lagged speed is restart state.

@@ -42,7 +42,8 @@ def cost(point_dir):
         out["ms_per_step"] = sum(float(m[0]) for m in ms) / len(ms)
         out["cg_per_step"] = sum(float(m[1]) for m in ms) / len(ms)
     # the solves' tolerance: "at tolerance X" or "... geometric mean X" (lfdem since session 13)
-    tol = re.findall(r"it/step at tolerance ([0-9.e+-]+)(?: to [0-9.e+-]+, geometric mean ([0-9.e+-]+))?", text)
+    # (since session 15 the two columns' iterations in parentheses between them)
+    tol = re.findall(r"it/step(?: \([^)]*\))? at tolerance ([0-9.e+-]+)(?: to [0-9.e+-]+, geometric mean ([0-9.e+-]+))?", text)
     if tol:
         vals = [float(t[1] or t[0]) for t in tol]
         out["cg_tol_geo"] = math.exp(sum(math.log(v) for v in vals) / len(vals))

@@ -586,6 +586,14 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
     bp_ = MultiVec<Mem>("lfdem::parts_rhs", nrows, 2);
     xp_ = MultiVec<Mem>("lfdem::parts_sol", nrows, 2);
   }
+  // the first pass's columns start from their last solutions' combination
+  // ([solver] cg_guess_history) while they hold the same components as then
+  long long sig = nc;
+  for (int k = 0; k < std::min(2, nc); ++k) sig = 64 * sig + comp[k] + 1;
+  if (sig != pguess_sig_) {
+    for (auto& g : pguess_) g.clear();
+    pguess_sig_ = sig;
+  }
   if (use_ic0_ && !ic_current_ && nc > 0) ic_current_ = ic_.factor(R_);
   // the starting configuration's row at the tolerance of its evaluation (cg_tol_start)
   const double tol = step_ == 0 ? start_cg_tol() : p_.cg_tol;
@@ -604,6 +612,8 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
       }
     }
     Kokkos::deep_copy(xp_, 0.0);
+    if (c0 == 0)
+      for (int c = 0; c < m; ++c) pguess_[c].guess(bp_, c, xp_, c);
     wsp_.resize(nrows, m);
     CGResult cg;
     if (use_ic0_ && ic_current_)
@@ -613,6 +623,8 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
       cg = pcg_solve<Exec>(R_, bp_, xp_, m, tol, p_.cg_max_iter, wsp_);
     pht_.stress_parts_cg_iterations += cg.total_iterations();
     if (!cg.converged) ok = false;
+    if (c0 == 0 && cg.converged)
+      for (int c = 0; c < m; ++c) pguess_[c].record(xp_, c, bp_, c, wsp_.r, c);
     remove_drift(xp_, m);
     StressColumn cols[2];  // neither affine nor force terms: hydro group = -R_SU.U of the column
     const StressSums ss = stress_sums<Exec, DIM>(R_, xp_, m, cols, StressForces<Mem>());

@@ -249,6 +249,7 @@ class SimImpl final : public SimulationBase {
     b_ = MultiVec<Mem>("lfdem::rhs", nrows, ncols);
     x_ = MultiVec<Mem>("lfdem::sol", nrows, ncols);
     guess_.resize(nrows, p_.cg_guess_history);
+    for (auto& g : pguess_) g.resize(nrows, p_.cg_guess_history);
     una_ = MultiVec<Mem>("lfdem::u_na", nrows, 1);
     fbuf_ = Vec3View<Mem>("lfdem::fbuf", n_);
     tbuf_ = Vec3View<Mem>("lfdem::tbuf", n_);
@@ -385,11 +386,6 @@ class SimImpl final : public SimulationBase {
     v.real("cg_amplification", s.cg_amp_, kAmpUnknown);  // absent before cg_rate_error: cg_tol for the first solve
     v.integer("stress_light", s.stress_light_, false);  // absent before xz-only sums: full observables  // dt_rule local_error; absent before it existed: the disp_max rule starts
     v.solver("cg_warm_start", s.x_);
-    // [solver] cg_guess_history: the last solutions and products (absent before it existed:
-    // none stored, the next guess is the last solution)
-    v.integer("cg_guess_count", s.guess_.count_state(), 0);
-    v.solver_opt("cg_guess_x", s.guess_.x());
-    v.solver_opt("cg_guess_p", s.guess_.p());
     v.solver("u_nonaffine", s.una_);
     v.pair_terms(s.pt_, s.terms_);
     v.observables(s.obs_, s.max_wna_);
@@ -422,7 +418,6 @@ class SimImpl final : public SimulationBase {
       if (!std::strcmp(name, "u_nonaffine")) b.una = (int)ns;
       copy_into(b.solver[ns++], v, "lfdem::bk_solver");
     }
-    void solver_opt(const char* name, const MultiVec<Mem>& v) { solver(name, v); }
     void box(const Box& x) { b.box = x; }
     void reals(const char*, std::initializer_list<double*> ps) {
       for (double* p : ps) b.reals.push_back(*p);
@@ -445,7 +440,6 @@ class SimImpl final : public SimulationBase {
     size_t np = 0, ns = 0, nr = 0, ni = 0;
     void particles(const char*, const Vec3View<Mem>& v) { Kokkos::deep_copy(v, b.particles[np++]); }
     void solver(const char*, const MultiVec<Mem>& v) { Kokkos::deep_copy(v, b.solver[ns++]); }
-    void solver_opt(const char* name, const MultiVec<Mem>& v) { solver(name, v); }
     void box(Box& x) { x = b.box; }
     void reals(const char*, std::initializer_list<double*> ps) {
       for (double* p : ps) *p = b.reals[nr++];
@@ -483,6 +477,8 @@ class SimImpl final : public SimulationBase {
     if (nl_.rebuild_count() != b.rebuilds) force_rebuild_ = true;
     eval_current_ = false;  // R_, ic_ and the pair forces are those of the failed step
     parts_valid_ = false;
+    guess_.clear();  // not in the backup (visit_unbacked_state)
+    for (auto& g : pguess_) g.clear();
     update_pair_geometry<Exec, DIM>(parts_, box_, pt_);  // the step moved the geometry in place
     resize_pair_buffers();
   }
@@ -545,6 +541,28 @@ class SimImpl final : public SimulationBase {
   bool parts_valid_ = false, eval_current_ = false, ic_current_ = false;
   MultiVec<Mem> bp_, xp_;
   CGWorkspace<Exec> wsp_;
+  // [solver] cg_guess_history for the per-force solves of the first pass (its two columns);
+  // pguess_sig_ names the components the columns held (-1: none)
+  CGGuess<Exec> pguess_[2];
+  long long pguess_sig_ = -1;
+  // State that checkpoints carry but the step backup does not: the CG guess histories (the
+  // step's own, guess_, and the per-force solves'). A restored step clears them (restore()):
+  // they only choose where CG starts, so a step taken again, or the run after a diverged step,
+  // starts from the last solution (deterministically), and the backup copies ~6 vectors less
+  // per step. Absent in checkpoints written before them: none stored.
+  template <class S, class V>
+  static void visit_unbacked_state(S& s, V& v) {
+    v.integer("cg_guess_count", s.guess_.count_state(), 0);
+    v.solver_opt("cg_guess_x", s.guess_.x());
+    v.solver_opt("cg_guess_p", s.guess_.p());
+    v.integer("parts_guess_sig", s.pguess_sig_, -1LL);
+    v.integer("parts_guess_count0", s.pguess_[0].count_state(), 0);
+    v.integer("parts_guess_count1", s.pguess_[1].count_state(), 0);
+    v.solver_opt("parts_guess_x0", s.pguess_[0].x());
+    v.solver_opt("parts_guess_p0", s.pguess_[0].p());
+    v.solver_opt("parts_guess_x1", s.pguess_[1].x());
+    v.solver_opt("parts_guess_p1", s.pguess_[1].p());
+  }
 
   // phase timers: lap(slot) charges the time since the previous lap to slot
   void lap_start() {

@@ -79,6 +79,7 @@ void SimImpl<Exec, DIM>::export_state(RestartState& s) const {
   }
   ExportVisitor v{s};
   visit_state(*this, v);
+  visit_unbacked_state(*this, v);
 }
 
 // Reads the visited state back; map: stored particle index -> internal index. Entries added
@@ -234,6 +235,7 @@ void SimImpl<Exec, DIM>::import_state(const RestartState& s) {
   }
   ImportVisitor v{s, *this, map};
   visit_state(*this, v);
+  visit_unbacked_state(*this, v);
   resize_pair_buffers();
   // forces and resistance of the current state (needed by snapshot); velocities are restored
   springs_->compute(pt_, parts_);

@@ -2,8 +2,9 @@
 # The script that made this folder's CSVs (session 15): LF_DEM vs ours on 1 and 2 threads,
 # windows of 0.5 strain from the four steady-state frames of ../vs_lfdem_0.5_s14 (README.md
 # there: our own runs of perf/bias/base-n500.toml sheared from generated packings), every state
-# through perf/vs_lfdem.sh, then each of our runs' summary line by line (logs.csv).
-#   run.sh LFDEM_BIN LFDEM_KOKKOS WORKDIR [NAME ...]   # 3 rotating rounds at N = 500, 2 at N = 2000
+# through perf/vs_lfdem.sh, then each of our runs' summary line by line (logs_<PASS>.csv).
+#   PASS=a run.sh LFDEM_BIN LFDEM_KOKKOS WORKDIR [NAME ...]   # 3 rotating rounds at N = 500, 2 at N = 2000
+# PASS names the CSVs (S_<state>_<PASS>.csv, logs_<PASS>.csv; default a).
 # WORKDIR holds the four configurations and params_05.txt (perf/lfdem_seed_params.txt with
 # time_end = 0.5h). NAMEs: only those runs; default all. Nothing else should run meanwhile.
 set -u
@@ -12,14 +13,15 @@ ROOT=$(cd "$HERE/../../.." && pwd)
 LF=$(readlink -f "$1") O=$(readlink -f "$2") W=$3
 shift 3
 ONLY=" $* "
+P=${PASS:-a}
 V=$ROOT/perf/vs_lfdem.sh
 cd "$W"
 run() {  # name conf control reps
   [ "$ONLY" != "  " ] && [[ "$ONLY" != *" $1 "* ]] && return
   echo "=== $1 window 0.5 $(date +%T)"
   bash "$V" "$LF" "$2" params_05.txt "$3" "$4" "$W/$1" "$O" 2>&1
-  cp "$W/$1/runs.csv" "$HERE/$1.csv"
-  /usr/bin/python3 - "$W/$1" "$1" >> "$HERE/logs.csv" <<'PY'
+  cp "$W/$1/runs.csv" "$HERE/$1_$P.csv"
+  /usr/bin/python3 - "$W/$1" "$1" >> "$HERE/logs_$P.csv" <<'PY'
 import glob, os, re, sys
 d, name = sys.argv[1], sys.argv[2]
 for f in sorted(glob.glob(os.path.join(d, "ours.t*.r*.log"))):
@@ -31,7 +33,7 @@ for f in sorted(glob.glob(os.path.join(d, "ours.t*.r*.log"))):
                     g(r"rate-proportional ([\d.]+)"), g(r"written rows: ([\d.]+) s"), g(r"mean eta_r over strain >= 0 \(\[run\]\.sample_from\): ([\d.]+)")]))
 PY
 }
-[ -f "$HERE/logs.csv" ] || echo "state,threads,rep,wall_s,steps,step_s,ms_per_step,cg_it_per_step,cg_it_ri,cg_it_rp,stress_parts_s,eta_r" > "$HERE/logs.csv"
+[ -f "$HERE/logs_$P.csv" ] || echo "state,threads,rep,wall_s,steps,step_s,ms_per_step,cg_it_per_step,cg_it_ri,cg_it_rp,stress_parts_s,eta_r" > "$HERE/logs_$P.csv"
 run S_w500_070 D2N500VF0.70_s1.dat "-s 1r" 3
 run S_w500_072 D2N500VF0.72_s10.dat "-s 10r" 3
 run S_w500_076 D2N500VF0.76_s100.dat "-s 100r" 3

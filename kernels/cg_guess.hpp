@@ -16,7 +16,7 @@
 // the next (an explicit step at its stability limit; perf/README.md "Extrapolated initial
 // guesses"), so the last solution alone is a poor guess and linear extrapolation a worse one;
 // the least-squares combination of the last three, with the operator each was solved with
-// (the operator changes little over a step), took the column's CG iterations from 14.7 to 8.0
+// (the operator changes little over a step), took the column's CG iterations from 14.7 to 7.5
 // per step at N = 500, phi 0.70 (perf/README.md "Session 15"). The accuracy is unchanged: CG
 // stops at the same residual rule from any initial guess.
 // Normal equations G c = g (G = P^T P, g = P^T b) by a Cholesky that leaves out a solution

@@ -764,12 +764,12 @@ SimParams parse_scene(const std::string& text, const std::string& source,
       ((lines.count("[solver].cg_tol") && !lines.count("[solver].cg_tol_max")) || p.dim == 3))
     p.cg_rate_error = 0;
   // a resolved scene (every key: what lfdem writes into checkpoints and sweep folders) without
-  // ic0_local_pivots was written before the key existed: it resumes as it ran, with shifts ...
-  if (!lines.count("[solver].ic0_local_pivots") && text.rfind("# Resolved lfdem scene:", 0) == 0)
-    p.ic0_local_pivots = false;
-  // ... and likewise without cg_guess_history: with the last solution as the guess
-  if (!lines.count("[solver].cg_guess_history") && text.rfind("# Resolved lfdem scene:", 0) == 0)
-    p.cg_guess_history = 0;
+  // one of these keys was written before it existed: it resumes as it ran (IC(0) with shifts;
+  // CG from the last solution alone)
+  if (text.rfind("# Resolved lfdem scene:", 0) == 0) {
+    if (!lines.count("[solver].ic0_local_pivots")) p.ic0_local_pivots = false;
+    if (!lines.count("[solver].cg_guess_history")) p.cg_guess_history = 0;
+  }
   validate_impl(p, source, lines);
   return p;
 }

@@ -543,9 +543,7 @@ void TrajectoryWriter::write_frames_complete(long long v) {
 void TrajectoryWriter::open_datasets() {
   ds_.clear();
   obs_names_.clear();
-  q_step_.clear();
-  q_time_.clear();
-  q_val_.clear();
+  clear_queue();
   for (auto& p : all_dataset_paths()) {
     hid_t d = H5Dopen2(file_, p.c_str(), H5P_DEFAULT);
     if (d < 0) throw InputError(path_ + ": not an lfdem trajectory: missing dataset " + p);
@@ -735,11 +733,13 @@ void TrajectoryWriter::write_queued_rows() {
       append_rows(ds_.at(g + "/value"), H5T_NATIVE_DOUBLE, k, col.data());
     }
   } catch (const std::runtime_error&) {
-    q_step_.clear();
-    q_time_.clear();
-    q_val_.clear();
+    clear_queue();
     fail("writing observables at step " + std::to_string(first));
   }
+  clear_queue();
+}
+
+void TrajectoryWriter::clear_queue() {
   q_step_.clear();
   q_time_.clear();
   q_val_.clear();

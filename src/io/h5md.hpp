@@ -128,6 +128,7 @@ class TrajectoryWriter {
   void write_frames_complete(long long frames);
   void write_frame_rows(const HostFrame& f);
   void write_queued_rows();
+  void clear_queue();
   bool failed_ = false;
   // queued observable rows: step, time, then one value per entry of obs_names_ (the
   // observables the file holds), row-major

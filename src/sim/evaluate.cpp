@@ -214,34 +214,32 @@ void SimImpl<Exec, DIM>::make_operator_current() {
 // copied back. A column's CG is the same arithmetic alone as beside the other (per-column
 // scalars, per-column sums in the same row order; a converged column is frozen either way), so
 // the result is bitwise that of pcg_solve on both columns on one thread.
+// Column c of b_ / x_ (the warm start) copied into bcol_[c] / xcol_[c], solved alone with op and
+// copied back; on a host-task thread the copies run inline (for_rows)
+template <class Exec, int DIM>
+template <class Op>
+CGResult SimImpl<Exec, DIM>::solve_column(int c, const Op& op, double tol) {
+  const int nrows = (int)b_.extent(0);
+  const auto B = b_, X = x_, BC = bcol_[c], XC = xcol_[c];
+  for_rows<Exec>(
+      "lfdem::cg_col_in", nrows, KOKKOS_LAMBDA(const int r) {
+        BC(r, 0) = B(r, c);
+        XC(r, 0) = X(r, c);
+      });
+  const CGResult one = pcg_solve<Exec>(op, BC, XC, 1, tol, p_.cg_max_iter, wscol_[c]);
+  for_rows<Exec>("lfdem::cg_col_out", nrows, KOKKOS_LAMBDA(const int r) { X(r, c) = XC(r, 0); });
+  return one;
+}
+
 template <class Exec, int DIM>
 template <class Op0, class Op1>
 CGResult SimImpl<Exec, DIM>::solve_columns_apart(const Op0& op0, const Op1& op1, double tol,
                                                  bool side_by_side) {
   CGResult one[2];
-  const int nrows = (int)b_.extent(0), max_iter = p_.cg_max_iter;
   if (!side_by_side) {  // one after the other, with the kernels of Exec; op0 for both
-    for (int c = 0; c < 2; ++c) {
-      const auto B = b_, X = x_, BC = bcol_[c], XC = xcol_[c];
-      for_rows<Exec>(
-          "lfdem::cg_col_in", nrows, KOKKOS_LAMBDA(const int r) {
-            BC(r, 0) = B(r, c);
-            XC(r, 0) = X(r, c);
-          });
-      one[c] = pcg_solve<Exec>(op0, BC, XC, 1, tol, max_iter, wscol_[c]);
-      for_rows<Exec>("lfdem::cg_col_out", nrows, KOKKOS_LAMBDA(const int r) { X(r, c) = XC(r, 0); });
-    }
+    for (int c = 0; c < 2; ++c) one[c] = solve_column(c, op0, tol);
   } else if constexpr (Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible) {
-    run_host_tasks(2, [&](int c) {  // plain loops: a host task's kernels run inline anyway
-      const auto &bc = bcol_[c], &xc = xcol_[c];
-      for (int r = 0; r < nrows; ++r) {
-        bc(r, 0) = b_(r, c);
-        xc(r, 0) = x_(r, c);
-      }
-      one[c] = c == 0 ? pcg_solve<Exec>(op0, bc, xc, 1, tol, max_iter, wscol_[0])
-                      : pcg_solve<Exec>(op1, bc, xc, 1, tol, max_iter, wscol_[1]);
-      for (int r = 0; r < nrows; ++r) x_(r, c) = xc(r, 0);
-    });
+    run_host_tasks(2, [&](int c) { one[c] = c == 0 ? solve_column(0, op0, tol) : solve_column(1, op1, tol); });
   } else {
     (void)op1;
     throw std::logic_error("solve_columns_apart: side by side on host backends only");

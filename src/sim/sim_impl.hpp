@@ -633,6 +633,8 @@ class SimImpl final : public SimulationBase {
   BlockIC0<Exec, DIM> ic_col1_;  // ic_'s factor with scratch of its own (column 1's sweeps)
   template <class Op0, class Op1>
   CGResult solve_columns_apart(const Op0& op0, const Op1& op1, double tol, bool side_by_side);
+  template <class Op>
+  CGResult solve_column(int c, const Op& op, double tol);
   Vec3View<Mem> fbuf_, tbuf_, vpred_, wpred_;
   IView1D<Mem> cross_;
 };

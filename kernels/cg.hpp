@@ -405,4 +405,31 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
   return res;
 }
 
+// pcg_solve with every host thread of Exec in one OpenMP region for the whole solve
+// (kernels/host_team.hpp) where Exec is a host space with more than one thread and team is
+// true; elsewhere (one thread, a device, already inside a team or a host task) pcg_solve
+// itself. In a team the iterates are those of pcg_solve on Kokkos::Serial (its reductions
+// add the same 64-row chunk sums in the same order), whatever the thread count; pcg_solve on
+// OpenMP joins the threads' partial sums in Kokkos' order instead. Why: perf/README.md
+// "Session 16" (N = 500: the solve's ~6 row loops per iteration as Kokkos regions made two
+// threads no faster than one).
+template <class Exec, class Op>
+CGResult pcg_solve_team(const Op& A, const MultiVec<typename Exec::memory_space>& b,
+                        const MultiVec<typename Exec::memory_space>& x, int ncols, double tol,
+                        int max_iter, CGWorkspace<Exec>& ws, bool team) {
+  if constexpr (RowChunk<Exec>::host) {
+    const int nt = Exec().concurrency();
+    if (team && nt > 1 && current_host_team() == nullptr && !inline_dispatch() && b.extent(0) > 0) {
+      ws.resize((int)b.extent(0), ncols);  // no allocation inside the team
+      CGResult out;
+      run_host_team(nt, [&]() {
+        const CGResult r = pcg_solve<Exec>(A, b, x, ncols, tol, max_iter, ws);
+        if (host_team_rank() == 0) out = r;
+      });
+      return out;
+    }
+  }
+  return pcg_solve<Exec>(A, b, x, ncols, tol, max_iter, ws);
+}
+
 }  // namespace lfdem

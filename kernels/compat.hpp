@@ -55,6 +55,13 @@ inline void fence(const char* label) {
 #endif
 }
 
+// Reference counting of View copies made on this host thread off / on (Kokkos does the same
+// around its own functor copies): copies made while it is off neither count nor release.
+inline void view_tracking(bool on) {
+  if (on) Kokkos::Impl::shared_allocation_tracking_enable();
+  else Kokkos::Impl::shared_allocation_tracking_disable();
+}
+
 KOKKOS_INLINE_FUNCTION double max(double a, double b) { return a > b ? a : b; }
 KOKKOS_INLINE_FUNCTION double min(double a, double b) { return a < b ? a : b; }
 KOKKOS_INLINE_FUNCTION int maxi(int a, int b) { return a > b ? a : b; }

@@ -433,11 +433,11 @@ void BlockIC0<Exec, DIM>::apply_dot(const MultiVec<Mem>& r, const MultiVec<Mem>&
           Z(q, 1) = ZS(q, 1);
         });
   }
-  // domain order: deterministic. A host-task thread (kernels/host_tasks.hpp) skips the
-  // deep_copy, which may fence or call profiling hooks from two threads: on a host space the
-  // mirror is dots_ itself
+  // domain order: deterministic. A host-task thread (kernels/host_tasks.hpp) or host-team member
+  // (kernels/host_team.hpp) skips the deep_copy, which may fence or call profiling hooks from
+  // two threads: on a host space the mirror is dots_ itself
   bool copy = true;
-  if constexpr (RowChunk<Exec>::host) copy = !inline_dispatch();
+  if constexpr (RowChunk<Exec>::host) copy = !inline_dispatch() && current_host_team() == nullptr;
   auto hd = dots_host_;
   if (copy) Kokkos::deep_copy(hd, dots_);
   for (int q = 0; q < chunks(); ++q) {

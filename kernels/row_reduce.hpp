@@ -16,11 +16,15 @@
 //   for_rows<Exec>(label, n, f)                      f(int row), a parallel_for over rows
 // On a thread inside run_host_tasks (kernels/host_tasks.hpp) both run inline: plain loops over
 // the same chunks in order, i.e. Kokkos::Serial's arithmetic, without Kokkos dispatch.
+// On a member of a host team (kernels/host_team.hpp) both run that member's share of the rows
+// (chunks) and wait for the others; reduce_rows then adds every chunk's partial sums in chunk
+// order on every member: Kokkos::Serial's arithmetic again, on any number of members.
 #include <Kokkos_Core.hpp>
 
 #include <utility>
 
 #include "kernels/host_tasks.hpp"
+#include "kernels/host_team.hpp"
 
 namespace lfdem {
 
@@ -34,6 +38,14 @@ struct RowChunk {
 template <class Exec, class F>
 void for_rows(const char* label, int n, const F& f) {
   if constexpr (RowChunk<Exec>::host) {
+    if (HostTeam* tm = current_host_team()) {
+      const int me = host_team_rank();
+      int b, e;
+      tm->row_range(me, n, b, e);
+      for (int r = b; r < e; ++r) f(r);
+      tm->barrier(me);
+      return;
+    }
     if (inline_dispatch()) {
       for (int r = 0; r < n; ++r) f(r);
       return;
@@ -43,7 +55,8 @@ void for_rows(const char* label, int n, const F& f) {
 }
 
 // On a host-task thread: the chunks of reduce_rows in order, each chunk's partial sums added to
-// the results once (Kokkos Serial's arithmetic); returns false (nothing done) anywhere else.
+// the results once (Kokkos Serial's arithmetic); on a host-team member the same sums from the
+// members' chunks; returns false (nothing done) anywhere else.
 namespace row_reduce_detail {
 template <int CH, class F, class... S, std::size_t... I>
 void inline_chunks(int n, const F& f, std::index_sequence<I...>, S&... s) {
@@ -54,10 +67,32 @@ void inline_chunks(int n, const F& f, std::index_sequence<I...>, S&... s) {
     ((s += l[I]), ...);
   }
 }
+// A team member's chunks into the shared partials, then every chunk's partials in order
+template <int CH, class F, class... S, std::size_t... I>
+void team_chunks(HostTeam& tm, int n, const F& f, std::index_sequence<I...>, S&... s) {
+  constexpr int K = sizeof...(S);
+  const int me = host_team_rank();
+  const int items = (n + CH - 1) / CH;
+  double* part = tm.partials(me, items * K);
+  int cb, ce;
+  tm.chunk_range(me, items, cb, ce);
+  for (int it = cb; it < ce; ++it) {
+    const int r0 = it * CH, r1 = r0 + CH < n ? r0 + CH : n;
+    double l[K] = {};
+    for (int r = r0; r < r1; ++r) f(r, l[I]...);
+    ((part[it * K + I] = l[I]), ...);
+  }
+  tm.barrier(me);
+  for (int it = 0; it < items; ++it) ((s += part[it * K + I]), ...);
+}
 }  // namespace row_reduce_detail
 template <class Exec, class F, class... S>
 bool reduce_rows_inline(int n, const F& f, S&... s) {
   if constexpr (RowChunk<Exec>::host) {
+    if (HostTeam* tm = current_host_team()) {
+      row_reduce_detail::team_chunks<RowChunk<Exec>::rows>(*tm, n, f, std::index_sequence_for<S...>{}, s...);
+      return true;
+    }
     if (inline_dispatch()) {
       row_reduce_detail::inline_chunks<RowChunk<Exec>::rows>(n, f, std::index_sequence_for<S...>{}, s...);
       return true;

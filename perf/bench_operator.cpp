@@ -150,12 +150,7 @@ Row run(int N, double phi, int reps, double tol, bool spatial) {
   ContactParams cp;
   auto hist = make_contact_history<Exec>(pt.npairs, false);
   coulomb_update<Exec, DIM>(pt, p, hist, cp);
-  HydroSettings hs;
-  hs.lub_model = 2;
-  hs.delta = 1e-3;
-  hs.sd = 1.0;
-  hs.dash_cn = 40;
-  hs.dash_ct = std::log(1e3);
+  const HydroSettings hs = lfdem_bench::bench_hydro_settings();
   ResistanceOperator<Exec, DIM> R;
   Row row{};
   row.N = p.n;

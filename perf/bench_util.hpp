@@ -5,6 +5,7 @@
 #include <KokkosSparse_spmv.hpp>
 #include "src/params.hpp"
 #include "src/terms.hpp"
+#include "kernels/resistance.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -46,6 +47,17 @@ inline std::vector<std::string> split(const std::string& s) {
 template <class Mem>
 lfdem::Particles<Mem> particles_from_config(const lfdem::InitialConfig& c) {
   return lfdem::upload_particles<Mem>(c.n(), c.pos.data(), c.radius.data());
+}
+// the operator benchmarks' hydrodynamics: tangential lubrication delta = 1e-3, sd = 1,
+// dashpots c_n = 40, c_t = ln(1/delta)
+inline lfdem::HydroSettings bench_hydro_settings() {
+  lfdem::HydroSettings hs;
+  hs.lub_model = 2;
+  hs.delta = 1e-3;
+  hs.sd = 1.0;
+  hs.dash_cn = 40;
+  hs.dash_ct = std::log(1e3);
+  return hs;
 }
 inline lfdem::Box box_from_config(const lfdem::InitialConfig& c) {
   lfdem::Box box;

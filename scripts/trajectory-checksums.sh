@@ -11,9 +11,9 @@
 # except 2d-stress-rate-error, which runs the rule; and ic0_local_pivots = false, columns_apart =
 # false, the behaviour before session 14, except in 2d-columns-apart, whose 2-thread line must
 # equal its 1-thread line), IC(0) in 4 domains (on 2 threads; one domain
-# on 1), and three restarts (each checksum must equal the uninterrupted run's: the lines
+# on 1), and four restarts (each checksum must equal the uninterrupted run's: the lines
 # "restart ... same as 2d-stress-euler" / "... same as 2d-stress-rate-error" / "... same as
-# 2d-guess-history" say so), each on 1 and on 2 threads
+# 2d-guess-history" / "... same as 2d-cg-team" say so), each on 1 and on 2 threads
 # (the thread count changes the rounding of reductions, so the two columns differ from each
 # other but each must stay the same across the change). ~1 min on 2 cores.
 set -euo pipefail
@@ -35,6 +35,7 @@ RUNS=(
   "2d-columns-apart|$Q|--set run.strain=0.04 --set output.frame_every=0.01 --set run.serial_below=1000 --set solver.columns_apart=true --set solver.ic0_local_pivots=true"
   "2d-columns-seq|$M|--set system.N=600 --set system.phi=0.78 --set run.strain=0.01 --set solver.ic0_chunk=100 --set output.frame_every=0.005 --set conventions.lfdem_compat=false --set solver.columns_apart=true"
   "2d-guess-history|$M|--set system.N=200 --set system.phi=0.79 --set run.strain=0.04 --set output.frame_every=0.01 --set output.data_every=0.002 --set solver.cg_guess_history=3 --set solver.columns_apart=true"
+  "2d-cg-team|$M|--set system.N=400 --set system.phi=0.79 --set run.strain=0.04 --set output.frame_every=0.01 --set output.data_every=0.002 --set conventions.lfdem_compat=true --set solver.cg_guess_history=3 --set solver.columns_apart=true --set solver.cg_team=true --set solver.ic0_chunk=0"
 )
 # the key list read once (grep -q on a pipe would end lfdem with SIGPIPE, which pipefail reports)
 KEYS=$("$L" scene --keys 2>/dev/null || true)
@@ -65,6 +66,14 @@ if grep -q "cg_guess_history" <<<"$KEYS"; then
   RE="$RE --set solver.cg_guess_history=0"
 else
   unset 'RUNS[9]'
+fi
+# and CG's row loops as Kokkos regions with IC(0)'s domains of ic0_chunk 1000, as before session
+# 16, except in 2d-cg-team (today's defaults: each solve in one region, two domains on 2 threads,
+# LF_DEM's per-force stress groups on written rows), which also restarts
+if grep -q "cg_team" <<<"$KEYS"; then
+  RE="$RE --set solver.cg_team=false --set solver.ic0_chunk=1000"
+else
+  unset 'RUNS[10]'
 fi
 sum() {
   /usr/bin/python3 - "$1" <<'EOF'
@@ -100,10 +109,11 @@ for t in 1 2; do
     echo "2d-columns-apart 2 $([ "$a" = "$b" ] && echo "same as 1 thread" || echo "DIFFERS from 1 thread")"
   fi
   # restart: the first run (and the rule's) stopped at strain 0.02 and continued to 0.04 in a new file
-  for k in 0 6 9; do
+  for k in 0 6 9 10; do
     [ -n "${RUNS[$k]:-}" ] || continue
     IFS='|' read -r name scene over <<<"${RUNS[$k]}"
     rs=restart; [ "$k" = 6 ] && rs=restart-rate-error; [ "$k" = 9 ] && rs=restart-guess-history
+    [ "$k" = 10 ] && rs=restart-cg-team
     # shellcheck disable=SC2086
     env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run "$scene" $RE $SB $over --strain 0.02 -o "$rs.t$t.h5" --force -q
     env -i PATH=/usr/bin:/bin OMP_NUM_THREADS=$t "$L" run --restart "$rs.t$t.ckpt.h5" --strain 0.04 -q

@@ -105,7 +105,9 @@ struct SimParams {
   // per-force solves: zero)
   int cg_guess_history = 3;
   Preconditioner preconditioner = Preconditioner::Auto;
-  int ic0_chunk = 1000;       // at least this many particles per IC(0) domain (kernels/ic0.hpp; more than one thread)
+  // at least this many particles per IC(0) domain (kernels/ic0.hpp; more than one thread);
+  // 0 (auto): min(1000, N/2), so that a step on two or more threads has two domains or more
+  int ic0_chunk = 0;
   // IC(0): a pivot block that is not SPD is replaced by the row's own diagonal block (one
   // factorisation, kernels/ic0.hpp) instead of refactoring everything with a diagonal shift
   bool ic0_local_pivots = true;
@@ -113,6 +115,11 @@ struct SimParams {
   // host_task_threads >= 2: the two columns' CG solves run side by side, one host thread each
   // (kernels/host_tasks.hpp), bitwise the arithmetic of solving them together on one thread
   bool columns_apart = true;
+  // Host backends with two or more threads: every CG solve in one OpenMP region, its row loops
+  // shared by the threads with a spin barrier after each and Kokkos Serial's reduction
+  // arithmetic (kernels/host_team.hpp; the iterates do not depend on the thread count);
+  // false: each row loop a Kokkos parallel region
+  bool cg_team = true;
   // not a scene key: the host threads the run may use beside a one-thread step (lfdem run sets
   // the OpenMP count it was given where serial_below made the step Serial); 1 = none
   int host_task_threads = 1;
@@ -128,7 +135,10 @@ struct SimParams {
   double checkpoint_every = 0.5;  // periodic checkpoints
   StressParts stress_parts = StressParts::PerForce;  // stress groups of the written rows
   std::string backend = "default";  // "default" (OpenMP/CUDA) or "serial"
-  int serial_below = 1000;  // lfdem run: "default" on a multi-threaded host build runs N < this on one thread (Serial)
+  // lfdem run: "default" on a multi-threaded host build runs N < this on one thread (Serial);
+  // 1000 before session 16's one-region CG (perf/README.md "Session 16": 2 threads lose at
+  // N = 150, gain at 300 and 500)
+  int serial_below = 300;
 
   void apply_lfdem_compat() {
     if (!lfdem_compat) return;

@@ -124,7 +124,7 @@ const char* sig_name(int s) { return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SI
 // The scene hash of a run's identity: the resolved scene without the keys a restart may change
 // on the command line (end strain, sampling start, backend, preconditioner) or that only pick
 // the backend or the preconditioner's details (serial_below, columns_apart, ic0_local_pivots,
-// cg_guess_history).
+// cg_guess_history, cg_team).
 std::string scene_identity_hash(const SimParams& p0) {
   SimParams p = p0;
   p.strain_end = 1;
@@ -134,6 +134,7 @@ std::string scene_identity_hash(const SimParams& p0) {
   p.columns_apart = true;  // where the columns are solved: the same arithmetic
   p.ic0_local_pivots = true;  // a preconditioner detail, like the preconditioner
   p.cg_guess_history = 3;  // CG's starting point: the same stopping rule, like the preconditioner
+  p.cg_team = true;  // how CG's loops are spread over threads: the same solve, other rounding
   p.preconditioner = Preconditioner::Auto;
   return hex64(fnv1a(scene_to_toml(p)));
 }
@@ -655,6 +656,8 @@ int run(const RunOptions& opt) {
         o << "; the two columns solved side by side on 2 threads ([solver] columns_apart)";
       if (ph.cg_seq_solves > 0)
         o << "; the two columns solved one after the other ([solver] columns_apart)";
+      if (ph.cg_team_solves > 0)
+        o << "; each CG solve in one parallel region of " << ph.cg_team_threads << " threads ([solver] cg_team)";
       if (ph.cg_guesses > 0)
         o << "; column 0's initial guess from its last " << p.cg_guess_history
           << " solutions ([solver] cg_guess_history)";

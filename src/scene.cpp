@@ -78,7 +78,7 @@ cg_rate_error = 5e-3     # stress control: looser solves where contacts carry li
 cg_tol_max = 1e-3
 cg_max_iter = 2000
 preconditioner = "auto"
-ic0_chunk = 1000
+ic0_chunk = 0
 
 [run]
 strain = 2.0
@@ -346,11 +346,12 @@ const std::vector<KeyDef>& key_table() {
                   [](P& p, int i) { p.preconditioner = (Preconditioner)i; },
                   "\"auto\" (block IC(0) on CPU backends, block Jacobi on GPUs), \"block_jacobi\" or "
                   "\"ic0\" (block incomplete Cholesky)"));
-    v.push_back(I("solver", "ic0_chunk", &P::ic0_chunk, 1, 1000000000,
+    v.push_back(I("solver", "ic0_chunk", &P::ic0_chunk, 0, 1000000000,
                   "at least this many particles per IC(0) domain: with more than one thread the "
                   "particles are split into up to 64 domains (a power of two) whose interiors are "
                   "factored and swept in parallel, a separator of the particles coupling two domains "
-                  "after them (every coupling kept); one domain on one thread, >= 1"));
+                  "after them (every coupling kept); one domain on one thread. 0 (auto): min(1000, "
+                  "N/2), two domains or more on two threads (perf/README.md \"Session 16\"), >= 0"));
     v.push_back(B("solver", "ic0_local_pivots", &P::ic0_local_pivots,
                   "IC(0) breakdown: a pivot block that is not positive definite is replaced by its "
                   "row's own diagonal block of R (the preconditioner stays SPD; one factorisation "
@@ -364,6 +365,12 @@ const std::vector<KeyDef>& key_table() {
                   "both are done, else one after the other; bitwise the result of solving them "
                   "together (perf/README.md \"Session 14\", \"Session 15\"). false: together, "
                   "both columns through every iteration"));
+    v.push_back(B("solver", "cg_team", &P::cg_team,
+                  "where the step runs on two or more host threads (OpenMP): each CG solve in one "
+                  "parallel region, the threads sharing its row loops with a spin barrier after each "
+                  "(a Kokkos region per loop costs a fork and a join), its sums added in Kokkos "
+                  "Serial's order, so the solve gives the same result on any thread count "
+                  "(perf/README.md \"Session 16\"). false: a Kokkos parallel region per loop"));
     // run
     v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
                   "total strain to run, > 0"));
@@ -379,9 +386,9 @@ const std::vector<KeyDef>& key_table() {
     }
     v.push_back(I("run", "serial_below", &P::serial_below, 0, 1000000000,
                   "with backend = \"default\" on a host build (OpenMP), `lfdem run` runs systems of "
-                  "fewer particles on one thread (Kokkos Serial): below ~1000 particles two threads "
-                  "were measured slower than one, and Serial ~12 % faster than one OpenMP thread "
-                  "(perf/README.md); 0 = never"));
+                  "fewer particles on one thread (Kokkos Serial): two threads were measured slower "
+                  "than one at N = 150 and faster at 300 and 500 (with [solver] cg_team), and Serial "
+                  "~12 % faster than one OpenMP thread (perf/README.md \"Session 16\"); 0 = never"));
     // output
     v.push_back(R("output", "data_every", &P::data_every, 0, true, kInf, true,
                   "strain between observable rows, > 0"));
@@ -765,10 +772,11 @@ SimParams parse_scene(const std::string& text, const std::string& source,
     p.cg_rate_error = 0;
   // a resolved scene (every key: what lfdem writes into checkpoints and sweep folders) without
   // one of these keys was written before it existed: it resumes as it ran (IC(0) with shifts;
-  // CG from the last solution alone)
+  // CG from the last solution alone; CG's row loops as Kokkos regions)
   if (text.rfind("# Resolved lfdem scene:", 0) == 0) {
     if (!lines.count("[solver].ic0_local_pivots")) p.ic0_local_pivots = false;
     if (!lines.count("[solver].cg_guess_history")) p.cg_guess_history = 0;
+    if (!lines.count("[solver].cg_team")) p.cg_team = false;
   }
   validate_impl(p, source, lines);
   return p;

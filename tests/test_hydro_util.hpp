@@ -129,8 +129,8 @@ typename lfdem::MultiVec<Mem>::HostMirror fill_random(const lfdem::MultiVec<Mem>
 
 // jittered lattice: pairs in lubrication range, some in contact; LE offset != 0
 template <class Exec>
-Scene<Exec> jittered_scene(int dim, unsigned long long seed) {
-  const int m = dim == 2 ? 4 : 3;
+Scene<Exec> jittered_scene(int dim, unsigned long long seed, int m = 0) {
+  if (m <= 0) m = dim == 2 ? 4 : 3;  // m per side: 16 particles in 2D, 27 in 3D by default
   const double sp = 2.55, L = m * sp;
   std::vector<double> pos, rad;
   unsigned long long s = seed;

@@ -160,13 +160,18 @@ TEST_CASE("scene: a scene that fixes cg_tol gets no cg_rate_error rule unless it
   CHECK_THROWS_AS(parse_scene("[solver]\ncg_rate_error = -1e-3\n", "c.toml"), InputError);
 }
 
-TEST_CASE("scene: ic0_local_pivots, columns_apart and cg_guess_history default on; a resolved scene from before "
+TEST_CASE("scene: ic0_local_pivots, columns_apart, cg_guess_history and cg_team default on; a resolved scene from before "
           "the key resumes as it ran",
           "[io][scene]") {
   auto p = parse_scene("[system]\nphi = 0.7\n", "c.toml");
   CHECK(p.ic0_local_pivots);
   CHECK(p.columns_apart);
   CHECK(p.cg_guess_history == 3);
+  CHECK(p.cg_team);
+  CHECK(p.ic0_chunk == 0);  // auto: min(1000, N/2)
+  CHECK(parse_scene("[solver]\nic0_chunk = 1000\n", "c.toml").ic0_chunk == 1000);
+  CHECK_THROWS_AS(parse_scene("[solver]\nic0_chunk = -1\n", "c.toml"), lfdem::InputError);
+  CHECK_FALSE(parse_scene("[solver]\ncg_team = false\n", "c.toml").cg_team);
   CHECK(parse_scene("[solver]\ncg_guess_history = 0\n", "c.toml").cg_guess_history == 0);
   CHECK_THROWS_AS(parse_scene("[solver]\ncg_guess_history = 5\n", "c.toml"), lfdem::InputError);
   CHECK_FALSE(parse_scene("[solver]\nic0_local_pivots = false\n", "c.toml").ic0_local_pivots);
@@ -182,16 +187,19 @@ TEST_CASE("scene: ic0_local_pivots, columns_apart and cg_guess_history default o
     std::string line;
     while (std::getline(in, line))
       if (line.rfind("ic0_local_pivots", 0) != 0 && line.rfind("columns_apart", 0) != 0 &&
-          line.rfind("cg_guess_history", 0) != 0)
+          line.rfind("cg_guess_history", 0) != 0 && line.rfind("cg_team", 0) != 0)
         old += line + "\n";
   }
   CHECK_FALSE(parse_scene(old, "old.toml").ic0_local_pivots);
   CHECK(parse_scene(old, "old.toml").cg_guess_history == 0);  // the last solution as the guess
   CHECK(parse_scene(resolved, "r.toml").cg_guess_history == 3);
   CHECK(parse_scene(old, "old.toml").columns_apart);  // the same arithmetic either way
+  CHECK_FALSE(parse_scene(old, "old.toml").cg_team);  // CG's loops as Kokkos regions, as it ran
+  CHECK(parse_scene(resolved, "r.toml").cg_team);
   // a user's scene without the key (no resolved-scene header) gets the default
   CHECK(parse_scene(old.substr(old.find('\n') + 1), "user.toml").ic0_local_pivots);
   CHECK(parse_scene(old.substr(old.find('\n') + 1), "user.toml").cg_guess_history == 3);
+  CHECK(parse_scene(old.substr(old.find('\n') + 1), "user.toml").cg_team);
 }
 
 TEST_CASE("scene: embedded default = scenes/monolayer-2d.toml = SimParams defaults", "[io][scene]") {

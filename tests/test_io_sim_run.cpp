@@ -164,7 +164,7 @@ TEST_CASE("run: small systems on a multi-threaded host run on one thread ([run].
   const std::string scene = tiny_scene();
   std::string err;
   REQUIRE(run_binary({"run", scene, "-o", tmp_dir() + "/sb2.h5", "--force"}, err, "2") == 0);
-  CHECK_THAT(err, ContainsSubstring("(Serial, 1 host thread; N < [run].serial_below = 1000: instead of OpenMP on "));
+  CHECK_THAT(err, ContainsSubstring("(Serial, 1 host thread; N < [run].serial_below = 300: instead of OpenMP on "));
   err.clear();
   REQUIRE(run_binary({"run", scene, "-o", tmp_dir() + "/sb0.h5", "--force", "--set", "run.serial_below=0"}, err, "2") == 0);
   CHECK_THAT(err, ContainsSubstring("(OpenMP, "));

@@ -193,7 +193,8 @@ std::string scene_identity(const SimParams& p) {
     if (section == "[run]" && (line.rfind("strain =", 0) == 0 || line.rfind("sample_from =", 0) == 0))
       continue;
     // how the preconditioner is split over threads, like the thread count itself: not what is
-    // solved nor to which tolerance (its default changed from 16384 to 1000 in session 10)
+    // solved nor to which tolerance (its default changed from 16384 to 1000 in session 10, to 0,
+    // auto, in session 16)
     if (section == "[solver]" && line.rfind("ic0_chunk =", 0) == 0) continue;
     if (section == "[run]" && line.rfind("serial_below =", 0) == 0) continue;  // the same kind of key
     if (section == "[solver]" && line.rfind("columns_apart =", 0) == 0) continue;  // and this
@@ -203,6 +204,9 @@ std::string scene_identity(const SimParams& p) {
     // CG's initial guess: the same stopping rule from another starting point (src/scene.cpp:
     // a point made before the key resumes with the last solution as the guess)
     if (section == "[solver]" && line.rfind("cg_guess_history =", 0) == 0) continue;
+    // how CG's row loops are spread over threads: the same solve (other rounding, like the
+    // thread count)
+    if (section == "[solver]" && line.rfind("cg_team =", 0) == 0) continue;
     if (!line.empty() && line[0] == '#') continue;
     out += line + "\n";
   }

@@ -66,6 +66,8 @@ struct PhaseTimes {
   long ic0_failed = 0;     // ... that failed even shifted (block Jacobi used instead)
   long cg_apart_solves = 0;   // solves with the two columns side by side ([solver] columns_apart)
   long cg_seq_solves = 0;     // ... one after the other ([solver] columns_apart elsewhere)
+  long cg_team_solves = 0;     // step solves on a host team ([solver] cg_team), and its threads
+  int cg_team_threads = 0;
   long cg_guesses = 0;        // solves started from the last solutions' combination ([solver] cg_guess_history)
   long ic0_local_pivots = 0;  // pivot blocks replaced by their A_ii ([solver] ic0_local_pivots)
   long ic0_factors = 0;    // IC(0) factorisations, and their domains and separator particles summed

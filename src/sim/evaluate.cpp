@@ -226,7 +226,7 @@ CGResult SimImpl<Exec, DIM>::solve_column(int c, const Op& op, double tol) {
         BC(r, 0) = B(r, c);
         XC(r, 0) = X(r, c);
       });
-  const CGResult one = pcg_solve<Exec>(op, BC, XC, 1, tol, p_.cg_max_iter, wscol_[c]);
+  const CGResult one = pcg_solve_team<Exec>(op, BC, XC, 1, tol, p_.cg_max_iter, wscol_[c], cg_team_);
   for_rows<Exec>("lfdem::cg_col_out", nrows, KOKKOS_LAMBDA(const int r) { X(r, c) = XC(r, 0); });
   return one;
 }
@@ -322,13 +322,17 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
       else
         cg = solve_columns_apart(R_, R_, cg_tol, false);
     } else if (ic) {
-      cg = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, b_, x_, ncols, cg_tol,
-                           p_.cg_max_iter, ws_);
+      cg = pcg_solve_team<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, b_, x_, ncols, cg_tol,
+                                p_.cg_max_iter, ws_, cg_team_);
     } else {
-      cg = pcg_solve<Exec>(R_, b_, x_, ncols, cg_tol, p_.cg_max_iter, ws_);
+      cg = pcg_solve_team<Exec>(R_, b_, x_, ncols, cg_tol, p_.cg_max_iter, ws_, cg_team_);
     }
     pht_.cg_iterations += cg.total_iterations();
     if (ncols == 2) pht_.cg_iterations_rp += cg.iterations[1];
+    if (cg_team_ && RowChunk<Exec>::host && Exec().concurrency() > 1) {
+      ++pht_.cg_team_solves;
+      pht_.cg_team_threads = Exec().concurrency();
+    }
     if (!cg.converged) {
       std::ostringstream m;
       m << "CG did not converge: ";
@@ -615,10 +619,10 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
     wsp_.resize(nrows, m);
     CGResult cg;
     if (use_ic0_ && ic_current_)
-      cg = pcg_solve<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, bp_, xp_, m, tol, p_.cg_max_iter,
-                           wsp_);
+      cg = pcg_solve_team<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, bp_, xp_, m, tol,
+                                p_.cg_max_iter, wsp_, cg_team_);
     else
-      cg = pcg_solve<Exec>(R_, bp_, xp_, m, tol, p_.cg_max_iter, wsp_);
+      cg = pcg_solve_team<Exec>(R_, bp_, xp_, m, tol, p_.cg_max_iter, wsp_, cg_team_);
     pht_.stress_parts_cg_iterations += cg.total_iterations();
     if (!cg.converged) ok = false;
     if (c0 == 0 && cg.converged)

@@ -173,7 +173,11 @@ class SimImpl final : public SimulationBase {
     hs_ = make_hydro(q_);
     // IC(0) domains only where threads can use them: on one thread the separator ordering gains
     // nothing and costs ~4 % more CG iterations (perf/README.md "IC(0) domains")
-    ic_.set_chunk_rows(Exec().concurrency() > 1 ? p_.ic0_chunk : std::numeric_limits<int>::max());
+    // [solver] ic0_chunk 0 (auto): min(1000, N/2), so two threads get two domains at N = 500 (the
+    // sweeps of one domain are one thread's work; with two, session 16's one-region CG made two
+    // threads 1.7x one on the solve: perf/README.md "Session 16"); N >= 2000 as with 1000
+    const int chunk = p_.ic0_chunk > 0 ? p_.ic0_chunk : std::max(1, std::min(1000, c.n() / 2));
+    ic_.set_chunk_rows(Exec().concurrency() > 1 ? chunk : std::numeric_limits<int>::max());
     ic_.set_local_pivots(p_.ic0_local_pivots);
     // the columns apart: stress control, a step on one host thread, two threads to run them on.
     // Not beside a multi-threaded Exec: at N = 2000 on two OpenMP threads they were 4 % slower
@@ -185,6 +189,7 @@ class SimImpl final : public SimulationBase {
     // in 0.6-2 of the 9-16 iterations per step at N = 500, and two columns together carry it
     // through every iteration of the other (perf/README.md "Session 15")
     columns_seq_ = p_.columns_apart && !u_.rate && !columns_apart_;
+    cg_team_ = p_.cg_team;
     use_ic0_ = p_.preconditioner == Preconditioner::IC0 ||
                (p_.preconditioner == Preconditioner::Auto &&
                 Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible);
@@ -628,6 +633,8 @@ class SimImpl final : public SimulationBase {
   // one after the other (columns_seq_): each column's copy, workspace and, side by side, IC(0)
   // scratch
   bool columns_apart_ = false, columns_seq_ = false;
+  // [solver] cg_team: each CG solve on every host thread in one region (kernels/host_team.hpp)
+  bool cg_team_ = false;
   MultiVec<Mem> bcol_[2], xcol_[2];
   CGWorkspace<Exec> wscol_[2];
   BlockIC0<Exec, DIM> ic_col1_;  // ic_'s factor with scratch of its own (column 1's sweeps)

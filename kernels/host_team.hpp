@@ -18,25 +18,27 @@
 //                                   would leave the others at the barrier). View copies made
 //                                   inside are untracked (no reference counts: the members'
 //                                   copies of the same Views would otherwise contend on them).
-//   HostTeam::barrier()              every member waits for all (spins, then yields: a member
+//   HostTeam::barrier(me)            member me waits for all (spins, then yields: a member
 //                                   descheduled on a shared machine does not stall the others
 //                                   for a whole time slice each)
-//   HostTeam::row_range(n, b, e)     this member's rows of a loop over n rows
-//   HostTeam::chunk_range(items, b, e)  its 64-row chunks of a reduction (kernels/row_reduce.hpp)
-//   HostTeam::partials(count)        the shared buffer of this reduction's per-chunk partial
+//   HostTeam::row_range(me, n, b, e)   member me's rows [b, e) of a loop over n rows
+//   HostTeam::chunk_range(me, items, b, e)  its 64-row chunks of a reduction (row_reduce.hpp)
+//   HostTeam::partials(me, count)    the shared buffer of this reduction's per-chunk partial
 //                                   sums (two buffers used in turn, so one barrier per
 //                                   reduction suffices)
 // In a team, for_rows(label, n, f) runs the member's rows and then the barrier; reduce_rows
 // runs its chunks, stores each chunk's partial sums, waits, and every member adds all chunks'
 // partials in chunk order: exactly Kokkos::Serial's arithmetic (reduce_rows on Serial adds the
 // same chunk partials in the same order), whatever the number of members.
-// Why: a CG iteration at N = 500 is ~20 us of work in ~6 row loops; as Kokkos OpenMP regions
-// each costs a fork and a join (1.0-1.4 us measured here with GOMP spinning, more with
-// Kokkos' reductions), and at N = 500 two threads gained nothing on CG (perf/README.md
-// "Session 16"); inside one region a loop costs one barrier (0.55-0.6 us).
+// Why: a CG iteration at N = 500 is 20-30 us of work in ~6 row loops; as Kokkos OpenMP regions
+// each costs a fork and a join (0.6-1.4 us measured here with GOMP spinning, more with Kokkos'
+// reductions, ~0.1 ms with passive waiting), and at N = 500 two threads gained nothing on CG;
+// inside one region a loop costs one barrier (this one 0.07-0.09 us with the VM's two vCPUs
+// close, an OpenMP barrier 0.26-0.6 us: perf/bench_threads, perf/README.md "Session 16").
 #include "kernels/compat.hpp"
 
 #include <atomic>
+#include <cstdlib>
 #include <exception>
 #include <memory>
 #include <vector>
@@ -50,7 +52,7 @@ namespace lfdem {
 class HostTeam {
  public:
   explicit HostTeam(int nthreads)
-      : n_(nthreads > 0 ? nthreads : 1), sense_local_(64 * n_, 0), turn_(64 * n_, 0) {}
+      : n_(nthreads > 0 ? nthreads : 1), spins_(spin_limit(n_)), sense_local_(64 * n_, 0), turn_(64 * n_, 0) {}
   int size() const { return n_; }
 
   void barrier(int me) {
@@ -64,7 +66,7 @@ class HostTeam {
     } else {
       int spins = 0;
       while (sense_.load(std::memory_order_acquire) != s) {
-        if (++spins < kSpins) {
+        if (++spins < spins_) {
           relax();
         } else {
           sched_yield();
@@ -107,15 +109,31 @@ class HostTeam {
   }
 
  private:
-  static constexpr int kSpins = 20000;  // ~50-100 us of pause before yielding
+  // Pauses before a waiting member yields: 20000 (~50-100 us) where every member has a CPU of
+  // its own; 50 where the team has more members than the process has CPUs or passive waiting
+  // was asked (OMP_WAIT_POLICY=passive, which lfdem's defaults choose on a busy machine:
+  // src/omp_env.hpp), since there a spinning member holds the CPU the one it waits for needs
+  // (4 threads on 2 cores: the openmp4 tests ran 2-3x longer with 20000)
+  static int spin_limit(int members) {
+    int cpus = 0;
+#ifdef CPU_COUNT
+    cpu_set_t s;
+    if (sched_getaffinity(0, sizeof s, &s) == 0) cpus = CPU_COUNT(&s);
+#endif
+    const char* w = std::getenv("OMP_WAIT_POLICY");
+    const bool passive = w && (w[0] == 'p' || w[0] == 'P');
+    return (cpus > 0 && members > cpus) || passive ? 50 : 20000;
+  }
   static void relax() {
+    // inline asm rather than a compiler builtin: nvcc's front end parses this host code too
 #if defined(__x86_64__) || defined(__i386__)
-    __builtin_ia32_pause();
+    __asm__ __volatile__("pause");
 #elif defined(__aarch64__)
-    asm volatile("yield");
+    __asm__ __volatile__("yield");
 #endif
   }
   int n_;
+  int spins_;
   alignas(64) std::atomic<int> count_{0};
   alignas(64) std::atomic<int> sense_{0};
   std::vector<int> sense_local_;

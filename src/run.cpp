@@ -311,12 +311,15 @@ int run(const RunOptions& opt) {
                             "--checkpoint PATH for another name)");
 
   // log. Small systems on a multi-threaded host build run on one thread ([run].serial_below):
-  // there two threads lose to one (~150 short parallel regions per step; perf/README.md)
+  // there two threads lose to one (perf/README.md "Session 16": N = 150)
   SimParams ps = p;
-  // (on one thread too: Serial is the same arithmetic without OpenMP's dispatch, 12 % faster
-  // at N = 500)
+  // and so does any run given one thread: Serial is the same arithmetic without OpenMP's
+  // dispatch, 12 % faster at N = 500 (perf/README.md "Small systems on one thread");
+  // serial_below = 0 keeps OpenMP on any thread count
   const bool host_space = std::is_same<Kokkos::DefaultExecutionSpace, Kokkos::DefaultHostExecutionSpace>::value;
-  const bool small_serial = p.backend == "default" && host_space && p.N < p.serial_below;
+  const int given = (int)Kokkos::DefaultExecutionSpace().concurrency();
+  const bool below = p.N < p.serial_below;
+  const bool small_serial = p.backend == "default" && host_space && p.serial_below > 0 && (below || given == 1);
   if (small_serial) ps.backend = "serial";
   // ... whose threads may still solve the two stress-control columns side by side
   if (small_serial) ps.host_task_threads = (int)Kokkos::DefaultExecutionSpace().concurrency();
@@ -335,9 +338,9 @@ int run(const RunOptions& opt) {
       << p.control_value << (p.init_file.empty() ? "" : ", from " + p.init_file) << "\n"
       << "backend: " << p.backend << " (" << space << ", " << threads << " host thread"
       << (threads == 1 ? "" : "s")
-      << (small_serial ? "; N < [run].serial_below = " + std::to_string(p.serial_below) +
-                             ": instead of OpenMP on " + std::to_string(Kokkos::DefaultExecutionSpace().concurrency()) +
-                             (Kokkos::DefaultExecutionSpace().concurrency() == 1 ? " thread" : " threads") +
+      << (small_serial ? (below ? "; N < [run].serial_below = " + std::to_string(p.serial_below) + ": instead of"
+                                : std::string("; one thread given: instead of")) +
+                             " OpenMP on " + std::to_string(given) + (given == 1 ? " thread" : " threads") +
                              (ps.columns_apart && ps.host_task_threads >= 2 && p.control == Control::Stress
                                   ? "; the two CG columns side by side on 2 of them"
                                   : "")

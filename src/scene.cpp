@@ -388,7 +388,9 @@ const std::vector<KeyDef>& key_table() {
                   "with backend = \"default\" on a host build (OpenMP), `lfdem run` runs systems of "
                   "fewer particles on one thread (Kokkos Serial): two threads were measured slower "
                   "than one at N = 150 and faster at 300 and 500 (with [solver] cg_team), and Serial "
-                  "~12 % faster than one OpenMP thread (perf/README.md \"Session 16\"); 0 = never"));
+                  "~12 % faster than one OpenMP thread, which is why a run given one thread also runs "
+                  "on Serial at any N (perf/README.md \"Session 16\"); 0 = never, OpenMP on any thread "
+                  "count"));
     // output
     v.push_back(R("output", "data_every", &P::data_every, 0, true, kInf, true,
                   "strain between observable rows, > 0"));

@@ -156,7 +156,8 @@ TEST_CASE("run: an LF_DEM parameter file converted to a scene reproduces LF_DEM 
 #ifdef LFDEM_BINARY
 #if defined(KOKKOS_ENABLE_OPENMP)
 // [run].serial_below: a small system asked to run on 2 OpenMP threads runs on one (Serial), and
-// the log says so; serial_below = 0 keeps both threads; the trajectory is the one-thread one.
+// the log says so; serial_below = 0 keeps both threads; the trajectory is the one-thread one. A
+// run given one thread runs on Serial at any N (serial_below = 0: OpenMP even then).
 TEST_CASE("run: small systems on a multi-threaded host run on one thread ([run].serial_below)", "[io][sim]") {
   if (!std::is_same<Kokkos::DefaultExecutionSpace, Kokkos::OpenMP>::value) return;
   // (the backend configurations of ctest may set KOKKOS_NUM_THREADS, which wins over the
@@ -174,6 +175,11 @@ TEST_CASE("run: small systems on a multi-threaded host run on one thread ([run].
   // Serial and OpenMP on one thread: the same trajectory
   if (err.find("(OpenMP, 1 host thread)") != std::string::npos)
     require_same_trajectory(tmp_dir() + "/sb2.h5", tmp_dir() + "/sb1.h5");
+  // one thread given: Serial at any N above serial_below too (the same arithmetic, less dispatch)
+  err.clear();
+  REQUIRE(run_binary({"run", scene, "-o", tmp_dir() + "/sb3.h5", "--force", "--set", "run.serial_below=10"}, err, "1") == 0);
+  if (err.find("1 host thread") != std::string::npos)  // (KOKKOS_NUM_THREADS of a ctest configuration wins)
+    CHECK_THAT(err, ContainsSubstring("(Serial, 1 host thread; one thread given: instead of OpenMP on 1 thread)"));
 }
 #endif
 

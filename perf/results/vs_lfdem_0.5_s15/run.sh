@@ -7,9 +7,10 @@
 # PASS names the CSVs (S_<state>_<PASS>.csv, logs_<PASS>.csv; default a).
 # WORKDIR holds the four configurations and params_05.txt (perf/lfdem_seed_params.txt with
 # time_end = 0.5h). NAMEs: only those runs; default all. Nothing else should run meanwhile.
+# OUT=DIR writes the CSVs there instead (session 16's ../vs_lfdem_0.5_s16/ was made so).
 set -u
-HERE=$(cd "$(dirname "$0")" && pwd)
-ROOT=$(cd "$HERE/../../.." && pwd)
+ROOT=$(cd "$(dirname "$0")/../../.." && pwd)
+HERE=$(readlink -f "${OUT:-$(dirname "$0")}")
 LF=$(readlink -f "$1") O=$(readlink -f "$2") W=$3
 shift 3
 ONLY=" $* "

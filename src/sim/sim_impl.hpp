@@ -175,7 +175,8 @@ class SimImpl final : public SimulationBase {
     // nothing and costs ~4 % more CG iterations (perf/README.md "IC(0) domains")
     // [solver] ic0_chunk 0 (auto): min(1000, N/2), so two threads get two domains at N = 500 (the
     // sweeps of one domain are one thread's work; with two, session 16's one-region CG made two
-    // threads 1.7x one on the solve: perf/README.md "Session 16"); N >= 2000 as with 1000
+    // threads 1.1-1.8x one on the solve, by where the VM put its two vCPUs: perf/README.md
+    // "Session 16"); N >= 2000 as with 1000
     const int chunk = p_.ic0_chunk > 0 ? p_.ic0_chunk : std::max(1, std::min(1000, c.n() / 2));
     ic_.set_chunk_rows(Exec().concurrency() > 1 ? chunk : std::numeric_limits<int>::max());
     ic_.set_local_pivots(p_.ic0_local_pivots);

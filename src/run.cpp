@@ -322,7 +322,7 @@ int run(const RunOptions& opt) {
   const bool small_serial = p.backend == "default" && host_space && p.serial_below > 0 && (below || given == 1);
   if (small_serial) ps.backend = "serial";
   // ... whose threads may still solve the two stress-control columns side by side
-  if (small_serial) ps.host_task_threads = (int)Kokkos::DefaultExecutionSpace().concurrency();
+  if (small_serial) ps.host_task_threads = given;
   const bool serial = ps.backend == "serial";
   std::string space = serial ? "Serial" : Kokkos::DefaultExecutionSpace::name();
   int threads = serial ? 1 : (int)Kokkos::DefaultHostExecutionSpace().concurrency();

@@ -209,11 +209,6 @@ void SimImpl<Exec, DIM>::make_operator_current() {
   eval_current_ = true;
 }
 
-// The two columns of b_ / x_ solved side by side, one host task each (kernels/host_tasks.hpp):
-// column c is copied into bcol_[c] / xcol_[c] (the warm start), solved alone with op_c and
-// copied back. A column's CG is the same arithmetic alone as beside the other (per-column
-// scalars, per-column sums in the same row order; a converged column is frozen either way), so
-// the result is bitwise that of pcg_solve on both columns on one thread.
 // Column c of b_ / x_ (the warm start) copied into bcol_[c] / xcol_[c], solved alone with op and
 // copied back; on a host-task thread the copies run inline (for_rows)
 template <class Exec, int DIM>
@@ -226,11 +221,16 @@ CGResult SimImpl<Exec, DIM>::solve_column(int c, const Op& op, double tol) {
         BC(r, 0) = B(r, c);
         XC(r, 0) = X(r, c);
       });
-  const CGResult one = pcg_solve_team<Exec>(op, BC, XC, 1, tol, p_.cg_max_iter, wscol_[c], cg_team_);
+  const CGResult one = pcg_solve_team<Exec>(op, BC, XC, 1, tol, p_.cg_max_iter, wscol_[c], p_.cg_team);
   for_rows<Exec>("lfdem::cg_col_out", nrows, KOKKOS_LAMBDA(const int r) { X(r, c) = XC(r, 0); });
   return one;
 }
 
+// The two columns of b_ / x_ solved as two one-column CGs (solve_column): side by side, one
+// host task each (kernels/host_tasks.hpp), with op0 and op1, or one after the other with op0.
+// A column's CG is the same arithmetic alone as beside the other (per-column scalars,
+// per-column sums in the same row order; a converged column is frozen either way), so the
+// result is bitwise that of pcg_solve on both columns on one thread.
 template <class Exec, int DIM>
 template <class Op0, class Op1>
 CGResult SimImpl<Exec, DIM>::solve_columns_apart(const Op0& op0, const Op1& op1, double tol,
@@ -323,13 +323,13 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
         cg = solve_columns_apart(R_, R_, cg_tol, false);
     } else if (ic) {
       cg = pcg_solve_team<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, b_, x_, ncols, cg_tol,
-                                p_.cg_max_iter, ws_, cg_team_);
+                                p_.cg_max_iter, ws_, p_.cg_team);
     } else {
-      cg = pcg_solve_team<Exec>(R_, b_, x_, ncols, cg_tol, p_.cg_max_iter, ws_, cg_team_);
+      cg = pcg_solve_team<Exec>(R_, b_, x_, ncols, cg_tol, p_.cg_max_iter, ws_, p_.cg_team);
     }
     pht_.cg_iterations += cg.total_iterations();
     if (ncols == 2) pht_.cg_iterations_rp += cg.iterations[1];
-    if (cg_team_ && RowChunk<Exec>::host && Exec().concurrency() > 1) {
+    if (cg_runs_in_team<Exec>(p_.cg_team)) {
       ++pht_.cg_team_solves;
       pht_.cg_team_threads = Exec().concurrency();
     }
@@ -620,9 +620,9 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
     CGResult cg;
     if (use_ic0_ && ic_current_)
       cg = pcg_solve_team<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, bp_, xp_, m, tol,
-                                p_.cg_max_iter, wsp_, cg_team_);
+                                p_.cg_max_iter, wsp_, p_.cg_team);
     else
-      cg = pcg_solve_team<Exec>(R_, bp_, xp_, m, tol, p_.cg_max_iter, wsp_, cg_team_);
+      cg = pcg_solve_team<Exec>(R_, bp_, xp_, m, tol, p_.cg_max_iter, wsp_, p_.cg_team);
     pht_.stress_parts_cg_iterations += cg.total_iterations();
     if (!cg.converged) ok = false;
     if (c0 == 0 && cg.converged)

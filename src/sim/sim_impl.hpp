@@ -190,7 +190,6 @@ class SimImpl final : public SimulationBase {
     // in 0.6-2 of the 9-16 iterations per step at N = 500, and two columns together carry it
     // through every iteration of the other (perf/README.md "Session 15")
     columns_seq_ = p_.columns_apart && !u_.rate && !columns_apart_;
-    cg_team_ = p_.cg_team;
     use_ic0_ = p_.preconditioner == Preconditioner::IC0 ||
                (p_.preconditioner == Preconditioner::Auto &&
                 Kokkos::SpaceAccessibility<Kokkos::HostSpace, Mem>::accessible);
@@ -634,8 +633,6 @@ class SimImpl final : public SimulationBase {
   // one after the other (columns_seq_): each column's copy, workspace and, side by side, IC(0)
   // scratch
   bool columns_apart_ = false, columns_seq_ = false;
-  // [solver] cg_team: each CG solve on every host thread in one region (kernels/host_team.hpp)
-  bool cg_team_ = false;
   MultiVec<Mem> bcol_[2], xcol_[2];
   CGWorkspace<Exec> wscol_[2];
   BlockIC0<Exec, DIM> ic_col1_;  // ic_'s factor with scratch of its own (column 1's sweeps)

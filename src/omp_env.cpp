@@ -1,7 +1,8 @@
 // OpenMP environment defaults (see omp_env.hpp).
 #include "src/omp_env.hpp"
 
-#include <sched.h>
+#include "src/contention.hpp"  // usable_cpus
+
 #include <unistd.h>
 
 #include <algorithm>
@@ -23,12 +24,6 @@ int omp_free_core_threads(double other, int cpus) {
 }
 
 namespace {
-int usable_cpus() {
-  cpu_set_t s;
-  if (sched_getaffinity(0, sizeof s, &s) == 0) return CPU_COUNT(&s);
-  long n = ::sysconf(_SC_NPROCESSORS_ONLN);
-  return n > 0 ? (int)n : 1;
-}
 // The thread count the user chose: --kokkos-num-threads / --kokkos-threads, then
 // KOKKOS_NUM_THREADS, OMP_NUM_THREADS (first entry); 0 when none (Kokkos: every usable core).
 int user_threads(int argc, char** argv) {
@@ -94,6 +89,19 @@ void apply_omp_env_defaults(int argc, char** argv) {
     // sampled only when a decision needs it (40 ms): a chosen count keeps its threads, and one
     // thread or a policy of the user's own leaves nothing to decide
     const double other = chosen && (policy_set || threads == 1) ? 0.0 : other_runnable();
+    if (!chosen) ::setenv("LFDEM_OMP_THREADS_AUTO", "1", 1);  // lfdem run's adapt_threads = "auto"
+    // `lfdem run` left with one free core keeps every thread and starts stepping on one
+    // (Kokkos Serial), so that it can go on to all of them once the cores are free
+    // (src/contention.hpp); it needs no passive waiting (one thread waits for nobody)
+    const bool run = argc > 1 && !std::strcmp(argv[1], "run");
+    if (!chosen && run && cpus > 1 && omp_free_core_threads(other, cpus) == 1) {
+      const long busy = std::lround(other);
+      const std::string note = "1 of " + std::to_string(cpus) + " cores: " + std::to_string(busy) +
+                               " other runnable task" + (busy == 1 ? "" : "s") + " at start";
+      ::setenv("LFDEM_OMP_FREE_CORES", note.c_str(), 1);
+      ::setenv("LFDEM_OMP_START_SINGLE", "1", 1);
+      return;  // nothing for libgomp to read again: no re-exec
+    }
     if (!chosen) {
       // no count chosen: the cores that are free at start (a thread on a busy core makes every
       // one of a step's ~80 parallel regions wait for it: perf/README.md "Shared machines")

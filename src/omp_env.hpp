@@ -8,6 +8,10 @@
 //                            the 2-core VM with one competing process, N = 2000: 2 threads
 //                            3.3 ms/step (passive) against 2.4 on the free core, 1.75 alone
 //                            (perf/README.md "Shared machines").
+//                            `lfdem run` left with one free core instead keeps every thread,
+//                            steps on one (Serial) and goes on to all once the cores are free
+//                            ([run] adapt_threads, src/contention.hpp): LFDEM_OMP_START_SINGLE=1
+//                            tells it; LFDEM_OMP_THREADS_AUTO=1 says no count was chosen.
 //   OMP_WAIT_POLICY=passive  only when the machine is oversubscribed at start (see
 //                            omp_oversubscribed): threads waiting at the end of a parallel
 //                            region then sleep at once instead of spinning. With a competing

@@ -26,6 +26,9 @@ enum class Preconditioner { Auto, BlockJacobi, IC0 };
 // the velocity that force alone induces; "hydro" only the flow-driven part. TotalVelocity: the
 // stresslet of the total velocity is hydro (no dashpot group). The total is the same.
 enum class StressParts { PerForce, TotalVelocity };
+// lfdem run on a multi-threaded host: one thread while other processes hold the cores
+// (src/contention.hpp); Auto: only where the thread count was not chosen
+enum class AdaptThreads { Auto, Always, Off };
 
 struct SimParams {
   // system
@@ -139,6 +142,11 @@ struct SimParams {
   // 1000 before session 16's one-region CG (perf/README.md "Session 16": 2 threads lose at
   // N = 150, gain at 300 and 500)
   int serial_below = 300;
+  // lfdem run, a multi-threaded host step: on one thread (Kokkos Serial) while other processes
+  // hold the cores, on all threads again once they are free (src/contention.hpp). Auto: where
+  // the thread count was not chosen (no OMP_NUM_THREADS / KOKKOS_NUM_THREADS / --kokkos-*),
+  // Always: also where it was, Off: never (the threads of the start throughout)
+  AdaptThreads adapt_threads = AdaptThreads::Auto;
 
   void apply_lfdem_compat() {
     if (!lfdem_compat) return;

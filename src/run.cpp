@@ -10,13 +10,16 @@
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <functional>
 #include <sstream>
 #include <type_traits>
+#include <vector>
 
 #include "src/checkpoint.hpp"
+#include "src/contention.hpp"
 #include "src/convert.hpp"
 #include "src/core/errors.hpp"
 #include "src/io/file_guard.hpp"
@@ -121,10 +124,47 @@ struct StatusFile {
 
 const char* sig_name(int s) { return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : "signal"; }
 
+// The samples [run] adapt_threads decides on: other_runnable_now() every
+// ThreadAdapter::kIntervalS of the run's wall time, or, for tests, the sequence in
+// LFDEM_TEST_OTHER_RUNNABLE ("V*COUNT,V*COUNT,...", the last value repeating), one per step at
+// a clock that advances by the interval each step, so that a test sees the switches at steps
+// it knows.
+struct LoadSamples {
+  std::vector<int> seq;
+  size_t k = 0;
+  double clock = 0;
+  bool injected = false;
+  LoadSamples() {
+    const char* v = std::getenv("LFDEM_TEST_OTHER_RUNNABLE");
+    if (!v || !*v) return;
+    std::stringstream in(v);
+    std::string item;
+    while (std::getline(in, item, ',')) {
+      const size_t star = item.find('*');
+      const int val = std::atoi(item.substr(0, star).c_str());
+      const int n = star == std::string::npos ? 1 : std::max(1, std::atoi(item.substr(star + 1).c_str()));
+      seq.insert(seq.end(), n, val);
+    }
+    injected = !seq.empty();
+  }
+  // the time of this step's decision: the run's wall time, or the test clock
+  double now(double elapsed) {
+    if (!injected) return elapsed;
+    clock += ThreadAdapter::kIntervalS;
+    return clock;
+  }
+  int next() {
+    if (!injected) return other_runnable_now();
+    const int v = seq[std::min(k, seq.size() - 1)];
+    ++k;
+    return v;
+  }
+};
+
 // The scene hash of a run's identity: the resolved scene without the keys a restart may change
 // on the command line (end strain, sampling start, backend, preconditioner) or that only pick
 // the backend or the preconditioner's details (serial_below, columns_apart, ic0_local_pivots,
-// cg_guess_history, cg_team).
+// cg_guess_history, cg_team, adapt_threads).
 std::string scene_identity_hash(const SimParams& p0) {
   SimParams p = p0;
   p.strain_end = 1;
@@ -135,6 +175,7 @@ std::string scene_identity_hash(const SimParams& p0) {
   p.ic0_local_pivots = true;  // a preconditioner detail, like the preconditioner
   p.cg_guess_history = 3;  // CG's starting point: the same stopping rule, like the preconditioner
   p.cg_team = true;  // how CG's loops are spread over threads: the same solve, other rounding
+  p.adapt_threads = AdaptThreads::Auto;  // whether the step follows the load onto one thread: the same
   p.preconditioner = Preconditioner::Auto;
   return hex64(fnv1a(scene_to_toml(p)));
 }
@@ -323,6 +364,24 @@ int run(const RunOptions& opt) {
   if (small_serial) ps.backend = "serial";
   // ... whose threads may still solve the two stress-control columns side by side
   if (small_serial) ps.host_task_threads = given;
+  // [run] adapt_threads (src/contention.hpp): a step on all threads goes onto one while other
+  // processes hold the cores. src/omp_env.cpp says whether the count was chosen and whether
+  // the machine was busy at start (then the run starts on one thread whatever the key says:
+  // what it did before, with OMP_NUM_THREADS = 1)
+  auto env_is_1 = [](const char* k) {
+    const char* v = std::getenv(k);
+    return v && !std::strcmp(v, "1");
+  };
+  const bool threads_auto = env_is_1("LFDEM_OMP_THREADS_AUTO"), busy_start = env_is_1("LFDEM_OMP_START_SINGLE");
+  ::unsetenv("LFDEM_OMP_THREADS_AUTO");
+  ::unsetenv("LFDEM_OMP_START_SINGLE");
+  const bool multi = p.backend == "default" && host_space && !small_serial && given > 1;
+  bool adapt_failed = false;
+  const bool adapt_on = multi && (p.adapt_threads == AdaptThreads::Always ||
+                               (p.adapt_threads == AdaptThreads::Auto && threads_auto));
+  const bool start_single = multi && busy_start;
+  if (start_single) ps.backend = "serial";
+  if (busy_start) ps.host_task_threads = 1;  // no second thread beside a one-thread step either
   const bool serial = ps.backend == "serial";
   std::string space = serial ? "Serial" : Kokkos::DefaultExecutionSpace::name();
   int threads = serial ? 1 : (int)Kokkos::DefaultHostExecutionSpace().concurrency();
@@ -345,9 +404,16 @@ int run(const RunOptions& opt) {
                                   ? "; the two CG columns side by side on 2 of them"
                                   : "")
                        : std::string())
+      << (start_single ? std::string("; one thread given the load at start: instead of OpenMP on ") +
+                             std::to_string(given) + " threads" +
+                             (adapt_on ? ", on which it goes on once the cores are free ([run] adapt_threads)" : "")
+                       : std::string())
       << ")";
+    if (adapt_on && !start_single)
+      o << "\nthreads: onto one while other processes hold the cores ([run] adapt_threads)";
     if (const char* fc = std::getenv("LFDEM_OMP_FREE_CORES")) {  // src/omp_env.hpp
       if (!serial) o << "\nthreads: " << fc << " (OMP_NUM_THREADS chooses the count)";
+      if (start_single) o << "\nthreads: " << fc;
       ::unsetenv("LFDEM_OMP_FREE_CORES");
     }
     log(o.str());
@@ -502,6 +568,9 @@ int run(const RunOptions& opt) {
   // A run that cannot finish: the strain moves, but by so little per step that the end is
   // more than 1e12 steps away, 1000 steps in a row (gamma_dot <= 0 is left to jam_steps).
   long long crawling = 0;
+  ThreadAdapter adapter(usable_cpus(), given, start_single, 0.0);
+  LoadSamples load;
+  long single_steps = 0;  // steps on one thread by adapt_threads (the summary)
   while (sim.strain() < strain_end - end_tol) {
     if (g_signal) break;
     double stop = std::min({data.target(), frames.target(), ckpts.target(), strain_end});
@@ -547,6 +616,32 @@ int run(const RunOptions& opt) {
       failure = e.what();
       status = kRunOutputError;
       break;
+    }
+    if (adapter.single()) ++single_steps;
+    if (adapt_on && !adapt_failed && !last) {
+      const double t = load.now(prog.elapsed_s());
+      if (adapter.due(t)) {
+        const bool was = adapter.single();
+        const int other = load.next();
+        const bool now = adapter.sample(t, other);
+        if (now != was) {
+          std::ostringstream m;
+          m << "strain " << s << " (step " << sim.steps() << "): ";
+          if (now)
+            m << "other processes hold the cores (" << other << " other runnable task" << (other == 1 ? "" : "s")
+              << " of " << usable_cpus() << " cores): stepping on one thread (Serial) ([run] adapt_threads)";
+          else
+            m << "the cores are free again: stepping on " << given << " threads ("
+              << Kokkos::DefaultExecutionSpace::name() << ")";
+          try {
+            sim.rebuild_on(now ? "serial" : "default", ps.host_task_threads);
+          } catch (const std::exception& e) {  // the simulation is kept: go on as it is
+            m << " failed (" << e.what() << "); no more switches";
+            adapt_failed = true;
+          }
+          if (!opt.quiet) prog.message(m.str());
+        }
+      }
     }
     prog.update(s, sim.steps(), o);
     if (status_file.due())
@@ -689,6 +784,10 @@ int run(const RunOptions& opt) {
         o << "\n  dt_rule local_error: local error per step mean " << format_real(ph.local_error_sum / ph.steps) << " max "
           << format_real(ph.local_error_max) << " a_s; " << ph.rejected_steps << " steps taken again with a smaller dt";
     }
+    if (adapt_on && (adapter.switches() > 0 || single_steps > 0))
+      o << "\n  threads ([run] adapt_threads): " << single_steps << " of " << steps_here
+        << " steps on one thread (other processes held the cores), " << adapter.switches() << " switch"
+        << (adapter.switches() == 1 ? "" : "es");
     std::cerr << o.str() << "\n";
   }
   return kRunOk;

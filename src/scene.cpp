@@ -391,6 +391,19 @@ const std::vector<KeyDef>& key_table() {
                   "~12 % faster than one OpenMP thread, which is why a run given one thread also runs "
                   "on Serial at any N (perf/README.md \"Session 16\"); 0 = never, OpenMP on any thread "
                   "count"));
+    v.push_back(E("run", "adapt_threads", {"auto", "always", "off"},
+                  [](const P& p) { return (int)p.adapt_threads; },
+                  [](P& p, int i) { p.adapt_threads = (AdaptThreads)i; },
+                  "`lfdem run` with a multi-threaded host step (OpenMP): while other processes hold "
+                  "the cores its threads need (at most one core free), step on one thread (Kokkos "
+                  "Serial), and on all of them again once the cores are free; the machine's "
+                  "runnable tasks are sampled every 0.05 s (median of 5). Two threads beside one "
+                  "busy process on 2 cores were 2.7-5x slower than alone, one thread 1.8x "
+                  "(perf/README.md \"Threads that follow the load\"). The state carries over as "
+                  "in a restart; the steps after a switch take the other backend's rounding. "
+                  "\"auto\": only where no thread count was chosen (OMP_NUM_THREADS, "
+                  "KOKKOS_NUM_THREADS, --kokkos-num-threads), \"always\": also there, \"off\": "
+                  "never"));
     // output
     v.push_back(R("output", "data_every", &P::data_every, 0, true, kInf, true,
                   "strain between observable rows, > 0"));
@@ -774,11 +787,12 @@ SimParams parse_scene(const std::string& text, const std::string& source,
     p.cg_rate_error = 0;
   // a resolved scene (every key: what lfdem writes into checkpoints and sweep folders) without
   // one of these keys was written before it existed: it resumes as it ran (IC(0) with shifts;
-  // CG from the last solution alone; CG's row loops as Kokkos regions)
+  // CG from the last solution alone; CG's row loops as Kokkos regions; its threads throughout)
   if (text.rfind("# Resolved lfdem scene:", 0) == 0) {
     if (!lines.count("[solver].ic0_local_pivots")) p.ic0_local_pivots = false;
     if (!lines.count("[solver].cg_guess_history")) p.cg_guess_history = 0;
     if (!lines.count("[solver].cg_team")) p.cg_team = false;
+    if (!lines.count("[run].adapt_threads")) p.adapt_threads = AdaptThreads::Off;
   }
   validate_impl(p, source, lines);
   return p;

@@ -4,10 +4,54 @@
 
 #include "src/sim/sim_impl.hpp"
 
+#include <exception>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
 namespace lfdem {
 
 namespace {
 using detail::SimImpl;
+
+// Whether a simulation of these parameters steps on Kokkos Serial beside an OpenMP pool of
+// several threads, with no host tasks of its own: [run] adapt_threads' one-thread mode, a
+// run below [run] serial_below. Its calls then run inside a one-thread OpenMP region
+// (one_thread below), so that what Kokkos itself launches on the default host space (the
+// initialisation of every new View, deep_copy fills, host copies over 80 KB) runs inline on
+// this thread (Kokkos' OpenMP backend runs a parallel_for inline inside a parallel region)
+// instead of waking the pool: beside another process a woken pool thread may be descheduled,
+// and the region waits for it (the IC(0) phase's one fill per step took 42 % of the step
+// instead of 12 %, perf/README.md "Threads that follow the load").
+bool serial_beside_pool(const SimParams& p) {
+#if defined(_OPENMP) && defined(KOKKOS_ENABLE_OPENMP)
+  return p.backend == "serial" && p.host_task_threads <= 1 && Kokkos::OpenMP().concurrency() > 1;
+#else
+  (void)p;
+  return false;
+#endif
+}
+template <class F>
+void one_thread(bool on, F&& f) {
+#ifdef _OPENMP
+  if (on && omp_get_level() == 0) {
+    std::exception_ptr err;
+#pragma omp parallel num_threads(1)
+    {
+      try {
+        f();
+      } catch (...) {
+        err = std::current_exception();
+      }
+    }
+    if (err) std::rethrow_exception(err);
+    return;
+  }
+#else
+  (void)on;
+#endif
+  f();
+}
 template <int DIM, class Source>
 std::unique_ptr<SimulationBase> make_dim(const SimParams& p, const Source& c) {
   if (p.backend == "serial") {
@@ -24,34 +68,70 @@ std::unique_ptr<SimulationBase> make_dim(const SimParams& p, const Source& c) {
 
 }  // namespace
 
-Simulation::Simulation(const SimParams& p, const InitialConfig& c) {
-  if (p.dim == 2) impl_ = make_dim<2>(p, c);
-  else if (p.dim == 3) impl_ = make_dim<3>(p, c);
-  else throw InputError("dim must be 2 or 3, got " + std::to_string(p.dim));
+Simulation::Simulation(const SimParams& p, const InitialConfig& c) : inline_(serial_beside_pool(p)) {
+  one_thread(inline_, [&] {
+    if (p.dim == 2) impl_ = make_dim<2>(p, c);
+    else if (p.dim == 3) impl_ = make_dim<3>(p, c);
+    else throw InputError("dim must be 2 or 3, got " + std::to_string(p.dim));
+  });
 }
-Simulation::Simulation(const SimParams& p, const RestartState& s) {
-  if (p.dim == 2) impl_ = make_dim<2>(p, s);
-  else if (p.dim == 3) impl_ = make_dim<3>(p, s);
-  else throw InputError("dim must be 2 or 3, got " + std::to_string(p.dim));
+Simulation::Simulation(const SimParams& p, const RestartState& s) : inline_(serial_beside_pool(p)) {
+  one_thread(inline_, [&] {
+    if (p.dim == 2) impl_ = make_dim<2>(p, s);
+    else if (p.dim == 3) impl_ = make_dim<3>(p, s);
+    else throw InputError("dim must be 2 or 3, got " + std::to_string(p.dim));
+  });
 }
 Simulation::~Simulation() = default;
 Simulation::Simulation(Simulation&&) noexcept = default;
 Simulation& Simulation::operator=(Simulation&&) noexcept = default;
 
-void Simulation::step() { impl_->step(); }
+void Simulation::step() {
+  one_thread(inline_, [&] { impl_->step(); });
+}
 void Simulation::set_next_stop_strain(double s) { impl_->set_next_stop_strain(s); }
 double Simulation::strain() const { return impl_->strain(); }
 double Simulation::time() const { return impl_->time(); }
 long Simulation::steps() const { return impl_->steps(); }
 const Observables& Simulation::observables() const { return impl_->observables(); }
-Observables Simulation::output_observables() { return impl_->output_observables(); }
-void Simulation::snapshot(HostFrame& f) const { impl_->snapshot(f); }
-void Simulation::export_state(RestartState& s) const { impl_->export_state(s); }
-void Simulation::import_state(const RestartState& s) { impl_->import_state(s); }
+Observables Simulation::output_observables() {
+  Observables o;
+  one_thread(inline_, [&] { o = impl_->output_observables(); });
+  return o;
+}
+void Simulation::snapshot(HostFrame& f) const {
+  one_thread(inline_, [&] { impl_->snapshot(f); });
+}
+void Simulation::export_state(RestartState& s) const {
+  one_thread(inline_, [&] { impl_->export_state(s); });
+}
+void Simulation::import_state(const RestartState& s) {
+  one_thread(inline_, [&] { impl_->import_state(s); });
+}
 std::string Simulation::active_terms() const { return impl_->active_terms(); }
 const SimParams& Simulation::params() const { return impl_->params(); }
-const PhaseTimes& Simulation::phase_times() const { return impl_->phase_times(); }
-void Simulation::reset_phase_times() { impl_->reset_phase_times(); }
+const PhaseTimes& Simulation::phase_times() const {
+  merged_ = carried_;
+  merged_.add(impl_->phase_times());
+  return merged_;
+}
+void Simulation::reset_phase_times() {
+  impl_->reset_phase_times();
+  carried_ = PhaseTimes();
+}
+void Simulation::rebuild_on(const std::string& backend, int host_task_threads) {
+  RestartState s;
+  export_state(s);
+  SimParams p = impl_->params();
+  p.backend = backend;
+  p.host_task_threads = host_task_threads;
+  const bool in = serial_beside_pool(p);
+  std::unique_ptr<SimulationBase> next;
+  one_thread(in, [&] { next = p.dim == 2 ? make_dim<2>(p, s) : make_dim<3>(p, s); });
+  carried_.add(impl_->phase_times());
+  impl_ = std::move(next);
+  inline_ = in;
+}
 
 }  // namespace lfdem
 

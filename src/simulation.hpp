@@ -53,6 +53,12 @@ class Simulation {
   void export_state(RestartState& s) const;
   // Replace the whole state by s (same N, dim and control mode), as the restart constructor does.
   void import_state(const RestartState& s);
+  // Go on from this state on another backend ("serial" or "default") with host_task_threads
+  // (SimParams'), as a restart would: export_state, then the restart constructor, so on the
+  // same backend the steps are bit-identical to never having rebuilt, and on another they
+  // take its rounding. Phase times carry over. lfdem run's [run] adapt_threads
+  // (src/contention.hpp). Throws what the constructor throws (this simulation is then kept).
+  void rebuild_on(const std::string& backend, int host_task_threads);
   std::string active_terms() const;        // human-readable list for the log
   const SimParams& params() const;
   // wall time per phase of step() (and CG / IC(0) counters) since construction or reset
@@ -61,6 +67,9 @@ class Simulation {
 
  private:
   std::unique_ptr<SimulationBase> impl_;
+  bool inline_ = false;        // calls in a one-thread OpenMP region (src/simulation.cpp)
+  PhaseTimes carried_;         // of the simulations this one was rebuilt from (rebuild_on)
+  mutable PhaseTimes merged_;  // carried_ + impl_'s, what phase_times() returns
 };
 
 }  // namespace lfdem

@@ -26,6 +26,7 @@
 #include "analysis/h5_io.hpp"
 #include "kernels/types.hpp"
 #include "src/checkpoint.hpp"
+#include "src/contention.hpp"
 #include "src/core/errors.hpp"
 #include "src/io/file_guard.hpp"
 #include "src/io/h5md.hpp"
@@ -624,6 +625,9 @@ TEST_CASE("faults: OpenMP defaults reach libgomp (re-exec) and silence Kokkos' b
     REQUIRE(hog > 0);
     ::usleep(200000);
     out = run_clean_env("OMP_DISPLAY_ENV=verbose", args, rc);
+    // (not quiet, N >= serial_below: the log says how the run steps)
+    const std::string busy_run = run_clean_env("", "run " + sc + " -o " + tp("omp_busy.h5") +
+                                                      " --force --set run.serial_below=0", rc);
     const std::string chosen = run_clean_env("OMP_DISPLAY_ENV=verbose OMP_NUM_THREADS=" + std::to_string(cpus), args, rc);
     ::kill(hog, SIGKILL);
     ::waitpid(hog, nullptr, 0);
@@ -632,10 +636,56 @@ TEST_CASE("faults: OpenMP defaults reach libgomp (re-exec) and silence Kokkos' b
       return k == std::string::npos ? -1 : std::atoi(text.c_str() + k + 19);
     };
     INFO(out);
-    CHECK(nthreads(out) >= 1);
-    CHECK(nthreads(out) < cpus);
+    if (cpus == 2) {
+      // `lfdem run` left with one free core keeps its threads and steps on one (Serial), so
+      // that [run] adapt_threads can go on to both once the core is free (src/omp_env.hpp)
+      CHECK(nthreads(out) == cpus);
+      CHECK_THAT(busy_run, ContainsSubstring("(Serial, 1 host thread; one thread given the load at start: "
+                                             "instead of OpenMP on 2 threads, on which it goes on once the cores "
+                                             "are free ([run] adapt_threads))"));
+      CHECK_THAT(busy_run, ContainsSubstring("threads: 1 of 2 cores: "));  // the hog, and under ctest -j2 others
+    } else {
+      CHECK(nthreads(out) >= 1);
+      CHECK(nthreads(out) < cpus);
+    }
     CHECK(nthreads(chosen) == cpus);
   }
+}
+
+TEST_CASE("faults: a run steps on one thread while other processes hold the cores ([run] adapt_threads)", "[faults]") {
+  if (lfdem::usable_cpus() < 2) SKIP("one CPU: two threads are always oversubscribed here");
+  const std::string sc = tiny_scene("adapt.toml", 0.7, 0.05);
+  const std::string args = "run " + sc + " -o " + tp("adapt.h5") + " --force --progress-lines --set run.serial_below=0";
+  int rc = -1;
+  // the samples the decision sees, one per step (LFDEM_TEST_OTHER_RUNNABLE, src/run.cpp): idle,
+  // then one other runnable task for 12 samples, then idle again. With a chosen thread count
+  // only "always" adapts
+  const std::string load = "LFDEM_TEST_OTHER_RUNNABLE=0*6,1*12,0 OMP_NUM_THREADS=2";
+  std::string out = run_clean_env(load, args + " --set run.adapt_threads=always", rc);
+  INFO(out);
+  CHECK(rc == 0);
+  CHECK_THAT(out, ContainsSubstring("threads: onto one while other processes hold the cores ([run] adapt_threads)"));
+  // the median of 5 samples: the third busy one (step 9); back after 0.5 s on one thread (12
+  // samples of the test clock) once the median is idle again (step 21)
+  CHECK_THAT(out, ContainsSubstring("(step 9): other processes hold the cores (1 other runnable task of"));
+  CHECK_THAT(out, ContainsSubstring("stepping on one thread (Serial) ([run] adapt_threads)"));
+  CHECK_THAT(out, ContainsSubstring("(step 21): the cores are free again: stepping on 2 threads (OpenMP)"));
+  CHECK_THAT(out, ContainsSubstring("threads ([run] adapt_threads): 12 of "));
+  CHECK_THAT(out, ContainsSubstring("steps on one thread (other processes held the cores), 2 switches"));
+  // the trajectory is whole: every data row, strain increasing
+  {
+    const auto st = lfdem::TrajectoryReader(tp("adapt.h5")).observable("strain").value;
+    REQUIRE(st.size() == 51);
+    for (size_t k = 1; k < st.size(); ++k) CHECK(st[k] > st[k - 1]);
+  }
+  // "auto" with a chosen count, and "off": the threads of the start throughout
+  out = run_clean_env(load, args, rc);
+  CHECK(rc == 0);
+  CHECK_THAT(out, !ContainsSubstring("stepping on one thread"));
+  out = run_clean_env("LFDEM_TEST_OTHER_RUNNABLE=1", args + " --set run.adapt_threads=off", rc);
+  CHECK(rc == 0);
+  CHECK_THAT(out, !ContainsSubstring("stepping on one thread"));
+  CHECK_THAT(out, !ContainsSubstring("adapt_threads)"));
 }
 
 TEST_CASE("faults: a second --force run does not destroy a live run's output", "[faults]") {

@@ -160,7 +160,7 @@ TEST_CASE("scene: a scene that fixes cg_tol gets no cg_rate_error rule unless it
   CHECK_THROWS_AS(parse_scene("[solver]\ncg_rate_error = -1e-3\n", "c.toml"), InputError);
 }
 
-TEST_CASE("scene: ic0_local_pivots, columns_apart, cg_guess_history and cg_team default on; a resolved scene from before "
+TEST_CASE("scene: ic0_local_pivots, columns_apart, cg_guess_history, cg_team and adapt_threads default on; a resolved scene from before "
           "the key resumes as it ran",
           "[io][scene]") {
   auto p = parse_scene("[system]\nphi = 0.7\n", "c.toml");
@@ -187,7 +187,8 @@ TEST_CASE("scene: ic0_local_pivots, columns_apart, cg_guess_history and cg_team 
     std::string line;
     while (std::getline(in, line))
       if (line.rfind("ic0_local_pivots", 0) != 0 && line.rfind("columns_apart", 0) != 0 &&
-          line.rfind("cg_guess_history", 0) != 0 && line.rfind("cg_team", 0) != 0)
+          line.rfind("cg_guess_history", 0) != 0 && line.rfind("cg_team", 0) != 0 &&
+          line.rfind("adapt_threads", 0) != 0)
         old += line + "\n";
   }
   CHECK_FALSE(parse_scene(old, "old.toml").ic0_local_pivots);
@@ -196,6 +197,15 @@ TEST_CASE("scene: ic0_local_pivots, columns_apart, cg_guess_history and cg_team 
   CHECK(parse_scene(old, "old.toml").columns_apart);  // the same arithmetic either way
   CHECK_FALSE(parse_scene(old, "old.toml").cg_team);  // CG's loops as Kokkos regions, as it ran
   CHECK(parse_scene(resolved, "r.toml").cg_team);
+  // [run] adapt_threads: "auto" by default; a resolved scene from before keeps its threads
+  CHECK(p.adapt_threads == lfdem::AdaptThreads::Auto);
+  CHECK(parse_scene("[run]\nadapt_threads = \"off\"\n", "c.toml").adapt_threads == lfdem::AdaptThreads::Off);
+  CHECK(parse_scene("[run]\nadapt_threads = \"always\"\n", "c.toml").adapt_threads == lfdem::AdaptThreads::Always);
+  CHECK_THROWS_AS(parse_scene("[run]\nadapt_threads = \"sometimes\"\n", "c.toml"), lfdem::InputError);
+  CHECK(resolved.find("adapt_threads = \"auto\"") != std::string::npos);
+  CHECK(parse_scene(resolved, "r.toml").adapt_threads == lfdem::AdaptThreads::Auto);
+  CHECK(parse_scene(old, "old.toml").adapt_threads == lfdem::AdaptThreads::Off);
+  CHECK(parse_scene(old.substr(old.find('\n') + 1), "user.toml").adapt_threads == lfdem::AdaptThreads::Auto);
   // a user's scene without the key (no resolved-scene header) gets the default
   CHECK(parse_scene(old.substr(old.find('\n') + 1), "user.toml").ic0_local_pivots);
   CHECK(parse_scene(old.substr(old.find('\n') + 1), "user.toml").cg_guess_history == 3);

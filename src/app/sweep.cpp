@@ -207,6 +207,8 @@ std::string scene_identity(const SimParams& p) {
     // how CG's row loops are spread over threads: the same solve (other rounding, like the
     // thread count)
     if (section == "[solver]" && line.rfind("cg_team =", 0) == 0) continue;
+    // whether a step follows the machine's load onto one thread: the same kind of key
+    if (section == "[run]" && line.rfind("adapt_threads =", 0) == 0) continue;
     if (!line.empty() && line[0] == '#') continue;
     out += line + "\n";
   }
@@ -711,6 +713,9 @@ pid_t spawn(const std::vector<std::string>& args, const std::string& cwd, const 
     std::string th = std::to_string(threads);
     ::setenv("OMP_NUM_THREADS", th.c_str(), 1);
     ::unsetenv("KOKKOS_NUM_THREADS");
+    // the sweep chose the count (src/omp_env.hpp: these would say it did not)
+    ::unsetenv("LFDEM_OMP_THREADS_AUTO");
+    ::unsetenv("LFDEM_OMP_START_SINGLE");
     if (!std::getenv("OMP_PROC_BIND")) ::setenv("OMP_PROC_BIND", "false", 1);
     std::vector<char*> av;
     for (auto& a : args) av.push_back(const_cast<char*>(a.c_str()));

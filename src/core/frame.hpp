@@ -1,5 +1,6 @@
 #pragma once
 // Host-side snapshots: what I/O writes and analysis reads. Plain std::vector data.
+#include <algorithm>
 #include <string>
 #include <vector>
 #include "src/core/stress_groups.hpp"
@@ -79,6 +80,29 @@ struct PhaseTimes {
   double stress_parts = 0;
   long stress_parts_rows = 0, stress_parts_cg_iterations = 0;
   double total() const { return neighbor + forces + resistance + precond + solve + stress + update; }
+  // o's phases and counts added to these (a run continued on another backend:
+  // Simulation::rebuild_on); ranges and maxima merged
+  void add(const PhaseTimes& o) {
+    if (o.cg_step_solves > 0) {
+      cg_tol_min = cg_step_solves > 0 ? std::min(cg_tol_min, o.cg_tol_min) : o.cg_tol_min;
+      cg_tol_max = cg_step_solves > 0 ? std::max(cg_tol_max, o.cg_tol_max) : o.cg_tol_max;
+    }
+    neighbor += o.neighbor; forces += o.forces; resistance += o.resistance; precond += o.precond;
+    solve += o.solve; stress += o.stress; update += o.update;
+    steps += o.steps; evaluations += o.evaluations;
+    cg_iterations += o.cg_iterations; cg_iterations_rp += o.cg_iterations_rp;
+    cg_step_solves += o.cg_step_solves; cg_log_tol_sum += o.cg_log_tol_sum;
+    ic0_shifted += o.ic0_shifted; ic0_failed += o.ic0_failed;
+    cg_apart_solves += o.cg_apart_solves; cg_seq_solves += o.cg_seq_solves;
+    cg_team_solves += o.cg_team_solves; cg_team_threads = std::max(cg_team_threads, o.cg_team_threads);
+    cg_guesses += o.cg_guesses; ic0_local_pivots += o.ic0_local_pivots; ic0_factors += o.ic0_factors;
+    ic0_domains_sum += o.ic0_domains_sum; ic0_separator_sum += o.ic0_separator_sum;
+    ic0_particles_sum += o.ic0_particles_sum;
+    rejected_steps += o.rejected_steps; local_error_sum += o.local_error_sum;
+    local_error_max = std::max(local_error_max, o.local_error_max);
+    stress_parts += o.stress_parts; stress_parts_rows += o.stress_parts_rows;
+    stress_parts_cg_iterations += o.stress_parts_cg_iterations;
+  }
 };
 
 struct HostFrame {

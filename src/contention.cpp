@@ -9,6 +9,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <ctime>
 
 namespace lfdem {
 
@@ -19,101 +20,142 @@ int usable_cpus() {
   return n > 0 ? (int)n : 1;
 }
 
-int parse_loadavg_running(const char* text) {
-  if (!text) return -1;
-  double a, b, c;
-  int run = -1, total = -1;
-  if (std::sscanf(text, "%lf %lf %lf %d/%d", &a, &b, &c, &run, &total) != 5) return -1;
-  return run >= 0 ? run : -1;
+bool parse_cpu_stat_line(const char* line, int& cpu, double& idle, double& total) {
+  // "cpuN user nice system idle iowait irq softirq steal [guest guest_nice]" (ticks); guest
+  // time is already in user. Idle = idle + iowait.
+  if (!line || std::strncmp(line, "cpu", 3) != 0 || line[3] < '0' || line[3] > '9') return false;
+  unsigned long long v[8] = {0};
+  int n = -1;
+  if (std::sscanf(line + 3, "%d %llu %llu %llu %llu %llu %llu %llu %llu", &n, &v[0], &v[1], &v[2], &v[3], &v[4],
+                  &v[5], &v[6], &v[7]) < 5)
+    return false;
+  cpu = n;
+  idle = (double)(v[3] + v[4]);
+  total = 0;
+  for (auto x : v) total += (double)x;
+  return true;
 }
 
-namespace {
-int machine_runnable() {
-  if (FILE* f = std::fopen("/proc/loadavg", "r")) {
-    char buf[128] = {0};
-    const bool ok = std::fgets(buf, sizeof buf, f) != nullptr;
-    std::fclose(f);
-    if (ok) {
-      const int r = parse_loadavg_running(buf);
-      if (r >= 0) return r;
-    }
-  }
-  if (FILE* f = std::fopen("/proc/stat", "r")) {
-    char line[256];
-    int r = -1;
-    while (std::fgets(line, sizeof line, f))
-      if (std::sscanf(line, "procs_running %d", &r) == 1) break;
-    std::fclose(f);
-    return r;
-  }
-  return -1;
+bool parse_schedstat(const char* text, double& run_ns, double& wait_ns) {
+  unsigned long long r = 0, w = 0;
+  if (!text || std::sscanf(text, "%llu %llu", &r, &w) != 2) return false;
+  run_ns = (double)r;
+  wait_ns = (double)w;
+  return true;
 }
-// this process's threads in state R (running or runnable), the calling one included
-int own_runnable() {
+
+double monotonic_s() {
+  timespec ts;
+  ::clock_gettime(CLOCK_MONOTONIC, &ts);
+  return ts.tv_sec + 1e-9 * ts.tv_nsec;
+}
+
+LoadSample read_load_sample() {
+  LoadSample s;
+  s.t = monotonic_s();
+  cpu_set_t mask;
+  const bool have_mask = sched_getaffinity(0, sizeof mask, &mask) == 0;
+  if (FILE* f = std::fopen("/proc/stat", "r")) {
+    char line[512];
+    while (std::fgets(line, sizeof line, f)) {
+      if (std::strncmp(line, "cpu", 3) != 0) break;  // the cpu lines come first
+      int c;
+      double idle, total;
+      if (!parse_cpu_stat_line(line, c, idle, total)) continue;
+      if (have_mask && (c < 0 || c >= CPU_SETSIZE || !CPU_ISSET(c, &mask))) continue;
+      s.idle_ticks += idle;
+      s.total_ticks += total;
+      ++s.cpus;
+    }
+    std::fclose(f);
+  }
   DIR* d = ::opendir("/proc/self/task");
-  if (!d) return -1;
-  int n = 0;
+  if (!d || s.cpus == 0) {
+    if (d) ::closedir(d);
+    return s;
+  }
+  int tasks = 0;
   while (dirent* e = ::readdir(d)) {
     if (e->d_name[0] < '0' || e->d_name[0] > '9') continue;
-    char path[64];
-    std::snprintf(path, sizeof path, "/proc/self/task/%s/stat", e->d_name);
+    char path[96];
+    std::snprintf(path, sizeof path, "/proc/self/task/%s/schedstat", e->d_name);
     FILE* f = std::fopen(path, "r");
     if (!f) continue;
-    char buf[512];
-    const size_t len = std::fread(buf, 1, sizeof buf - 1, f);
+    char buf[128] = {0};
+    const bool got = std::fgets(buf, sizeof buf, f) != nullptr;
     std::fclose(f);
-    buf[len] = 0;
-    // "tid (comm) S ...": the state follows the last ')' (comm may hold spaces or parentheses)
-    const char* p = std::strrchr(buf, ')');
-    if (p && p[1] == ' ' && p[2] == 'R') ++n;
+    double r, w;
+    if (got && parse_schedstat(buf, r, w)) {
+      s.run_ns += r;
+      s.wait_ns += w;
+      ++tasks;
+    }
   }
   ::closedir(d);
-  return n;
-}
-}  // namespace
-
-int other_runnable_now() {
-  const int all = machine_runnable();
-  const int own = own_runnable();
-  if (all < 0 || own < 0) return -1;
-  return std::max(0, all - own);
+  s.ok = tasks > 0;
+  return s;
 }
 
-ThreadAdapter::ThreadAdapter(int cpus, int threads, bool start_single, double t0)
-    : cpus_(std::max(1, cpus)), threads_(std::max(1, threads)), single_(start_single && threads > 1),
-      since_(t0), next_(t0) {}
-
-int ThreadAdapter::median_other() const {
-  if (win_.empty()) return -1;
-  std::vector<int> v = win_;
-  std::nth_element(v.begin(), v.begin() + v.size() / 2, v.end());
-  return v[v.size() / 2];
+LoadWindow load_between(const LoadSample& a, const LoadSample& b) {
+  LoadWindow w;
+  const double dt = b.t - a.t, dtot = b.total_ticks - a.total_ticks;
+  if (!a.ok || !b.ok || !(dt > 0) || !(dtot > 0) || a.cpus != b.cpus || b.cpus <= 0) return w;
+  // counters of threads that ended in between are gone: never below zero
+  w.running = std::max(0.0, 1e-9 * (b.run_ns - a.run_ns) / dt);
+  w.waiting = std::max(0.0, 1e-9 * (b.wait_ns - a.wait_ns) / dt);
+  w.idle = std::max(0.0, b.cpus * (b.idle_ticks - a.idle_ticks) / dtot);
+  w.ok = true;
+  return w;
 }
 
-bool ThreadAdapter::sample(double t, int other) {
-  next_ = t + kIntervalS;
-  if (threads_ < 2 || other < 0) return single_;
-  win_.push_back(other);
-  if ((int)win_.size() > kWindow) win_.erase(win_.begin());
-  if ((int)win_.size() < kWindow) return single_;
-  const int free_cores = cpus_ - median_other();
+LoadSample modelled_sample(const LoadSample& prev, double dt, int threads, bool single, double other, int cpus) {
+  LoadSample s = prev;
+  s.ok = true;
+  s.cpus = std::max(1, cpus);
+  s.t = prev.t + dt;
+  const double ours = single ? 1.0 : (double)std::max(1, threads);
+  const double runnable = ours + std::max(0.0, other);
+  const double share = std::min(1.0, s.cpus / runnable);  // of a core, per runnable thread
+  s.run_ns += 1e9 * dt * ours * share;
+  s.wait_ns += 1e9 * dt * ours * (1 - share);
+  const double ticks = 100 * dt;  // per CPU (USER_HZ)
+  s.total_ticks += ticks * s.cpus;
+  s.idle_ticks += ticks * std::max(0.0, s.cpus - runnable * share);
+  return s;
+}
+
+ThreadAdapter::ThreadAdapter(int threads, bool start_single, double t0)
+    : threads_(std::max(1, threads)), single_(start_single && threads > 1), since_(t0), next_(t0) {}
+
+bool ThreadAdapter::sample(const LoadSample& s) {
+  next_ = s.t + kIntervalS;
+  if (threads_ < 2 || !s.ok) return single_;
+  win_.push_back(s);
+  if ((int)win_.size() > kWindow + 1) win_.pop_front();
+  if ((int)win_.size() < kWindow + 1) return single_;
+  const LoadWindow w = load_between(win_.front(), win_.back());
+  if (!w.ok) return single_;
+  last_ = w;
+  const double t = s.t;
+  bool to = single_;
   if (!single_) {
-    if (free_cores <= 1 && free_cores < threads_ && t - since_ >= kMinMultiS) {
+    if (w.waiting >= 0.3 && w.running <= 1.65 && w.running < threads_ - 0.3 && t - since_ >= kMinMultiS) {
       // a return to all threads undone within 2 s: the load flickers, so stay longer on one
       // thread next time; a return that held resets the dwell
       if (last_return_ > -1e299)
         dwell_single_ = t - last_return_ < 2.0 ? std::min(kMaxSingleS, 2 * dwell_single_) : kMinSingleS;
-      single_ = true;
-      since_ = t;
-      ++switches_;
-      win_.clear();
+      to = true;
     }
-  } else if (free_cores >= threads_ && t - since_ >= dwell_single_) {
-    single_ = false;
-    since_ = t;
+  } else if (w.idle >= threads_ - 1.3 && t - since_ >= dwell_single_) {
+    to = false;
     last_return_ = t;
+  }
+  if (to != single_) {
+    single_ = to;
+    since_ = t;
     ++switches_;
     win_.clear();
+    win_.push_back(s);  // the next window starts here, in the new mode
   }
   return single_;
 }

@@ -6,42 +6,70 @@
 //
 // Why: a step is ~40 parallel regions and ~6 barriers per CG iteration; when one of the threads
 // shares its core with another process, every one of them waits for it while it is descheduled.
-// Two threads beside one busy process on 2 cores took 2.7x their time alone at N = 2000 and
-// 4-5x at N = 500, one thread 1.8x (its time alone against two threads': the two-thread speed-up)
-// (perf/README.md "Shared machines", "Threads that follow the load").
+// Two threads beside one busy process on 2 cores took 4.2-4.9x their time alone, one thread
+// 1.3-2.0x (about the two-thread speed-up) (perf/README.md "Threads that follow the load").
+//
+// What is measured: only what concerns the CPUs this process may run on (its affinity mask, so
+// a Slurm or cgroup allocation on a busy node counts only its own cores), from cumulative
+// counters read every kIntervalS = 0.05 s and differenced over the last kWindow = 5 intervals:
+//   running  cores' worth of CPU time this process's threads got (spinning included)
+//   waiting  threads' worth of time they were runnable but waiting for a CPU (schedstat run
+//            delay): another process holds their cores
+//   idle     cores' worth of idle time of the CPUs in the affinity mask (/proc/stat)
 //
 // PUBLIC API:
-//   int usable_cpus()   the CPUs this process may run on (its affinity mask)
-//   int parse_loadavg_running(const char* text)
-//     the runnable count of /proc/loadavg's 4th field ("0.30 0.71 1.19 2/123 4567" -> 2);
-//     -1 when malformed
-//   int other_runnable_now()
-//     runnable tasks on the machine now (/proc/loadavg, else /proc/stat procs_running) less
-//     this process's own runnable threads (/proc/self/task/*/stat state R); -1 where /proc is
-//     not readable (then nothing adapts). ~20 us.
-//   ThreadAdapter a(cpus, threads, start_single)
-//     the decision, fed one sample at a time (a.sample(t_seconds, other)); returns the mode to
-//     run in from now on (true = one thread). Rules, with the median of the last 5 samples
-//     (samples every interval_s = 0.05 s, so a short-lived process such as a shell command
-//     does not switch anything):
-//       to one thread    when the cores free for us (cpus - other) are at most 1 and fewer than
-//                        our threads, after at least min_multi_s = 0.25 s on all threads;
-//       to all threads   when cpus - other >= threads, after at least min_single_s = 0.5 s on
-//                        one thread (and the dwell doubles after each return that had to be
-//                        undone within 2 s, up to 8 s, so that a machine whose load flickers
-//                        does not make the run flip back and forth).
-//     "At most 1 free core" keeps a many-core run on all its threads beside one process (there
-//     the team loses ~2x, one thread would lose the whole speed-up); on 2 cores one other
-//     process is enough.
-//   a.switches(): mode changes so far.
-#include <string>
-#include <vector>
+//   int usable_cpus()                  the CPUs this process may run on
+//   double monotonic_s()               CLOCK_MONOTONIC in s (the samples' clock)
+//   struct LoadSample                  the cumulative counters at one instant (ok = false: not
+//                                      readable, e.g. no /proc; then nothing adapts)
+//   LoadSample read_load_sample()      now (~30 us: /proc/stat and one schedstat per thread)
+//   bool parse_cpu_stat_line(line, cpu, idle, total)   one "cpuN ..." line of /proc/stat
+//   bool parse_schedstat(text, run_ns, wait_ns)         a /proc/<pid>/task/<tid>/schedstat
+//   struct LoadWindow { running, waiting, idle }; load_between(a, b)   over an interval
+//   LoadSample modelled_sample(prev, dt, threads, single, other, cpus)
+//     the counters dt after prev for a run of `threads` threads (one if `single`) beside
+//     `other` CPU-bound threads on `cpus` cores under fair sharing (every runnable thread gets
+//     min(1, cpus / runnable) of a core): what tests and LFDEM_TEST_OTHER_CORES (src/run.cpp)
+//     feed ThreadAdapter instead of /proc
+//   ThreadAdapter a(threads, start_single)
+//     the decision, fed one sample at a time (a.sample(s) with s.t the sample's time in s);
+//     returns the mode to run in from now on (true = one thread). With w the window of the last
+//     kWindow intervals since the last switch (none before the window is full):
+//       to one thread   when the threads wait (w.waiting >= 0.3) and what they get is at most
+//                       1.65 cores and less than threads - 0.3, after at least kMinMultiS = 0.25 s
+//                       on all threads: on 2 cores one busy process gives them 4/3 of a core;
+//                       on 16 cores one process leaves them ~15 (kept: there the team loses ~2x,
+//                       one thread would lose the whole speed-up); an idle spell of the run's own
+//                       (output) waits for nothing and switches nothing;
+//       to all threads  when the other CPUs are idle: w.idle >= threads - 1.3 cores, after at
+//                       least kMinSingleS = 0.5 s on one thread; the dwell doubles after each
+//                       return that had to be undone within 2 s, up to kMaxSingleS = 8 s, so that
+//                       a load that flickers does not make the run flip back and forth.
+//     a.switches(): mode changes so far; a.window(): the last full window (for the log).
+#include <deque>
 
 namespace lfdem {
 
 int usable_cpus();
-int parse_loadavg_running(const char* text);
-int other_runnable_now();
+double monotonic_s();
+
+struct LoadSample {
+  double t = 0;                 // s, monotonic
+  double run_ns = 0, wait_ns = 0;  // this process's threads, summed
+  double idle_ticks = 0, total_ticks = 0;  // the affinity mask's CPUs, summed
+  int cpus = 0;                 // CPUs of the mask found in /proc/stat
+  bool ok = false;
+};
+LoadSample read_load_sample();
+bool parse_cpu_stat_line(const char* line, int& cpu, double& idle, double& total);
+bool parse_schedstat(const char* text, double& run_ns, double& wait_ns);
+
+struct LoadWindow {
+  double running = 0, waiting = 0, idle = 0;  // cores / threads' worth over the interval
+  bool ok = false;
+};
+LoadWindow load_between(const LoadSample& a, const LoadSample& b);
+LoadSample modelled_sample(const LoadSample& prev, double dt, int threads, bool single, double other, int cpus);
 
 class ThreadAdapter {
  public:
@@ -51,21 +79,20 @@ class ThreadAdapter {
   static constexpr double kMaxSingleS = 8.0;
   static constexpr int kWindow = 5;
 
-  ThreadAdapter(int cpus, int threads, bool start_single, double t0 = 0);
-  // a sample of other runnable tasks (< 0: unknown, ignored) at time t (s); returns the mode
-  bool sample(double t, int other);
+  ThreadAdapter(int threads, bool start_single, double t0 = 0);
+  bool sample(const LoadSample& s);
   bool due(double t) const { return t >= next_; }
   bool single() const { return single_; }
   long switches() const { return switches_; }
-  // the median of the window (-1 before the first sample)
-  int median_other() const;
+  const LoadWindow& window() const { return last_; }
 
  private:
-  int cpus_, threads_;
+  int threads_;
   bool single_;
   double since_, next_, dwell_single_ = kMinSingleS, last_return_ = -1e300;
   long switches_ = 0;
-  std::vector<int> win_;
+  std::deque<LoadSample> win_;
+  LoadWindow last_;
 };
 
 }  // namespace lfdem

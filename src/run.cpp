@@ -124,40 +124,37 @@ struct StatusFile {
 
 const char* sig_name(int s) { return s == SIGINT ? "SIGINT" : s == SIGTERM ? "SIGTERM" : "signal"; }
 
-// The samples [run] adapt_threads decides on: other_runnable_now() every
-// ThreadAdapter::kIntervalS of the run's wall time, or, for tests, the sequence in
-// LFDEM_TEST_OTHER_RUNNABLE ("V*COUNT,V*COUNT,...", the last value repeating), one per step at
-// a clock that advances by the interval each step, so that a test sees the switches at steps
-// it knows.
+// The samples [run] adapt_threads decides on: read_load_sample() every
+// ThreadAdapter::kIntervalS of wall time, or, for tests, LFDEM_TEST_OTHER_CORES
+// ("V*COUNT,V*COUNT,...", the last value repeating): per step, V other CPU-bound threads on
+// 2 cores (modelled_sample, src/contention.hpp) at a clock that advances by the interval each
+// step, so that a test sees the switches at steps it knows.
 struct LoadSamples {
-  std::vector<int> seq;
+  std::vector<double> seq;
   size_t k = 0;
-  double clock = 0;
   bool injected = false;
+  LoadSample last;
   LoadSamples() {
-    const char* v = std::getenv("LFDEM_TEST_OTHER_RUNNABLE");
+    const char* v = std::getenv("LFDEM_TEST_OTHER_CORES");
     if (!v || !*v) return;
     std::stringstream in(v);
     std::string item;
     while (std::getline(in, item, ',')) {
       const size_t star = item.find('*');
-      const int val = std::atoi(item.substr(0, star).c_str());
+      const double val = std::atof(item.substr(0, star).c_str());
       const int n = star == std::string::npos ? 1 : std::max(1, std::atoi(item.substr(star + 1).c_str()));
       seq.insert(seq.end(), n, val);
     }
     injected = !seq.empty();
   }
-  // the time of this step's decision: the run's wall time, or the test clock
-  double now(double elapsed) {
-    if (!injected) return elapsed;
-    clock += ThreadAdapter::kIntervalS;
-    return clock;
-  }
-  int next() {
-    if (!injected) return other_runnable_now();
-    const int v = seq[std::min(k, seq.size() - 1)];
+  // the time of this step's decision: the monotonic clock of the samples, or the test clock
+  double now() const { return injected ? last.t + ThreadAdapter::kIntervalS : monotonic_s(); }
+  LoadSample next(int threads, bool single) {
+    if (!injected) return read_load_sample();
+    const double other = seq[std::min(k, seq.size() - 1)];
     ++k;
-    return v;
+    last = modelled_sample(last, ThreadAdapter::kIntervalS, threads, single, other, 2);
+    return last;
   }
 };
 
@@ -568,8 +565,8 @@ int run(const RunOptions& opt) {
   // A run that cannot finish: the strain moves, but by so little per step that the end is
   // more than 1e12 steps away, 1000 steps in a row (gamma_dot <= 0 is left to jam_steps).
   long long crawling = 0;
-  ThreadAdapter adapter(usable_cpus(), given, start_single, 0.0);
   LoadSamples load;
+  ThreadAdapter adapter(given, start_single, load.now());
   long single_steps = 0;  // steps on one thread by adapt_threads (the summary)
   while (sim.strain() < strain_end - end_tol) {
     if (g_signal) break;
@@ -619,20 +616,22 @@ int run(const RunOptions& opt) {
     }
     if (adapter.single()) ++single_steps;
     if (adapt_on && !adapt_failed && !last) {
-      const double t = load.now(prog.elapsed_s());
-      if (adapter.due(t)) {
+      if (adapter.due(load.now())) {
         const bool was = adapter.single();
-        const int other = load.next();
-        const bool now = adapter.sample(t, other);
+        const bool now = adapter.sample(load.next(given, was));
         if (now != was) {
           std::ostringstream m;
+          const LoadWindow& w = adapter.window();
+          char b[160];
           m << "strain " << s << " (step " << sim.steps() << "): ";
-          if (now)
-            m << "other processes hold the cores (" << other << " other runnable task" << (other == 1 ? "" : "s")
-              << " of " << usable_cpus() << " cores): stepping on one thread (Serial) ([run] adapt_threads)";
-          else
+          if (now) {
+            std::snprintf(b, sizeof b, "%.2g of a core each", w.running / given);
+            m << "other processes hold the cores (the " << given << " threads got " << b
+              << "): stepping on one thread (Serial) ([run] adapt_threads)";
+          } else {
             m << "the cores are free again: stepping on " << given << " threads ("
               << Kokkos::DefaultExecutionSpace::name() << ")";
+          }
           try {
             sim.rebuild_on(now ? "serial" : "default", ps.host_task_threads);
           } catch (const std::exception& e) {  // the simulation is kept: go on as it is

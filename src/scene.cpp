@@ -395,12 +395,13 @@ const std::vector<KeyDef>& key_table() {
                   [](const P& p) { return (int)p.adapt_threads; },
                   [](P& p, int i) { p.adapt_threads = (AdaptThreads)i; },
                   "`lfdem run` with a multi-threaded host step (OpenMP): while other processes hold "
-                  "the cores its threads need (at most one core free), step on one thread (Kokkos "
-                  "Serial), and on all of them again once the cores are free; the machine's "
-                  "runnable tasks are sampled every 0.05 s (median of 5). Two threads beside one "
-                  "busy process on 2 cores were 2.7-5x slower than alone, one thread 1.8x "
-                  "(perf/README.md \"Threads that follow the load\"). The state carries over as "
-                  "in a restart; the steps after a switch take the other backend's rounding. "
+                  "the cores its threads need (they wait, and get at most 1.65 cores: on 2 cores one "
+                  "busy process is enough), step on one thread (Kokkos Serial), and on all of them "
+                  "again once the other cores are idle; measured every 0.05 s over 0.25 s on the "
+                  "CPUs of the affinity mask only. Two threads beside one busy process on 2 cores "
+                  "were 4.2-4.9x slower than alone, one thread 1.3-1.6x (perf/README.md \"Threads "
+                  "that follow the load\"). The state carries over as in a restart; the steps "
+                  "after a switch take the other backend's rounding. "
                   "\"auto\": only where no thread count was chosen (OMP_NUM_THREADS, "
                   "KOKKOS_NUM_THREADS, --kokkos-num-threads), \"always\": also there, \"off\": "
                   "never"));

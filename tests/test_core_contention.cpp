@@ -1,4 +1,4 @@
-// [run] adapt_threads (src/contention.hpp): the load sample's parsing, the decision with its
+// [run] adapt_threads (src/contention.hpp): the load counters' parsing, the decision with its
 // hysteresis, and a simulation rebuilt on another backend mid-run (Simulation::rebuild_on):
 // bit-identical to never rebuilding on the same backend, continuous on another.
 #include <catch2/catch_test_macros.hpp>
@@ -17,28 +17,49 @@
 
 using lfdem::ThreadAdapter;
 
-TEST_CASE("contention: /proc/loadavg's runnable count", "[core][contention]") {
-  CHECK(lfdem::parse_loadavg_running("0.30 0.71 1.19 2/123 4567\n") == 2);
-  CHECK(lfdem::parse_loadavg_running("12.00 3.50 1.00 17/900 1") == 17);
-  CHECK(lfdem::parse_loadavg_running("0.30 0.71 1.19") == -1);
-  CHECK(lfdem::parse_loadavg_running("garbage") == -1);
-  CHECK(lfdem::parse_loadavg_running(nullptr) == -1);
+TEST_CASE("contention: the counters of /proc/stat and schedstat", "[core][contention]") {
+  int cpu = -1;
+  double idle = 0, total = 0;
+  REQUIRE(lfdem::parse_cpu_stat_line("cpu1 1159167 413618 144991 1372439 4097 0 1207 1370 0 0\n", cpu, idle, total));
+  CHECK(cpu == 1);
+  CHECK(idle == 1372439.0 + 4097);
+  CHECK(total == 1159167.0 + 413618 + 144991 + 1372439 + 4097 + 0 + 1207 + 1370);
+  CHECK_FALSE(lfdem::parse_cpu_stat_line("cpu  2419256 766548 296908 2700174 6665 0 1354 2629 0 0", cpu, idle, total));
+  CHECK_FALSE(lfdem::parse_cpu_stat_line("intr 1 2 3", cpu, idle, total));
+  CHECK_FALSE(lfdem::parse_cpu_stat_line(nullptr, cpu, idle, total));
+  double r = 0, w = 0;
+  REQUIRE(lfdem::parse_schedstat("1196220 52 2\n", r, w));
+  CHECK(r == 1196220.0);
+  CHECK(w == 52.0);
+  CHECK_FALSE(lfdem::parse_schedstat("x", r, w));
   CHECK(lfdem::usable_cpus() >= 1);
-  // this process alone (the test's threads are not runnable while it reads): a count, or -1
-  // where /proc cannot be read
-  CHECK(lfdem::other_runnable_now() >= -1);
+  // this process now, and 50 ms of its own busy loop later: it ran about that long
+  const lfdem::LoadSample a = lfdem::read_load_sample();
+  if (!a.ok) SKIP("no /proc/stat or schedstat here");
+  CHECK(a.cpus == lfdem::usable_cpus());
+  volatile double x = 0;
+  while (lfdem::monotonic_s() - a.t < 0.05) x = x + 1;
+  const lfdem::LoadWindow lw = lfdem::load_between(a, lfdem::read_load_sample());
+  REQUIRE(lw.ok);
+  CHECK(lw.running > 0.5);  // about one core (this thread), less what the VM took
+  CHECK(lw.running < 1.5);
+  CHECK(lw.idle >= 0);
+  CHECK(lw.idle <= a.cpus);
 }
 
 namespace {
-// feeds `other` at the adapter's own cadence from time t; returns the time after the last
+// feeds the adapter the counters of fair sharing (modelled_sample) with `other` CPU-bound
+// threads beside the run on `cpus` cores, one sample per interval, in the adapter's own mode
 struct Feed {
   ThreadAdapter& a;
-  double t = 0;
+  int threads, cpus;
+  lfdem::LoadSample s;
   std::vector<bool> modes;  // the mode after each sample
-  void operator()(int other, int n) {
+  Feed(ThreadAdapter& ad, int th, int c) : a(ad), threads(th), cpus(c) {}
+  void operator()(double other, int n) {
     for (int k = 0; k < n; ++k) {
-      t += ThreadAdapter::kIntervalS;
-      modes.push_back(a.sample(t, other));
+      s = lfdem::modelled_sample(s, ThreadAdapter::kIntervalS, threads, a.single(), other, cpus);
+      modes.push_back(a.sample(s));
     }
   }
 };
@@ -51,80 +72,94 @@ int first(const std::vector<bool>& v, bool m, size_t from = 0) {
 }  // namespace
 
 TEST_CASE("contention: onto one thread while another process holds a core, back once free", "[core][contention]") {
-  ThreadAdapter a(2, 2, false);
-  Feed f{a};
+  ThreadAdapter a(2, false);
+  Feed f(a, 2, 2);
   f(0, 20);  // an idle machine: all threads
   CHECK(first(f.modes, true) == -1);
-  // a short-lived process (two samples of five): nothing switches
+  // a short-lived process (two intervals of five): nothing switches
   f(1, 2);
   f(0, 10);
   CHECK(first(f.modes, true) == -1);
   CHECK(a.switches() == 0);
-  // a lasting one: one thread once the median of five says so (the third sample)
+  // a lasting one: one thread once 3 of the last 5 intervals had it (the threads then got 1.6
+  // cores and waited 0.4 of a thread)
   const size_t begin = f.modes.size();
-  f(1, 20);
+  f(1, 3);
   CHECK(first(f.modes, true, begin) == (int)begin + 2);
+  CHECK(a.window().running < 1.65);  // the window it decided on
+  CHECK(a.window().waiting >= 0.3);
+  f(1, 17);
   CHECK(a.switches() == 1);
   CHECK(a.single());
-  // it ends: all threads again after at least kMinSingleS on one (here already past), once the
-  // median of five says so
+  // it ends: all threads again once 4 of the last 5 intervals had the other core idle (and at
+  // least kMinSingleS on one thread, here already past)
   const size_t end = f.modes.size();
   f(0, 20);
-  CHECK(first(f.modes, false, end) == (int)end + 2);
+  CHECK(first(f.modes, false, end) == (int)end + 3);
   CHECK(a.switches() == 2);
   CHECK_FALSE(a.single());
+  // a light competitor (a quarter of a core's demand) is no reason: the threads wait too little
+  ThreadAdapter l(2, false);
+  Feed g(l, 2, 2);
+  g(0.25, 60);
+  CHECK(first(g.modes, true) == -1);
 }
 
 TEST_CASE("contention: a machine whose load flickers does not make the run flip back and forth", "[core][contention]") {
-  ThreadAdapter a(2, 2, true);  // busy at start
-  CHECK(a.single());
-  Feed f{a};
-  // free for a while, then busy again within 2 s of each return, many times
+  auto flips = [] {
+    ThreadAdapter a(2, true);  // busy at start
+    Feed f(a, 2, 2);
+    for (int round = 0; round < 6; ++round) {
+      f(0, 40);  // 2 s free
+      f(1, 12);  // 0.6 s busy
+    }
+    return a.switches();
+  };
+  const long n = flips();
+  CHECK(flips() == n);  // deterministic
+  CHECK(n >= 2);
+  // without the growing dwell: a return and a switch every round (12)
+  CHECK(n < 12);
+  // the dwell stops growing at kMaxSingleS: a long free spell always brings the threads back
+  ThreadAdapter a(2, true);
+  Feed f(a, 2, 2);
   for (int round = 0; round < 6; ++round) {
-    f(0, 40);  // 2 s free
-    f(1, 12);  // 0.6 s busy
+    f(0, 40);
+    f(1, 12);
   }
-  const long flips = a.switches();
-  // each return is followed by a stay on one thread twice as long (0.5, 1, 2, 4 s): fewer than
-  // one return per round once the dwell exceeds the free spell
-  ThreadAdapter b(2, 2, true);
-  Feed g{b};
-  for (int round = 0; round < 6; ++round) {
-    g(0, 40);
-    g(1, 12);
-  }
-  CHECK(b.switches() == flips);  // deterministic
-  CHECK(flips >= 2);
-  CHECK(flips < 12);  // without the growing dwell: a return and a switch every round
-  // the dwell does not grow past kMaxSingleS: a long free spell always brings the threads back
   f(0, (int)(ThreadAdapter::kMaxSingleS / ThreadAdapter::kIntervalS) + 10);
   CHECK_FALSE(a.single());
 }
 
 TEST_CASE("contention: many cores keep all threads beside one process; one thread never switches", "[core][contention]") {
-  ThreadAdapter a(16, 16, false);
-  Feed f{a};
-  f(1, 30);  // 15 cores free: the team loses ~2x, one thread would lose the whole speed-up
+  ThreadAdapter a(16, false);
+  Feed f(a, 16, 16);
+  f(1, 30);  // ~15 cores left: the team loses ~2x, one thread would lose the whole speed-up
   CHECK(first(f.modes, true) == -1);
-  f(15, 30);  // one core free
-  CHECK(a.single());
-  ThreadAdapter one(2, 1, false);
-  Feed g{one};
-  g(5, 30);
-  CHECK(first(g.modes, true) == -1);
-  // unknown samples (no /proc) change nothing
-  ThreadAdapter u(2, 2, false);
-  Feed h{u};
-  h(-1, 30);
+  f(30, 30);  // 16 threads beside 30: ~5 cores for them
+  CHECK(first(f.modes, true) == -1);
+  ThreadAdapter b(4, false);
+  Feed g(b, 4, 2);  // 4 threads on 2 cores beside one process: 1.6 cores for 4 threads
+  g(1, 30);
+  CHECK(b.single());
+  ThreadAdapter one(1, false);
+  Feed h(one, 1, 2);
+  h(5, 30);
   CHECK(first(h.modes, true) == -1);
+  // unreadable counters change nothing
+  ThreadAdapter u(2, false);
+  lfdem::LoadSample bad;
+  for (int k = 0; k < 30; ++k) {
+    bad.t += ThreadAdapter::kIntervalS;
+    CHECK_FALSE(u.sample(bad));
+  }
   // no switch within kMinMultiS of the start even when busy from the first sample
-  ThreadAdapter s(2, 2, false);
-  CHECK_FALSE(s.sample(0.05, 1));
-  CHECK_FALSE(s.sample(0.10, 1));
-  CHECK_FALSE(s.sample(0.15, 1));
-  CHECK_FALSE(s.sample(0.20, 1));
-  CHECK_FALSE(s.sample(0.24, 1));  // a full window, but only 0.24 s on all threads
-  CHECK(s.sample(0.26, 1));
+  ThreadAdapter s(2, false, 0.0);
+  Feed q(s, 2, 2);
+  q(1, 5);  // t = 0.25: five samples, no full window yet
+  CHECK(first(q.modes, true) == -1);
+  q(1, 1);
+  CHECK(s.single());
 }
 
 namespace {

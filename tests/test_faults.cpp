@@ -657,20 +657,20 @@ TEST_CASE("faults: a run steps on one thread while other processes hold the core
   const std::string sc = tiny_scene("adapt.toml", 0.7, 0.05);
   const std::string args = "run " + sc + " -o " + tp("adapt.h5") + " --force --progress-lines --set run.serial_below=0";
   int rc = -1;
-  // the samples the decision sees, one per step (LFDEM_TEST_OTHER_RUNNABLE, src/run.cpp): idle,
-  // then one other runnable task for 12 samples, then idle again. With a chosen thread count
-  // only "always" adapts
-  const std::string load = "LFDEM_TEST_OTHER_RUNNABLE=0*6,1*12,0 OMP_NUM_THREADS=2";
+  // the load the decision sees, one sample per step (LFDEM_TEST_OTHER_CORES, src/run.cpp: the
+  // counters of fair sharing on 2 cores): idle, then one other CPU-bound process for 12 samples,
+  // then idle again. With a chosen thread count only "always" adapts
+  const std::string load = "LFDEM_TEST_OTHER_CORES=0*6,1*12,0 OMP_NUM_THREADS=2";
   std::string out = run_clean_env(load, args + " --set run.adapt_threads=always", rc);
   INFO(out);
   CHECK(rc == 0);
   CHECK_THAT(out, ContainsSubstring("threads: onto one while other processes hold the cores ([run] adapt_threads)"));
-  // the median of 5 samples: the third busy one (step 9); back after 0.5 s on one thread (12
-  // samples of the test clock) once the median is idle again (step 21)
-  CHECK_THAT(out, ContainsSubstring("(step 9): other processes hold the cores (1 other runnable task of"));
+  // a window of 5 intervals: 3 busy ones (step 9), the threads then getting 1.6 cores in all;
+  // back after 0.5 s on one thread once 4 of 5 intervals had the other core idle (step 22)
+  CHECK_THAT(out, ContainsSubstring("(step 9): other processes hold the cores (the 2 threads got 0.8 of a core each)"));
   CHECK_THAT(out, ContainsSubstring("stepping on one thread (Serial) ([run] adapt_threads)"));
-  CHECK_THAT(out, ContainsSubstring("(step 21): the cores are free again: stepping on 2 threads (OpenMP)"));
-  CHECK_THAT(out, ContainsSubstring("threads ([run] adapt_threads): 12 of "));
+  CHECK_THAT(out, ContainsSubstring("(step 22): the cores are free again: stepping on 2 threads (OpenMP)"));
+  CHECK_THAT(out, ContainsSubstring("threads ([run] adapt_threads): 13 of "));
   CHECK_THAT(out, ContainsSubstring("steps on one thread (other processes held the cores), 2 switches"));
   // the trajectory is whole: every data row, strain increasing
   {
@@ -682,7 +682,7 @@ TEST_CASE("faults: a run steps on one thread while other processes hold the core
   out = run_clean_env(load, args, rc);
   CHECK(rc == 0);
   CHECK_THAT(out, !ContainsSubstring("stepping on one thread"));
-  out = run_clean_env("LFDEM_TEST_OTHER_RUNNABLE=1", args + " --set run.adapt_threads=off", rc);
+  out = run_clean_env("LFDEM_TEST_OTHER_CORES=1", args + " --set run.adapt_threads=off", rc);
   CHECK(rc == 0);
   CHECK_THAT(out, !ContainsSubstring("stepping on one thread"));
   CHECK_THAT(out, !ContainsSubstring("adapt_threads)"));

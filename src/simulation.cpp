@@ -122,15 +122,26 @@ void Simulation::reset_phase_times() {
 void Simulation::rebuild_on(const std::string& backend, int host_task_threads) {
   RestartState s;
   export_state(s);
-  SimParams p = impl_->params();
+  const SimParams was = impl_->params();
+  SimParams p = was;
   p.backend = backend;
   p.host_task_threads = host_task_threads;
-  const bool in = serial_beside_pool(p);
-  std::unique_ptr<SimulationBase> next;
-  one_thread(in, [&] { next = p.dim == 2 ? make_dim<2>(p, s) : make_dim<3>(p, s); });
-  carried_.add(impl_->phase_times());
-  impl_ = std::move(next);
-  inline_ = in;
+  const PhaseTimes times = impl_->phase_times();
+  // the old simulation goes first, so that the two never hold their device memory at once
+  // (the state is on the host now); should the new one fail, the old backend is rebuilt
+  one_thread(inline_, [&] { impl_.reset(); });
+  auto build = [&](const SimParams& q) {
+    const bool in = serial_beside_pool(q);
+    one_thread(in, [&] { impl_ = q.dim == 2 ? make_dim<2>(q, s) : make_dim<3>(q, s); });
+    inline_ = in;
+  };
+  carried_.add(times);
+  try {
+    build(p);
+  } catch (...) {
+    build(was);  // as before the call (what it throws ends the run)
+    throw;
+  }
 }
 
 }  // namespace lfdem

@@ -57,7 +57,9 @@ class Simulation {
   // (SimParams'), as a restart would: export_state, then the restart constructor, so on the
   // same backend the steps are bit-identical to never having rebuilt, and on another they
   // take its rounding. Phase times carry over. lfdem run's [run] adapt_threads
-  // (src/contention.hpp). Throws what the constructor throws (this simulation is then kept).
+  // (src/contention.hpp). The old simulation is freed before the new one is built (peak
+  // memory: one simulation and its host state); if the new one throws, the old backend is
+  // rebuilt from the same state and the exception passed on.
   void rebuild_on(const std::string& backend, int host_task_threads);
   std::string active_terms() const;        // human-readable list for the log
   const SimParams& params() const;

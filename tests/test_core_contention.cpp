@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "src/contention.hpp"
+#include "src/core/errors.hpp"
 #include "src/core/frame.hpp"
 #include "src/initial_config.hpp"
 #include "src/params.hpp"
@@ -218,6 +219,15 @@ TEST_CASE("contention: a simulation rebuilt on its own backend goes on bit-ident
   double dmax = 0;
   for (size_t i = 0; i < fs.pos.size(); ++i) dmax = std::max(dmax, std::abs(fs.pos[i] - fa.pos[i]));
   INFO("largest position difference after 10 steps on the other backend: " << dmax);
-  CHECK(dmax < 1e-3);  // rounding, not another trajectory, over 10 steps
+  // another rounding makes CG stop elsewhere within its tolerance (1e-4 relative): 2e-5 here
+  // after 10 steps of up to 1e-3 each; another trajectory would differ by the steps themselves
+  CHECK(dmax < 1e-3);
   CHECK(s.observables().shear_rate > 0);
+  // a backend that cannot be built: the exception, and the run goes on as it was
+  CHECK_THROWS_AS(s.rebuild_on("no such backend", 1), lfdem::InputError);
+  CHECK(s.steps() == 20);
+  CHECK(s.params().backend == other);
+  s.step();
+  CHECK(s.steps() == 21);
+  CHECK(s.phase_times().steps == 21);
 }

@@ -93,8 +93,8 @@ void apply_omp_env_defaults(int argc, char** argv) {
     // `lfdem run` left with one free core keeps every thread and starts stepping on one
     // (Kokkos Serial), so that it can go on to all of them once the cores are free
     // (src/contention.hpp); it needs no passive waiting (one thread waits for nobody)
-    const bool run = argc > 1 && !std::strcmp(argv[1], "run");
-    if (!chosen && run && cpus > 1 && omp_free_core_threads(other, cpus) == 1) {
+    const bool is_run = argc > 1 && !std::strcmp(argv[1], "run");
+    if (!chosen && is_run && cpus > 1 && omp_free_core_threads(other, cpus) == 1) {
       const long busy = std::lround(other);
       const std::string note = "1 of " + std::to_string(cpus) + " cores: " + std::to_string(busy) +
                                " other runnable task" + (busy == 1 ? "" : "s") + " at start";

@@ -642,7 +642,7 @@ int run(const RunOptions& opt) {
         }
       }
     }
-    prog.update(s, sim.steps(), o);
+    prog.update(s, sim.steps(), sim.observables());  // (not o: a switch above rebuilt sim)
     if (status_file.due())
       status_file.write("running", s, strain_begin, strain_end, sim.steps(), prog.elapsed_s());
   }

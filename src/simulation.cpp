@@ -4,6 +4,8 @@
 
 #include "src/sim/sim_impl.hpp"
 
+#include "src/memory_estimate.hpp"
+
 #include <exception>
 #ifdef _OPENMP
 #include <omp.h>
@@ -119,29 +121,38 @@ void Simulation::reset_phase_times() {
   impl_->reset_phase_times();
   carried_ = PhaseTimes();
 }
-void Simulation::rebuild_on(const std::string& backend, int host_task_threads) {
+void Simulation::rebuild_on(const std::string& backend, int host_task_threads, int free_first) {
   RestartState s;
   export_state(s);
   const SimParams was = impl_->params();
   SimParams p = was;
   p.backend = backend;
   p.host_task_threads = host_task_threads;
-  const PhaseTimes times = impl_->phase_times();
-  // the old simulation goes first, so that the two never hold their device memory at once
-  // (the state is on the host now); should the new one fail, the old backend is rebuilt
-  one_thread(inline_, [&] { impl_.reset(); });
-  auto build = [&](const SimParams& q) {
-    const bool in = serial_beside_pool(q);
-    one_thread(in, [&] { impl_ = q.dim == 2 ? make_dim<2>(q, s) : make_dim<3>(q, s); });
-    inline_ = in;
-  };
-  carried_.add(times);
-  try {
-    build(p);
-  } catch (...) {
-    build(was);  // as before the call (what it throws ends the run)
-    throw;
+  const bool in = serial_beside_pool(p);
+  std::unique_ptr<SimulationBase> next;
+  // the new simulation is built beside the old one, which stays if it fails; where the two
+  // would not fit in the memory available (twice the estimate of memory_estimate.hpp), the
+  // old one goes first and, should the new one fail, is rebuilt from the same state
+  const long long avail = available_memory_bytes();
+  const bool room = free_first < 0 || (free_first == 0 && (avail < 0 || 2.2 * estimated_run_bytes(was) < (double)avail));
+  if (!room) {
+    carried_.add(impl_->phase_times());
+    one_thread(inline_, [&] { impl_.reset(); });
+    try {
+      one_thread(in, [&] { impl_ = p.dim == 2 ? make_dim<2>(p, s) : make_dim<3>(p, s); });
+      inline_ = in;
+    } catch (...) {
+      const bool in0 = serial_beside_pool(was);
+      one_thread(in0, [&] { impl_ = was.dim == 2 ? make_dim<2>(was, s) : make_dim<3>(was, s); });
+      inline_ = in0;
+      throw;
+    }
+    return;
   }
+  one_thread(in, [&] { next = p.dim == 2 ? make_dim<2>(p, s) : make_dim<3>(p, s); });
+  carried_.add(impl_->phase_times());
+  one_thread(inline_, [&] { impl_ = std::move(next); });  // the old one freed in its region
+  inline_ = in;
 }
 
 }  // namespace lfdem

@@ -57,10 +57,11 @@ class Simulation {
   // (SimParams'), as a restart would: export_state, then the restart constructor, so on the
   // same backend the steps are bit-identical to never having rebuilt, and on another they
   // take its rounding. Phase times carry over. lfdem run's [run] adapt_threads
-  // (src/contention.hpp). The old simulation is freed before the new one is built (peak
-  // memory: one simulation and its host state); if the new one throws, the old backend is
-  // rebuilt from the same state and the exception passed on.
-  void rebuild_on(const std::string& backend, int host_task_threads);
+  // (src/contention.hpp). The new simulation is built beside the old one, which is kept if it
+  // throws (the exception is passed on); where two would not fit in the memory available, the
+  // old one is freed first and rebuilt from the same state if the new one throws.
+  // free_first: 0 = as memory allows (the default), 1 = always free the old one first, -1 = never
+  void rebuild_on(const std::string& backend, int host_task_threads, int free_first = 0);
   std::string active_terms() const;        // human-readable list for the log
   const SimParams& params() const;
   // wall time per phase of step() (and CG / IC(0) counters) since construction or reset

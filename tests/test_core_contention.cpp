@@ -223,11 +223,24 @@ TEST_CASE("contention: a simulation rebuilt on its own backend goes on bit-ident
   // after 10 steps of up to 1e-3 each; another trajectory would differ by the steps themselves
   CHECK(dmax < 1e-3);
   CHECK(s.observables().shear_rate > 0);
-  // a backend that cannot be built: the exception, and the run goes on as it was
-  CHECK_THROWS_AS(s.rebuild_on("no such backend", 1), lfdem::InputError);
-  CHECK(s.steps() == 20);
-  CHECK(s.params().backend == other);
-  s.step();
-  CHECK(s.steps() == 21);
-  CHECK(s.phase_times().steps == 21);
+  // a backend that cannot be built: the exception, and the run goes on as it was, whether the
+  // new simulation was built beside the old one or after freeing it (too little memory)
+  for (int free_first : {-1, 1}) {
+    const long before = s.steps();
+    const auto f0 = frame_of(s);
+    CHECK_THROWS_AS(s.rebuild_on("no such backend", 1, free_first), lfdem::InputError);
+    CHECK(s.steps() == before);
+    CHECK(s.params().backend == other);
+    CHECK(frame_of(s).pos == f0.pos);
+    s.step();
+    CHECK(s.steps() == before + 1);
+    CHECK(s.phase_times().steps == before + 1);
+  }
+  // freeing first goes on bit-identically too
+  lfdem::Simulation u(p, c), v(p, c);
+  for (int k = 0; k < 6; ++k) u.step(), v.step();
+  v.rebuild_on(p.backend, 1, 1);
+  for (int k = 0; k < 6; ++k) u.step(), v.step();
+  CHECK(frame_of(u).pos == frame_of(v).pos);
+  CHECK(v.phase_times().steps == 12);
 }

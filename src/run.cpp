@@ -377,6 +377,9 @@ int run(const RunOptions& opt) {
   const bool adapt_on = multi && (p.adapt_threads == AdaptThreads::Always ||
                                (p.adapt_threads == AdaptThreads::Auto && threads_auto));
   const bool start_single = multi && busy_start;
+  // a thread count of the user's own ("auto" keeps it): the same measurement, to say once that
+  // other processes hold the cores and how to let the run follow them
+  bool advise = multi && !adapt_on && p.adapt_threads == AdaptThreads::Auto;
   if (start_single) ps.backend = "serial";
   if (busy_start) ps.host_task_threads = 1;  // no second thread beside a one-thread step either
   const bool serial = ps.backend == "serial";
@@ -615,6 +618,16 @@ int run(const RunOptions& opt) {
       break;
     }
     if (adapter.single()) ++single_steps;
+    if (advise && !last && adapter.due(load.now()) && adapter.sample(load.next(given, false))) {
+      advise = false;  // once
+      char b[64];
+      std::snprintf(b, sizeof b, "%.2g of a core each", adapter.window().running / given);
+      std::ostringstream m;
+      m << "strain " << s << " (step " << sim.steps() << "): other processes hold the cores (the " << given
+        << " threads got " << b << "); with the thread count given, the run keeps its threads ([run] "
+        << "adapt_threads = \"always\" would step on one thread meanwhile, as without a count)";
+      if (!opt.quiet) prog.message(m.str());
+    }
     if (adapt_on && !adapt_failed && !last) {
       if (adapter.due(load.now())) {
         const bool was = adapter.single();

@@ -682,6 +682,10 @@ TEST_CASE("faults: a run steps on one thread while other processes hold the core
   out = run_clean_env(load, args, rc);
   CHECK(rc == 0);
   CHECK_THAT(out, !ContainsSubstring("stepping on one thread"));
+  // ... which says once what it sees and how to follow it
+  CHECK_THAT(out, ContainsSubstring("(step 9): other processes hold the cores (the 2 threads got 0.8 of a core each); "
+                                    "with the thread count given, the run keeps its threads ([run] adapt_threads = "
+                                    "\"always\" would step on one thread meanwhile, as without a count)"));
   out = run_clean_env("LFDEM_TEST_OTHER_CORES=1", args + " --set run.adapt_threads=off", rc);
   CHECK(rc == 0);
   CHECK_THAT(out, !ContainsSubstring("stepping on one thread"));

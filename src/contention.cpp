@@ -142,13 +142,14 @@ bool ThreadAdapter::sample(const LoadSample& s) {
     if (w.waiting >= 0.3 && w.running <= 1.65 && w.running < threads_ - 0.3 && t - since_ >= kMinMultiS) {
       // a return to all threads undone within 2 s: the load flickers, so stay longer on one
       // thread next time; a return that held resets the dwell
-      if (last_return_ > -1e299)
+      if (returned_)
         dwell_single_ = t - last_return_ < 2.0 ? std::min(kMaxSingleS, 2 * dwell_single_) : kMinSingleS;
       to = true;
     }
   } else if (w.idle >= threads_ - 1.3 && t - since_ >= dwell_single_) {
     to = false;
     last_return_ = t;
+    returned_ = true;
   }
   if (to != single_) {
     single_ = to;

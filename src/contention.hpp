@@ -89,7 +89,8 @@ class ThreadAdapter {
  private:
   int threads_;
   bool single_;
-  double since_, next_, dwell_single_ = kMinSingleS, last_return_ = -1e300;
+  double since_, next_, dwell_single_ = kMinSingleS, last_return_ = 0;
+  bool returned_ = false;  // last_return_ holds a return to all threads
   long switches_ = 0;
   std::deque<LoadSample> win_;
   LoadWindow last_;

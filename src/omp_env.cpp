@@ -89,30 +89,25 @@ void apply_omp_env_defaults(int argc, char** argv) {
     // sampled only when a decision needs it (40 ms): a chosen count keeps its threads, and one
     // thread or a policy of the user's own leaves nothing to decide
     const double other = chosen && (policy_set || threads == 1) ? 0.0 : other_runnable();
-    if (!chosen) ::setenv("LFDEM_OMP_THREADS_AUTO", "1", 1);  // lfdem run's adapt_threads = "auto"
-    // `lfdem run` left with one free core keeps every thread and starts stepping on one
-    // (Kokkos Serial), so that it can go on to all of them once the cores are free
-    // (src/contention.hpp); it needs no passive waiting (one thread waits for nobody)
-    const bool is_run = argc > 1 && !std::strcmp(argv[1], "run");
-    if (!chosen && is_run && cpus > 1 && omp_free_core_threads(other, cpus) == 1) {
-      const long busy = std::lround(other);
-      const std::string note = "1 of " + std::to_string(cpus) + " cores: " + std::to_string(busy) +
-                               " other runnable task" + (busy == 1 ? "" : "s") + " at start";
-      ::setenv("LFDEM_OMP_FREE_CORES", note.c_str(), 1);
-      ::setenv("LFDEM_OMP_START_SINGLE", "1", 1);
-      return;  // nothing for libgomp to read again: no re-exec
-    }
     if (!chosen) {
+      ::setenv("LFDEM_OMP_THREADS_AUTO", "1", 1);  // lfdem run's adapt_threads = "auto"
       // no count chosen: the cores that are free at start (a thread on a busy core makes every
       // one of a step's ~80 parallel regions wait for it: perf/README.md "Shared machines")
       threads = omp_free_core_threads(other, cpus);
       if (threads < cpus) {
         const std::string t = std::to_string(threads);
         const long busy = std::lround(other);
-        ::setenv("OMP_NUM_THREADS", t.c_str(), 1);
         const std::string note = t + " of " + std::to_string(cpus) + " cores: " + std::to_string(busy) +
                                  " other runnable task" + (busy == 1 ? "" : "s") + " at start";
         ::setenv("LFDEM_OMP_FREE_CORES", note.c_str(), 1);
+        // `lfdem run` left with one free core keeps every thread and starts stepping on one
+        // (Kokkos Serial), so that it can go on to all of them once the cores are free
+        // (src/contention.hpp); one thread waits for nobody: no passive policy, no re-exec
+        if (threads == 1 && argc > 1 && !std::strcmp(argv[1], "run")) {
+          ::setenv("LFDEM_OMP_START_SINGLE", "1", 1);
+          return;
+        }
+        ::setenv("OMP_NUM_THREADS", t.c_str(), 1);
         reexec = true;
       }
     }

@@ -617,42 +617,34 @@ int run(const RunOptions& opt) {
       status = kRunOutputError;
       break;
     }
-    if (adapter.single()) ++single_steps;
-    if (advise && !last && adapter.due(load.now()) && adapter.sample(load.next(given, false))) {
-      advise = false;  // once
-      char b[64];
-      std::snprintf(b, sizeof b, "%.2g of a core each", adapter.window().running / given);
-      std::ostringstream m;
-      m << "strain " << s << " (step " << sim.steps() << "): other processes hold the cores (the " << given
-        << " threads got " << b << "); with the thread count given, the run keeps its threads ([run] "
-        << "adapt_threads = \"always\" would step on one thread meanwhile, as without a count)";
-      if (!opt.quiet) prog.message(m.str());
-    }
-    if (adapt_on && !adapt_failed && !last) {
-      if (adapter.due(load.now())) {
-        const bool was = adapter.single();
-        const bool now = adapter.sample(load.next(given, was));
-        if (now != was) {
-          std::ostringstream m;
-          const LoadWindow& w = adapter.window();
-          char b[160];
-          m << "strain " << s << " (step " << sim.steps() << "): ";
-          if (now) {
-            std::snprintf(b, sizeof b, "%.2g of a core each", w.running / given);
-            m << "other processes hold the cores (the " << given << " threads got " << b
-              << "): stepping on one thread (Serial) ([run] adapt_threads)";
-          } else {
+    if (adapt_on && adapter.single()) ++single_steps;
+    if (((adapt_on && !adapt_failed) || advise) && !last && adapter.due(load.now())) {
+      const bool was = adapter.single();
+      const bool now = adapter.sample(load.next(given, was));
+      if (now != was) {
+        std::ostringstream m;
+        char b[64];
+        std::snprintf(b, sizeof b, "%.2g of a core each", adapter.window().running / given);
+        m << "strain " << s << " (step " << sim.steps() << "): ";
+        if (now) m << "other processes hold the cores (the " << given << " threads got " << b << ")";
+        if (advise) {  // a count of the user's own: said once, nothing switched
+          advise = false;
+          m << "; with the thread count given, the run keeps its threads ([run] adapt_threads = "
+            << "\"always\" would step on one thread meanwhile, as without a count)";
+        } else {
+          if (now)
+            m << ": stepping on one thread (Serial) ([run] adapt_threads)";
+          else
             m << "the cores are free again: stepping on " << given << " threads ("
               << Kokkos::DefaultExecutionSpace::name() << ")";
-          }
           try {
             sim.rebuild_on(now ? "serial" : "default", ps.host_task_threads);
           } catch (const std::exception& e) {  // the simulation is kept: go on as it is
             m << " failed (" << e.what() << "); no more switches";
             adapt_failed = true;
           }
-          if (!opt.quiet) prog.message(m.str());
         }
+        if (!opt.quiet) prog.message(m.str());
       }
     }
     prog.update(s, sim.steps(), sim.observables());  // (not o: a switch above rebuilt sim)

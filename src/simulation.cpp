@@ -67,22 +67,20 @@ std::unique_ptr<SimulationBase> make_dim(const SimParams& p, const Source& c) {
     return std::unique_ptr<SimulationBase>(new SimImpl<Kokkos::DefaultExecutionSpace, DIM>(p, c));
   throw InputError("backend must be \"default\" or \"serial\", got \"" + p.backend + "\"");
 }
+template <class Source>
+std::unique_ptr<SimulationBase> make(const SimParams& p, const Source& c) {
+  if (p.dim == 2) return make_dim<2>(p, c);
+  if (p.dim == 3) return make_dim<3>(p, c);
+  throw InputError("dim must be 2 or 3, got " + std::to_string(p.dim));
+}
 
 }  // namespace
 
 Simulation::Simulation(const SimParams& p, const InitialConfig& c) : inline_(serial_beside_pool(p)) {
-  one_thread(inline_, [&] {
-    if (p.dim == 2) impl_ = make_dim<2>(p, c);
-    else if (p.dim == 3) impl_ = make_dim<3>(p, c);
-    else throw InputError("dim must be 2 or 3, got " + std::to_string(p.dim));
-  });
+  one_thread(inline_, [&] { impl_ = make(p, c); });
 }
 Simulation::Simulation(const SimParams& p, const RestartState& s) : inline_(serial_beside_pool(p)) {
-  one_thread(inline_, [&] {
-    if (p.dim == 2) impl_ = make_dim<2>(p, s);
-    else if (p.dim == 3) impl_ = make_dim<3>(p, s);
-    else throw InputError("dim must be 2 or 3, got " + std::to_string(p.dim));
-  });
+  one_thread(inline_, [&] { impl_ = make(p, s); });
 }
 Simulation::~Simulation() = default;
 Simulation::Simulation(Simulation&&) noexcept = default;
@@ -128,31 +126,33 @@ void Simulation::rebuild_on(const std::string& backend, int host_task_threads, i
   SimParams p = was;
   p.backend = backend;
   p.host_task_threads = host_task_threads;
-  const bool in = serial_beside_pool(p);
-  std::unique_ptr<SimulationBase> next;
+  // the new simulation (inline_ its region flag) built from the state into `into`
+  auto build = [&](const SimParams& q, std::unique_ptr<SimulationBase>& into) {
+    const bool in = serial_beside_pool(q);
+    one_thread(in, [&] { into = make(q, s); });
+    return in;
+  };
   // the new simulation is built beside the old one, which stays if it fails; where the two
   // would not fit in the memory available (twice the estimate of memory_estimate.hpp), the
   // old one goes first and, should the new one fail, is rebuilt from the same state
   const long long avail = available_memory_bytes();
   const bool room = free_first < 0 || (free_first == 0 && (avail < 0 || 2.2 * estimated_run_bytes(was) < (double)avail));
-  if (!room) {
+  if (room) {
+    std::unique_ptr<SimulationBase> next;
+    const bool in = build(p, next);
     carried_.add(impl_->phase_times());
-    one_thread(inline_, [&] { impl_.reset(); });
-    try {
-      one_thread(in, [&] { impl_ = p.dim == 2 ? make_dim<2>(p, s) : make_dim<3>(p, s); });
-      inline_ = in;
-    } catch (...) {
-      const bool in0 = serial_beside_pool(was);
-      one_thread(in0, [&] { impl_ = was.dim == 2 ? make_dim<2>(was, s) : make_dim<3>(was, s); });
-      inline_ = in0;
-      throw;
-    }
+    one_thread(inline_, [&] { impl_ = std::move(next); });  // the old one freed in its region
+    inline_ = in;
     return;
   }
-  one_thread(in, [&] { next = p.dim == 2 ? make_dim<2>(p, s) : make_dim<3>(p, s); });
   carried_.add(impl_->phase_times());
-  one_thread(inline_, [&] { impl_ = std::move(next); });  // the old one freed in its region
-  inline_ = in;
+  one_thread(inline_, [&] { impl_.reset(); });
+  try {
+    inline_ = build(p, impl_);
+  } catch (...) {
+    inline_ = build(was, impl_);
+    throw;
+  }
 }
 
 }  // namespace lfdem

@@ -4,36 +4,87 @@
 
 #include "kernels/row_reduce.hpp"
 
+#include <algorithm>
 #include <stdexcept>
+#include <vector>
 
 namespace lfdem {
+
+namespace {
+// entry q of the coefficient views: the size-ratio coefficients of radii a0 (p0), a1 (p1)
+template <class RCV, class SCV>
+KOKKOS_INLINE_FUNCTION void store_coeffs(const RCV& RC, const SCV& SC, int q, double a0, double a1) {
+  lub::ResistanceCoeffs c;
+  lub::resistance_coeffs(a0, a1, c);
+  RC(q) = c;
+  lub::StrainCoeffs s;
+  lub::strain_coeffs(a0, a1, s);
+  SC(q) = s;
+}
+}  // namespace
 
 template <class Exec, int DIM>
 void ResistanceOperator<Exec, DIM>::refresh_coeffs(const Particles<Mem>& p, const PairTable<Mem>& table) {
   const int np = table.npairs;
   if (table.generation != 0 && table.generation == coef_generation_) return;  // one number, one table
-  if ((int)rcoef.extent(0) != np) {
-    rcoef = Kokkos::View<lub::ResistanceCoeffs*, Mem>(
-        Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rcoef"), np);
-    scoef = Kokkos::View<lub::StrainCoeffs*, Mem>(
-        Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_scoef"), np);
-  }
   coef_generation_ = table.generation;
+  if ((int)coef_index.extent(0) != np)
+    coef_index = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_coef_index"), np);
   if (np == 0) return;
+  // the distinct radii (exact values), on the host
+  const int n = p.n;
+  auto rh = Kokkos::create_mirror_view(p.radius);
+  Kokkos::deep_copy(rh, p.radius);
+  std::vector<double> u(rh.data(), rh.data() + n);
+  std::sort(u.begin(), u.end());
+  u.erase(std::unique(u.begin(), u.end()), u.end());
+  const int m = (int)u.size();
   auto p0 = table.p0, p1 = table.p1;
-  auto rad = p.radius;
+  auto CI = coef_index;
+  if (m > max_radius_classes_) {
+    // polydisperse: one entry per pair
+    if ((int)rcoef.extent(0) != np) {
+      rcoef = Kokkos::View<lub::ResistanceCoeffs*, Mem>(
+          Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rcoef"), np);
+      scoef = Kokkos::View<lub::StrainCoeffs*, Mem>(
+          Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_scoef"), np);
+    }
+    auto rad = p.radius;
+    auto RC = rcoef;
+    auto SC = scoef;
+    Kokkos::parallel_for(
+        "lfdem::R_pair_coeffs", Kokkos::RangePolicy<Exec>(0, np), KOKKOS_LAMBDA(const int k) {
+          store_coeffs(RC, SC, k, rad(p0(k)), rad(p1(k)));
+          CI(k) = k;
+        });
+    return;
+  }
+  // few radii: one entry per ordered pair of radius classes, (class of p0) m + (class of p1)
+  IView1D<Mem> cls(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_radius_class"), n);
+  View1D<Mem> val(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_radius_values"), m);
+  {
+    auto ch = Kokkos::create_mirror_view(cls);
+    auto vh = Kokkos::create_mirror_view(val);
+    for (int i = 0; i < n; ++i) ch(i) = (int)(std::lower_bound(u.begin(), u.end(), rh(i)) - u.begin());
+    for (int q = 0; q < m; ++q) vh(q) = u[q];
+    Kokkos::deep_copy(cls, ch);
+    Kokkos::deep_copy(val, vh);
+  }
+  if ((int)rcoef.extent(0) != m * m) {
+    rcoef = Kokkos::View<lub::ResistanceCoeffs*, Mem>(
+        Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rcoef"), m * m);
+    scoef = Kokkos::View<lub::StrainCoeffs*, Mem>(
+        Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_scoef"), m * m);
+  }
   auto RC = rcoef;
   auto SC = scoef;
   Kokkos::parallel_for(
-      "lfdem::R_pair_coeffs", Kokkos::RangePolicy<Exec>(0, np), KOKKOS_LAMBDA(const int k) {
-        const double a0 = rad(p0(k)), a1 = rad(p1(k));
-        lub::ResistanceCoeffs c;
-        lub::resistance_coeffs(a0, a1, c);
-        RC(k) = c;
-        lub::StrainCoeffs s;
-        lub::strain_coeffs(a0, a1, s);
-        SC(k) = s;
+      "lfdem::R_pair_coeffs", Kokkos::RangePolicy<Exec>(0, m * m), KOKKOS_LAMBDA(const int q) {
+        store_coeffs(RC, SC, q, val(q / m), val(q % m));
       });
+  Kokkos::parallel_for(
+      "lfdem::R_coef_index", Kokkos::RangePolicy<Exec>(0, np),
+      KOKKOS_LAMBDA(const int k) { CI(k) = cls(p0(k)) * m + cls(p1(k)); });
 }
 
 template <class Exec, int DIM>
@@ -62,6 +113,7 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
   n_active_ = n_lub_ = n_dash_ = 0;
   refresh_coeffs(p, table);
   auto RC = rcoef;
+  auto CI = coef_index;
 
   auto p0 = table.p0, p1 = table.p1;
   auto nvec = table.nvec;
@@ -110,7 +162,7 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
               }
             return;
           }
-          const lub::ResistanceCoeffs& c = RC(k);
+          const lub::ResistanceCoeffs& c = RC(CI(k));
           double XA[4], YA[4], YB[4], YC[4];
           for (int q = 0; q < 4; ++q) {
             XA[q] = c.XA[q] * cx;
@@ -349,6 +401,7 @@ void ResistanceOperator<Exec, DIM>::hydro_rhs(const MultiVec<Mem>& b, int col,
   auto vx = sx, vy = sy;
   auto D0 = d0, D1 = d1, OF = off;
   auto SC = scoef;
+  auto CI = coef_index;
   auto B = b;
   const bool pairs = n_active_ > 0 && offs.extent(0) > 0;
   const bool tang = hs_.lub_model == 2;
@@ -371,7 +424,7 @@ void ResistanceOperator<Exec, DIM>::hydro_rhs(const MultiVec<Mem>& b, int col,
             const bool first = p0(k) == i;
             const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
             if (kk == PairLub) {
-              const lub::StrainCoeffs& s = SC(k);
+              const lub::StrainCoeffs& s = SC(CI(k));
               const double cX = vx(k), cY = vy(k);
               // p0 uses [0]+[2], p1 uses [1]+[3] (sum over beta of F_{beta alpha})
               const int q0 = first ? 0 : 1, q1 = first ? 2 : 3;

@@ -212,13 +212,25 @@ class ResistanceOperator {
   // so that the apply streams through memory instead of jumping to pair k.
   IView1D<Mem> rowoff, rownbr;
   BlockView rowblk;
-  // Per pair, the size-ratio coefficients of the resistance functions (lub::resistance_coeffs
-  // and lub::strain_coeffs of its two radii), computed when build() first sees a pair table
-  // (PairTable::generation) and kept until the next rebuild; every step recomputed them per
-  // pair and kernel (~10 divisions each). 288 bytes per pair for 8-9 % of a step at N = 500
-  // (perf/README.md "Per-pair coefficients"). The same expressions: the same bits.
+  // The size-ratio coefficients of the resistance functions (lub::resistance_coeffs and
+  // lub::strain_coeffs of a pair's two radii), pair k's at entry coef_index(k), computed when
+  // build() first sees a pair table (PairTable::generation) and kept until the next rebuild;
+  // every step recomputed them per pair and kernel (~10 divisions each: 8-9 % of a step at
+  // N = 500, perf/README.md "Per-pair coefficients"). With at most kMaxRadiusClasses distinct
+  // radii (mono-, bi-, tridisperse) one entry per ordered pair of radii, index
+  // (class of p0) m + (class of p1): 288 bytes per pair read every step were 40 % of the
+  // pair data (N = 2000, perf/README.md, session 18). Otherwise one entry per pair. The same
+  // expressions of the same radii: the same bits.
+  static constexpr int kMaxRadiusClasses = 16;
+  // the largest number of distinct radii kept as a table (default kMaxRadiusClasses; tests set
+  // 0 to take the per-pair path); the next build recomputes the coefficients
+  void set_max_radius_classes(int m) {
+    max_radius_classes_ = m;
+    coef_generation_ = 0;
+  }
   Kokkos::View<lub::ResistanceCoeffs*, Mem> rcoef;
   Kokkos::View<lub::StrainCoeffs*, Mem> scoef;
+  IView1D<Mem> coef_index;
   PairTable<Mem> pt;     // shallow copy of the table used by the last build
   Particles<Mem> parts;  // shallow copy
 
@@ -226,6 +238,7 @@ class ResistanceOperator {
   HydroSettings hs_;
   int n_ = 0, npairs_ = 0, n_active_ = 0, n_lub_ = 0, n_dash_ = 0, n_bad_diag_ = 0;
   long long coef_generation_ = 0;  // the pair table rcoef/scoef hold (0: none)
+  int max_radius_classes_ = kMaxRadiusClasses;
 
  public:
   // rcoef/scoef for this table, unless they already hold it (public: nvcc lambdas)

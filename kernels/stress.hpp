@@ -128,7 +128,8 @@ struct StressFunctor {
   Vec3View<Mem> nvec;
   View1D<Mem> dist, rad, vx, vy;
   BlockView D0, D1, OF;
-  Kokkos::View<lub::StrainCoeffs*, Mem> SC;  // per pair (ResistanceOperator::scoef)
+  Kokkos::View<lub::StrainCoeffs*, Mem> SC;  // ResistanceOperator::scoef, entry CI(k) for pair k
+  IView1D<Mem> CI;
   MultiVec<Mem> U;
   Vec3View<Mem> tf[StressForces<Mem>::kMax];
   int tg[StressForces<Mem>::kMax] = {}, tr[StressForces<Mem>::kMax] = {};
@@ -158,7 +159,7 @@ struct StressFunctor {
       const double a0 = rad(j0), a1 = rad(j1);
       const double share = (first ? a0 : a1) / (a0 + a1);
       // lubrication pair: the strain coefficients of the pair (particle alpha's entries read)
-      const lub::StrainCoeffs& s = SC(k);
+      const lub::StrainCoeffs& s = SC(CI(k));
       for (int c = 0; c < ncols; ++c) {
         double* sc = acc.v + c * kColStride;  // group g at sc + 6 g
         if (frc[c]) {
@@ -233,6 +234,7 @@ StressSums stress_sums_impl(const ResistanceOperator<Exec, DIM>& R,
   f.D1 = R.d1;
   f.OF = R.off;
   f.SC = R.scoef;
+  f.CI = R.coef_index;
   f.U = U;
   f.ncols = ncols;
   for (int c = 0; c < 2; ++c) {

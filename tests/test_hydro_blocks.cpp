@@ -4,6 +4,8 @@
 #include <catch2/catch_approx.hpp>
 #include <catch2/catch_test_macros.hpp>
 #include <cmath>
+#include <algorithm>
+#include <type_traits>
 
 #include "kernels/resistance.hpp"
 #include "kernels/stress.hpp"
@@ -22,6 +24,27 @@ hydro_test::Scene<Exec> pair_scene(double a0, double a1, double xi, const double
   std::vector<double> pos = {10, DIM == 3 ? 10.0 : 0.0, 10, 10 + r * n[0], DIM == 3 ? 10 + r * n[1] : 0.0,
                              10 + r * n[2]};
   return hydro_test::make_scene<Exec>(DIM, pos, {a0, a1}, L, L, L, 0.0);
+}
+// What a 2D operator built for s gives: its dense matrix, the first column of hydro_rhs and
+// the hydrodynamic stresslet sums of ncols random columns (the first affine), in one vector
+template <class Exec>
+std::vector<double> operator_outputs(ResistanceOperator<Exec, 2>& R, const hydro_test::Scene<Exec>& s,
+                                     int ncols, unsigned long long seed) {
+  using Mem = typename Exec::memory_space;
+  R.build(s.parts, s.pt, IView1D<Mem>(), hydro_test::settings(2, 1.0));
+  const int nr = 3 * s.parts.n;
+  std::vector<double> out = hydro_test::dense_of<Exec>(R, nr);
+  MultiVec<Mem> b("b", nr, 2), U("U", nr, 2);
+  R.hydro_rhs(b, 0, false);
+  auto hb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), b);
+  for (int i = 0; i < nr; ++i) out.push_back(hb(i, 0));
+  hydro_test::fill_random(U, seed);
+  StressColumn cols[2];
+  cols[0].affine = 1;
+  auto ss = stress_sums<Exec, 2>(R, U, ncols, cols, StressForces<Mem>());
+  for (int c = 0; c < ncols; ++c)
+    for (int k = 0; k < 6; ++k) out.push_back(ss.v[c][GroupHydro][k]);
+  return out;
 }
 double maxabs(const std::vector<double>& v) {
   double m = 0;
@@ -216,21 +239,8 @@ BACKEND_TEST_CASE("the per-pair coefficient cache follows the pair table it was 
   A.pt.generation = next_pair_generation();
   B.pt.generation = next_pair_generation();
   CHECK(A.pt.generation != B.pt.generation);
-  const auto hs = hydro_test::settings(2, 1.0);
   auto blocks_of = [&](ResistanceOperator<Exec, 2>& R, const hydro_test::Scene<Exec>& s) {
-    R.build(s.parts, s.pt, IView1D<Mem>(), hs);
-    const int nr = 3 * s.parts.n;
-    std::vector<double> out = hydro_test::dense_of<Exec>(R, nr);
-    MultiVec<Mem> b("b", nr, 2), U("U", nr, 2);
-    R.hydro_rhs(b, 0, false);
-    auto hb = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), b);
-    for (int i = 0; i < nr; ++i) out.push_back(hb(i, 0));
-    hydro_test::fill_random(U, 5);
-    StressColumn cols[2];
-    cols[0].affine = 1;
-    auto ss = stress_sums<Exec, 2>(R, U, 1, cols, StressForces<Mem>());
-    for (int k = 0; k < 6; ++k) out.push_back(ss.v[0][GroupHydro][k]);
-    return out;
+    return operator_outputs<Exec>(R, s, 1, 5);
   };
   ResistanceOperator<Exec, 2> fa, fb, reused;
   const auto ra = blocks_of(fa, A), rb = blocks_of(fb, B);
@@ -252,4 +262,44 @@ BACKEND_TEST_CASE("the per-pair coefficient cache follows the pair table it was 
   CHECK(rc != ra);
   CHECK(blocks_of(reused, C) == rc);
   CHECK(blocks_of(reused, C) == rc);
+}
+
+BACKEND_TEST_CASE("size-ratio coefficients: a table per pair of radii gives the bits of one entry per pair", "[hydro][blocks]") {
+  // With few distinct radii the operator keeps one coefficient entry per ordered pair of radii
+  // instead of one per pair (ResistanceOperator::coef_index): the same expressions of the same
+  // radii, so blocks, right-hand side and stresslets are bitwise those of the per-pair entries;
+  // a polydisperse scene (every radius its own) the same the other way round
+  using Mem = typename Exec::memory_space;
+  auto all_of = [&](ResistanceOperator<Exec, 2>& R, const hydro_test::Scene<Exec>& s) {
+    return operator_outputs<Exec>(R, s, 2, 9);
+  };
+  auto bi = hydro_test::jittered_scene<Exec>(2, 21, 5);  // radii 1 and 1.2
+  auto poly = hydro_test::jittered_scene<Exec>(2, 21, 5);
+  {
+    auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), poly.parts.radius);
+    for (int i = 0; i < poly.parts.n; ++i) hr(i) *= 1.0 + 0.01 * i;  // 24 distinct radii
+    Kokkos::deep_copy(poly.parts.radius, hr);
+  }
+  auto distinct = [](const hydro_test::Scene<Exec>& s) {
+    auto hr = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), s.parts.radius);
+    std::vector<double> v(hr.data(), hr.data() + s.parts.n);
+    std::sort(v.begin(), v.end());
+    return (int)(std::unique(v.begin(), v.end()) - v.begin());
+  };
+  REQUIRE(distinct(bi) == 2);
+  REQUIRE(distinct(poly) > ResistanceOperator<Exec, 2>::kMaxRadiusClasses);
+  for (auto* s : {&bi, &poly}) {
+    ResistanceOperator<Exec, 2> deflt, per_pair, table;
+    per_pair.set_max_radius_classes(0);
+    table.set_max_radius_classes(64);
+    const auto a = all_of(deflt, *s), b = all_of(per_pair, *s), c = all_of(table, *s);
+    CHECK(deflt.lubricated_pairs() > 0);
+    CHECK(a == b);
+    CHECK(a == c);
+    // the two paths hold what they should
+    CHECK(per_pair.rcoef.extent(0) == (size_t)s->pt.npairs);
+    const int m = distinct(*s);
+    CHECK(table.rcoef.extent(0) == (size_t)(m * m));
+    CHECK(deflt.rcoef.extent(0) == (size_t)(s == &bi ? 4 : s->pt.npairs));
+  }
 }

@@ -15,8 +15,10 @@
 //     or the rate-controlled solve in internal units where the rate is 1). Sums are NOT divided
 //     by the volume and hold no solvent term (the caller adds 2 eta0 E and the Einstein term).
 //     Components: xx, xy, xz, yy, yz, zz. forces: per-pair forces on p0 (an entry whose
-//     view is not sized to the pair table is skipped). Deterministic: a gather per particle,
-//     then a reduction over particles; within a pair the entries are added in list order.
+//     view is not sized to the pair table is skipped). Deterministic: a reduction over the
+//     particles of their pairs with p0 = the particle, each pair's terms formed for both
+//     particles at once (its coefficients added over the two); within a pair the entries are
+//     added in list order.
 //   R_SU uses Y^H (default) or Y^M (HydroSettings::ym_in_su, LF_DEM) in the rotation part.
 //   xz_only: only the xz components (what the shear rate under stress control needs), the
 //     others NaN; the xz sums are bitwise those of the full tensor (the same expressions in
@@ -146,69 +148,86 @@ struct StressFunctor {
   }
   LFDEM_VOLATILE_JOIN(value_type, for (int q = 0; q < 2 * kColStride; ++q) dst.v[q] += src.v[q];)
 
+  // One pair k: both particles' stresslets of the pair. The sums over particles of the
+  // per-particle stresslets are sums over pairs, and both particles of a pair book terms of the
+  // same tensors (n n, n u, n (w x n), dr F), so the pair's terms are formed once with their
+  // coefficients added over the two particles: half the arithmetic and the per-pair data read
+  // once, in pair order (perf/README.md, session 18: 0.33-0.51 ms per call at N = 2000 before,
+  // visiting every pair from both of its rows). Each pair is taken in the row of its p0, so
+  // the reduction runs over the particles as before: its partition among threads does not
+  // depend on how many pairs the list holds beyond the interaction ranges (whose terms are
+  // zero), and a restart, whose list differs in those, sums bitwise as the run it continues.
   KOKKOS_INLINE_FUNCTION void operator()(const int i, value_type& acc) const {
     if (!pairs) return;
     for (int e = offs(i); e < offs(i + 1); ++e) {
       const int k = fp(e);
-      const int kk = kd(k);
-      const bool first = p0(k) == i;
-      const int j0 = p0(k), j1 = p1(k);
-      const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
-      const double r = dist(k);
-      const double dr[3] = {r * n[0], r * n[1], r * n[2]};
-      const double a0 = rad(j0), a1 = rad(j1);
-      const double share = (first ? a0 : a1) / (a0 + a1);
-      // lubrication pair: the strain coefficients of the pair (particle alpha's entries read)
-      const lub::StrainCoeffs& s = SC(CI(k));
-      for (int c = 0; c < ncols; ++c) {
-        double* sc = acc.v + c * kColStride;  // group g at sc + 6 g
-        if (frc[c]) {
-          for (int t = 0; t < nf; ++t) {
-            const double f[3] = {tf[t](k, 0), tf[t](k, 1), tf[t](k, 2)};
-            add_t<XZ>(sc + 6 * tg[t], tr[t] ? share : 0.5, dr, f);
-          }
-        }
-        if (kk == PairNone) continue;
-        double u0[3], w0[3], u1[3], w1[3];
-        load_uw<DIM>(U, j0, c, u0, w0);
-        load_uw<DIM>(U, j1, c, u1, w1);
-        if (kk == PairDashpot) {
-          double f0[3], t0[3];
-          dashpot_force_p0<DIM>(D0, OF, k, u0, w0, u1, w1, aff[c] != 0, 0.5, dr[2], f0, t0);
-          add_t<XZ>(sc + 6 * GroupContact, share, dr, f0);
-          continue;
-        }
-        // lubrication stresslets of particle alpha = (first ? 1 : 2)
-        const double cX = vx(k), cY = tang ? vy(k) : 0.0;
-        const int qa = first ? 0 : 2;  // (alpha,1) entry; (alpha,2) is qa + 1
-        double* sh = sc + 6 * GroupHydro;
-        const double nu0 = dot3(n, u0), nu1 = dot3(n, u1);
-        const double xg = -(s.XG[qa] * nu0 + s.XG[qa + 1] * nu1) * cX;
-        add_t<XZ>(sh, xg, n, n);
-        if (tang) {
-          const double g0 = -2 * s.YG[qa] * cY, g1 = -2 * s.YG[qa + 1] * cY;
-          add_t<XZ>(sh, g0, n, u0);
-          add_t<XZ>(sh, -g0 * nu0, n, n);
-          add_t<XZ>(sh, g1, n, u1);
-          add_t<XZ>(sh, -g1 * nu1, n, n);
-          const double* cr = ym ? s.YM : s.YH;
-          double wn0[3], wn1[3];
-          cross3(w0, n, wn0);
-          cross3(w1, n, wn1);
-          add_t<XZ>(sh, -2 * cr[qa] * cY, n, wn0);
-          add_t<XZ>(sh, -2 * cr[qa + 1] * cY, n, wn1);
-        }
-        if (aff[c]) {
-          const double En[3] = {0.5 * n[2], 0.0, 0.5 * n[0]};
-          const double nEn = n[0] * n[2];
-          add_t<XZ>(sh, 1.5 * nEn * (s.XM[qa] + s.XM[qa + 1]) * cX, n, n);
-          if (tang) {
-            const double ym2 = 2 * (s.YM[qa] + s.YM[qa + 1]) * cY;
-            add_t<XZ>(sh, ym2, n, En);
-            add_t<XZ>(sh, -ym2 * nEn, n, n);
-          }
+      if (p0(k) == i) pair(k, acc);
+    }
+  }
+
+  KOKKOS_INLINE_FUNCTION void pair(const int k, value_type& acc) const {
+    const int kk = kd(k);
+    if (kk == PairNone && nf == 0) return;
+    const int j0 = p0(k), j1 = p1(k);
+    const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
+    const double r = dist(k);
+    const double dr[3] = {r * n[0], r * n[1], r * n[2]};
+    const double a0 = rad(j0), a1 = rad(j1);
+    const double wr = a0 / (a0 + a1) + a1 / (a0 + a1);  // the two particles' radius shares
+    for (int c = 0; c < ncols; ++c) {
+      double* sc = acc.v + c * kColStride;  // group g at sc + 6 g
+      if (frc[c]) {
+        for (int t = 0; t < nf; ++t) {
+          const double f[3] = {tf[t](k, 0), tf[t](k, 1), tf[t](k, 2)};
+          add_t<XZ>(sc + 6 * tg[t], tr[t] ? wr : 1.0, dr, f);
         }
       }
+      if (kk == PairNone) continue;
+      double u0[3], w0[3], u1[3], w1[3];
+      load_uw<DIM>(U, j0, c, u0, w0);
+      load_uw<DIM>(U, j1, c, u1, w1);
+      if (kk == PairDashpot) {
+        double f0[3], t0[3];
+        dashpot_force_p0<DIM>(D0, OF, k, u0, w0, u1, w1, aff[c] != 0, 0.5, dr[2], f0, t0);
+        add_t<XZ>(sc + 6 * GroupContact, wr, dr, f0);
+        continue;
+      }
+      // lubrication: particle alpha's stresslet reads the entries (alpha,1), (alpha,2) of the
+      // strain coefficients (alpha = 1: [0], [1]; alpha = 2: [2], [3]); over both particles,
+      // particle 0's velocity enters with [0] + [2] and particle 1's with [1] + [3]
+      const lub::StrainCoeffs& s = SC(CI(k));
+      const double cX = vx(k), cY = tang ? vy(k) : 0.0;
+      double sh[6] = {0, 0, 0, 0, 0, 0};  // the pair's terms, then added to the group's sum
+      const double nu0 = dot3(n, u0), nu1 = dot3(n, u1);
+      add_t<XZ>(sh, -((s.XG[0] + s.XG[2]) * nu0 + (s.XG[1] + s.XG[3]) * nu1) * cX, n, n);
+      if (tang) {
+        const double g0 = -2 * (s.YG[0] + s.YG[2]) * cY, g1 = -2 * (s.YG[1] + s.YG[3]) * cY;
+        double nw[3];  // n u0 g0 + n u1 g1 as one n (x) v, and its n n part
+        for (int q = 0; q < 3; ++q) nw[q] = g0 * u0[q] + g1 * u1[q];
+        add_t<XZ>(sh, 1.0, n, nw);
+        add_t<XZ>(sh, -(g0 * nu0 + g1 * nu1), n, n);
+        const double* cr = ym ? s.YM : s.YH;
+        const double h0 = -2 * (cr[0] + cr[2]) * cY, h1 = -2 * (cr[1] + cr[3]) * cY;
+        double wn0[3], wn1[3], wn[3];
+        cross3(w0, n, wn0);
+        cross3(w1, n, wn1);
+        for (int q = 0; q < 3; ++q) wn[q] = h0 * wn0[q] + h1 * wn1[q];
+        add_t<XZ>(sh, 1.0, n, wn);
+      }
+      if (aff[c]) {
+        const double En[3] = {0.5 * n[2], 0.0, 0.5 * n[0]};
+        const double nEn = n[0] * n[2];
+        add_t<XZ>(sh, 1.5 * nEn * ((s.XM[0] + s.XM[1]) + (s.XM[2] + s.XM[3])) * cX, n, n);
+        if (tang) {
+          const double ym2 = 2 * ((s.YM[0] + s.YM[1]) + (s.YM[2] + s.YM[3])) * cY;
+          add_t<XZ>(sh, ym2, n, En);
+          add_t<XZ>(sh, -ym2 * nEn, n, n);
+        }
+      }
+      double* gh = sc + 6 * GroupHydro;
+      if (XZ) gh[2] += sh[2];
+      else
+        for (int q = 0; q < 6; ++q) gh[q] += sh[q];
     }
   }
 };

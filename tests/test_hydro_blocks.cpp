@@ -303,3 +303,156 @@ BACKEND_TEST_CASE("size-ratio coefficients: a table per pair of radii gives the 
     CHECK(deflt.rcoef.extent(0) == (size_t)(s == &bi ? 4 : s->pt.npairs));
   }
 }
+
+BACKEND_TEST_CASE("stress sums: the per-pair sums are the particles' stresslets visit by visit (host reference)", "[hydro][blocks]") {
+  // stress_sums forms each pair's terms once for both particles; the reference is the
+  // definition: every particle's stresslet from each of its pairs (particle alpha reads the
+  // entries (alpha,1), (alpha,2) of the strain coefficients), in long double on the host.
+  // Lubrication and dashpot pairs, both columns (affine / with forces), a force term of each
+  // split, 2D and 3D; and the xz-only sums are bitwise the full tensor's xz.
+  using Mem = typename Exec::memory_space;
+  auto run = [&](auto dimc) {
+    constexpr int D = decltype(dimc)::value;
+    constexpr int ND = DimTraits<D>::ndof;
+    auto s = hydro_test::jittered_scene<Exec>(D, 31, D == 2 ? 5 : 3);
+    auto hs = hydro_test::settings(2, 1.0);
+    hs.ym_in_su = D == 2;
+    ResistanceOperator<Exec, D> R;
+    R.build(s.parts, s.pt, IView1D<Mem>(), hs);
+    REQUIRE(R.lubricated_pairs() > 0);
+    REQUIRE(R.dashpot_pairs() > 0);
+    const int n = s.parts.n, np = s.pt.npairs;
+    MultiVec<Mem> U("U", ND * n, 2);
+    auto hU = hydro_test::fill_random(U, 17);
+    Vec3View<Mem> f1("f1", np), f2("f2", np);
+    {
+      auto h1 = Kokkos::create_mirror_view(f1), h2 = Kokkos::create_mirror_view(f2);
+      unsigned long long seed = 3;
+      for (int k = 0; k < np; ++k)
+        for (int a = 0; a < 3; ++a) {
+          h1(k, a) = hydro_test::urand(seed) - 0.5;
+          h2(k, a) = hydro_test::urand(seed) - 0.5;
+        }
+      Kokkos::deep_copy(f1, h1);
+      Kokkos::deep_copy(f2, h2);
+    }
+    StressForces<Mem> sf;
+    sf.add(f1, GroupRepulsive, true);
+    sf.add(f2, GroupContact, false);
+    StressColumn cols[2];
+    cols[0].affine = 1;
+    cols[1].forces = 1;
+    const StressSums full = stress_sums<Exec, D>(R, U, 2, cols, sf);
+    const StressSums xz = stress_sums<Exec, D>(R, U, 2, cols, sf, true);
+    // host copies
+    auto H = [](const auto& v) { return Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v); };
+    auto p0 = H(s.pt.p0), p1 = H(s.pt.p1), kd = H(R.kind);
+    auto nv = H(s.pt.nvec);
+    auto dist = H(s.pt.dist);
+    auto rad = H(s.parts.radius);
+    auto sx = H(R.sx), sy = H(R.sy);
+    auto D0 = H(R.d0), OF = H(R.off);
+    auto h1 = H(f1), h2 = H(f2);
+    long double ref[2][kNumStressGroups][6] = {};
+    auto add = [](long double* t, long double w, const long double a[3], const long double b[3]) {
+      t[0] += w * a[0] * b[0];
+      t[1] += w * 0.5L * (a[0] * b[1] + a[1] * b[0]);
+      t[2] += w * 0.5L * (a[0] * b[2] + a[2] * b[0]);
+      t[3] += w * a[1] * b[1];
+      t[4] += w * 0.5L * (a[1] * b[2] + a[2] * b[1]);
+      t[5] += w * a[2] * b[2];
+    };
+    auto uw = [&](int j, int c, long double u[3], long double w[3]) {
+      double du[3], dw[3];
+      load_uw<D>(hU, j, c, du, dw);
+      for (int a = 0; a < 3; ++a) { u[a] = du[a]; w[a] = dw[a]; }
+    };
+    for (int k = 0; k < np; ++k) {
+      const int j0 = p0(k), j1 = p1(k);
+      const long double n[3] = {nv(k, 0), nv(k, 1), nv(k, 2)}, r = dist(k);
+      const long double dr[3] = {r * n[0], r * n[1], r * n[2]};
+      lub::StrainCoeffs sc;
+      lub::strain_coeffs(rad(j0), rad(j1), sc);
+      for (int alpha = 0; alpha < 2; ++alpha) {  // the stresslet of particle j0, then j1
+        const long double share = (alpha == 0 ? rad(j0) : rad(j1)) / (long double)(rad(j0) + rad(j1));
+        for (int c = 0; c < 2; ++c) {
+          if (cols[c].forces) {
+            const long double F1[3] = {h1(k, 0), h1(k, 1), h1(k, 2)}, F2[3] = {h2(k, 0), h2(k, 1), h2(k, 2)};
+            add(ref[c][GroupRepulsive], share, dr, F1);
+            add(ref[c][GroupContact], 0.5L, dr, F2);
+          }
+          if (kd(k) == PairNone) continue;
+          long double u0[3], w0[3], u1[3], w1[3];
+          uw(j0, c, u0, w0);
+          uw(j1, c, u1, w1);
+          if (kd(k) == PairDashpot) {
+            if (cols[c].affine) {
+              w0[1] += 0.5L;
+              w1[1] += 0.5L;
+              u1[0] += dr[2];
+            }
+            long double x0[ND], x1[ND], f[ND];
+            if (D == 3) {
+              for (int a = 0; a < 3; ++a) { x0[a] = u0[a]; x0[3 + a] = w0[a]; x1[a] = u1[a]; x1[3 + a] = w1[a]; }
+            } else {
+              x0[0] = u0[0]; x0[1] = u0[2]; x0[2] = w0[1];
+              x1[0] = u1[0]; x1[1] = u1[2]; x1[2] = w1[1];
+            }
+            for (int a = 0; a < ND; ++a) {
+              long double t = 0;
+              for (int b = 0; b < ND; ++b) t += D0(k, a, b) * x0[b] + OF(k, b, a) * x1[b];
+              f[a] = -t;
+            }
+            const long double F[3] = {f[0], D == 3 ? f[1] : 0.0L, D == 3 ? f[2] : f[1]};
+            add(ref[c][GroupContact], share, dr, F);
+            continue;
+          }
+          const int qa = 2 * alpha;
+          const long double cX = sx(k), cY = sy(k);
+          const long double nu0 = n[0] * u0[0] + n[1] * u0[1] + n[2] * u0[2];
+          const long double nu1 = n[0] * u1[0] + n[1] * u1[1] + n[2] * u1[2];
+          long double* g = ref[c][GroupHydro];
+          add(g, -(sc.XG[qa] * nu0 + sc.XG[qa + 1] * nu1) * cX, n, n);
+          const long double g0 = -2 * sc.YG[qa] * cY, g1 = -2 * sc.YG[qa + 1] * cY;
+          add(g, g0, n, u0);
+          add(g, -g0 * nu0, n, n);
+          add(g, g1, n, u1);
+          add(g, -g1 * nu1, n, n);
+          const double* cr = hs.ym_in_su ? sc.YM : sc.YH;
+          auto wxn = [&](const long double w[3], long double o[3]) {
+            o[0] = w[1] * n[2] - w[2] * n[1];
+            o[1] = w[2] * n[0] - w[0] * n[2];
+            o[2] = w[0] * n[1] - w[1] * n[0];
+          };
+          long double a0[3], a1[3];
+          wxn(w0, a0);
+          wxn(w1, a1);
+          add(g, -2 * cr[qa] * cY, n, a0);
+          add(g, -2 * cr[qa + 1] * cY, n, a1);
+          if (cols[c].affine) {
+            const long double En[3] = {0.5L * n[2], 0, 0.5L * n[0]}, nEn = n[0] * n[2];
+            add(g, 1.5L * nEn * (sc.XM[qa] + sc.XM[qa + 1]) * cX, n, n);
+            const long double ym2 = 2 * (sc.YM[qa] + sc.YM[qa + 1]) * cY;
+            add(g, ym2, n, En);
+            add(g, -ym2 * nEn, n, n);
+          }
+        }
+      }
+    }
+    for (int c = 0; c < 2; ++c)
+      for (int g : {(int)GroupHydro, (int)GroupContact, (int)GroupRepulsive}) {
+        long double scale = 0;
+        for (int k = 0; k < 6; ++k) scale = std::max(scale, std::fabs(ref[c][g][k]));
+        for (int k = 0; k < 6; ++k) {
+          INFO("dim " << D << " column " << c << " group " << g << " component " << k);
+          CHECK(std::fabs(full.v[c][g][k] - ref[c][g][k]) <= 1e-12L * scale + 1e-300L);
+          if (k == 2) CHECK(xz.v[c][g][k] == full.v[c][g][k]);
+          else CHECK(std::isnan(xz.v[c][g][k]));
+        }
+      }
+    CHECK(std::fabs(ref[0][GroupHydro][2]) > 0);
+    CHECK(std::fabs(ref[1][GroupContact][2]) > 0);
+  };
+  run(std::integral_constant<int, 2>());
+  run(std::integral_constant<int, 3>());
+}

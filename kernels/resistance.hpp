@@ -216,11 +216,11 @@ class ResistanceOperator {
   // lub::strain_coeffs of a pair's two radii), pair k's at entry coef_index(k), computed when
   // build() first sees a pair table (PairTable::generation) and kept until the next rebuild;
   // every step recomputed them per pair and kernel (~10 divisions each: 8-9 % of a step at
-  // N = 500, perf/README.md "Per-pair coefficients"). With at most kMaxRadiusClasses distinct
-  // radii (mono-, bi-, tridisperse) one entry per ordered pair of radii, index
-  // (class of p0) m + (class of p1): 288 bytes per pair read every step were 40 % of the
-  // pair data (N = 2000, perf/README.md, session 18). Otherwise one entry per pair. The same
-  // expressions of the same radii: the same bits.
+  // N = 500, perf/README.md "Per-step kernels at N = 500"). With at most kMaxRadiusClasses
+  // distinct radii (mono-, bi-, tridisperse) one entry per ordered pair of radii, index
+  // (class of p0) m + (class of p1): one entry per pair, 288 bytes read every step, was over
+  // 40 % of the pair data (N = 2000, perf/README.md "Session 18"). Otherwise one entry per
+  // pair. The same expressions of the same radii: the same bits.
   static constexpr int kMaxRadiusClasses = 16;
   // the largest number of distinct radii kept as a table (default kMaxRadiusClasses; tests set
   // 0 to take the per-pair path); the next build recomputes the coefficients

@@ -152,7 +152,7 @@ struct StressFunctor {
   // per-particle stresslets are sums over pairs, and both particles of a pair book terms of the
   // same tensors (n n, n u, n (w x n), dr F), so the pair's terms are formed once with their
   // coefficients added over the two particles: half the arithmetic and the per-pair data read
-  // once, in pair order (perf/README.md, session 18: 0.33-0.51 ms per call at N = 2000 before,
+  // once, in pair order (perf/README.md "Session 18": 0.33-0.60 ms per call at N = 2000 before,
   // visiting every pair from both of its rows). Each pair is taken in the row of its p0, so
   // the reduction runs over the particles as before: its partition among threads does not
   // depend on how many pairs the list holds beyond the interaction ranges (whose terms are

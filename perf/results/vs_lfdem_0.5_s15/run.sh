@@ -7,7 +7,8 @@
 # PASS names the CSVs (S_<state>_<PASS>.csv, logs_<PASS>.csv; default a).
 # WORKDIR holds the four configurations and params_05.txt (perf/lfdem_seed_params.txt with
 # time_end = 0.5h). NAMEs: only those runs; default all. Nothing else should run meanwhile.
-# OUT=DIR writes the CSVs there instead (session 16's ../vs_lfdem_0.5_s16/ was made so).
+# OUT=DIR writes the CSVs there instead (session 16's ../vs_lfdem_0.5_s16/ was made so);
+# N2000_REPS=3 runs 3 rounds at N = 2000 (session 18's ../vs_lfdem_0.5_s18/).
 set -u
 ROOT=$(cd "$(dirname "$0")/../../.." && pwd)
 HERE=$(readlink -f "${OUT:-$(dirname "$0")}")
@@ -38,5 +39,5 @@ PY
 run S_w500_070 D2N500VF0.70_s1.dat "-s 1r" 3
 run S_w500_072 D2N500VF0.72_s10.dat "-s 10r" 3
 run S_w500_076 D2N500VF0.76_s100.dat "-s 100r" 3
-run S_w2000_074 D2N2000VF0.74_s100.dat "-s 100r" 2
+run S_w2000_074 D2N2000VF0.74_s100.dat "-s 100r" "${N2000_REPS:-2}"
 echo "=== end $(date +%T)"

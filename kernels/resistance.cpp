@@ -24,6 +24,40 @@ KOKKOS_INLINE_FUNCTION void store_coeffs(const RCV& RC, const SCV& SC, int q, do
 }  // namespace
 
 template <class Exec, int DIM>
+void ResistanceOperator<Exec, DIM>::size_coeffs(int entries) {
+  if ((int)rcoef.extent(0) == entries) return;
+  rcoef = Kokkos::View<lub::ResistanceCoeffs*, Mem>(
+      Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rcoef"), entries);
+  scoef = Kokkos::View<lub::StrainCoeffs*, Mem>(
+      Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_scoef"), entries);
+}
+
+template <class Exec, int DIM>
+bool ResistanceOperator<Exec, DIM>::index_pairs(const Particles<Mem>& p, const PairTable<Mem>& table) {
+  const int np = table.npairs, m = (int)radius_values_.extent(0);
+  if (m == 0) return false;
+  auto p0 = table.p0, p1 = table.p1;
+  auto rad = p.radius;
+  auto val = radius_values_;
+  auto CI = coef_index;
+  int missing = 0;
+  Kokkos::parallel_reduce(
+      "lfdem::R_coef_index", Kokkos::RangePolicy<Exec>(0, np),
+      KOKKOS_LAMBDA(const int k, int& miss) {
+        const double a0 = rad(p0(k)), a1 = rad(p1(k));
+        int c0 = -1, c1 = -1;
+        for (int q = 0; q < m; ++q) {
+          if (val(q) == a0) c0 = q;
+          if (val(q) == a1) c1 = q;
+        }
+        if (c0 < 0 || c1 < 0) ++miss;
+        CI(k) = c0 < 0 || c1 < 0 ? 0 : c0 * m + c1;
+      },
+      missing);
+  return missing == 0;
+}
+
+template <class Exec, int DIM>
 void ResistanceOperator<Exec, DIM>::refresh_coeffs(const Particles<Mem>& p, const PairTable<Mem>& table) {
   const int np = table.npairs;
   if (table.generation != 0 && table.generation == coef_generation_) return;  // one number, one table
@@ -31,60 +65,51 @@ void ResistanceOperator<Exec, DIM>::refresh_coeffs(const Particles<Mem>& p, cons
   if ((int)coef_index.extent(0) != np)
     coef_index = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_coef_index"), np);
   if (np == 0) return;
-  // the distinct radii (exact values), on the host
+  // the radii of the last table: each pair's entry found among them on the device (no host
+  // copy per table); any radius not among them: the distinct radii again, on the host
+  if (index_pairs(p, table)) return;
   const int n = p.n;
-  auto rh = Kokkos::create_mirror_view(p.radius);
-  Kokkos::deep_copy(rh, p.radius);
-  std::vector<double> u(rh.data(), rh.data() + n);
-  std::sort(u.begin(), u.end());
-  u.erase(std::unique(u.begin(), u.end()), u.end());
-  const int m = (int)u.size();
-  auto p0 = table.p0, p1 = table.p1;
-  auto CI = coef_index;
-  if (m > max_radius_classes_) {
-    // polydisperse: one entry per pair
-    if ((int)rcoef.extent(0) != np) {
-      rcoef = Kokkos::View<lub::ResistanceCoeffs*, Mem>(
-          Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rcoef"), np);
-      scoef = Kokkos::View<lub::StrainCoeffs*, Mem>(
-          Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_scoef"), np);
+  int m = max_radius_classes_ + 1;  // polydisperse before, as many particles: per pair again
+  if (!(per_pair_n_ == n && n > 0)) {
+    auto rh = Kokkos::create_mirror_view(p.radius);
+    Kokkos::deep_copy(rh, p.radius);
+    std::vector<double> u(rh.data(), rh.data() + n);
+    std::sort(u.begin(), u.end());
+    u.erase(std::unique(u.begin(), u.end()), u.end());
+    m = (int)u.size();
+    if (m <= max_radius_classes_) {
+      // few radii: one entry per ordered pair of them, (index of p0's) m + (index of p1's)
+      radius_values_ = View1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_radius_values"), m);
+      auto vh = Kokkos::create_mirror_view(radius_values_);
+      for (int q = 0; q < m; ++q) vh(q) = u[q];
+      Kokkos::deep_copy(radius_values_, vh);
+      size_coeffs(m * m);
+      auto val = radius_values_;
+      auto RC = rcoef;
+      auto SC = scoef;
+      Kokkos::parallel_for(
+          "lfdem::R_pair_coeffs", Kokkos::RangePolicy<Exec>(0, m * m), KOKKOS_LAMBDA(const int q) {
+            store_coeffs(RC, SC, q, val(q / m), val(q % m));
+          });
+      per_pair_n_ = -1;
+      index_pairs(p, table);  // every radius is among them now
+      return;
     }
-    auto rad = p.radius;
-    auto RC = rcoef;
-    auto SC = scoef;
-    Kokkos::parallel_for(
-        "lfdem::R_pair_coeffs", Kokkos::RangePolicy<Exec>(0, np), KOKKOS_LAMBDA(const int k) {
-          store_coeffs(RC, SC, k, rad(p0(k)), rad(p1(k)));
-          CI(k) = k;
-        });
-    return;
   }
-  // few radii: one entry per ordered pair of radius classes, (class of p0) m + (class of p1)
-  IView1D<Mem> cls(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_radius_class"), n);
-  View1D<Mem> val(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_radius_values"), m);
-  {
-    auto ch = Kokkos::create_mirror_view(cls);
-    auto vh = Kokkos::create_mirror_view(val);
-    for (int i = 0; i < n; ++i) ch(i) = (int)(std::lower_bound(u.begin(), u.end(), rh(i)) - u.begin());
-    for (int q = 0; q < m; ++q) vh(q) = u[q];
-    Kokkos::deep_copy(cls, ch);
-    Kokkos::deep_copy(val, vh);
-  }
-  if ((int)rcoef.extent(0) != m * m) {
-    rcoef = Kokkos::View<lub::ResistanceCoeffs*, Mem>(
-        Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rcoef"), m * m);
-    scoef = Kokkos::View<lub::StrainCoeffs*, Mem>(
-        Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_scoef"), m * m);
-  }
+  // polydisperse: one entry per pair
+  radius_values_ = View1D<Mem>();
+  per_pair_n_ = n;
+  size_coeffs(np);
+  auto p0 = table.p0, p1 = table.p1;
+  auto rad = p.radius;
   auto RC = rcoef;
   auto SC = scoef;
+  auto CI = coef_index;
   Kokkos::parallel_for(
-      "lfdem::R_pair_coeffs", Kokkos::RangePolicy<Exec>(0, m * m), KOKKOS_LAMBDA(const int q) {
-        store_coeffs(RC, SC, q, val(q / m), val(q % m));
+      "lfdem::R_pair_coeffs", Kokkos::RangePolicy<Exec>(0, np), KOKKOS_LAMBDA(const int k) {
+        store_coeffs(RC, SC, k, rad(p0(k)), rad(p1(k)));
+        CI(k) = k;
       });
-  Kokkos::parallel_for(
-      "lfdem::R_coef_index", Kokkos::RangePolicy<Exec>(0, np),
-      KOKKOS_LAMBDA(const int k) { CI(k) = cls(p0(k)) * m + cls(p1(k)); });
 }
 
 template <class Exec, int DIM>

@@ -219,14 +219,18 @@ class ResistanceOperator {
   // N = 500, perf/README.md "Per-step kernels at N = 500"). With at most kMaxRadiusClasses
   // distinct radii (mono-, bi-, tridisperse) one entry per ordered pair of radii, index
   // (class of p0) m + (class of p1): one entry per pair, 288 bytes read every step, was over
-  // 40 % of the pair data (N = 2000, perf/README.md "Session 18"). Otherwise one entry per
-  // pair. The same expressions of the same radii: the same bits.
+  // 40 % of the pair data (N = 2000, perf/README.md "Session 18"); a new table finds its
+  // pairs' radii among those of the last on the device, and counts the distinct radii on the
+  // host only when one is missing. Otherwise one entry per pair. The same expressions of the
+  // same radii: the same bits.
   static constexpr int kMaxRadiusClasses = 16;
   // the largest number of distinct radii kept as a table (default kMaxRadiusClasses; tests set
   // 0 to take the per-pair path); the next build recomputes the coefficients
   void set_max_radius_classes(int m) {
     max_radius_classes_ = m;
     coef_generation_ = 0;
+    radius_values_ = View1D<Mem>();
+    per_pair_n_ = -1;
   }
   Kokkos::View<lub::ResistanceCoeffs*, Mem> rcoef;
   Kokkos::View<lub::StrainCoeffs*, Mem> scoef;
@@ -239,10 +243,19 @@ class ResistanceOperator {
   int n_ = 0, npairs_ = 0, n_active_ = 0, n_lub_ = 0, n_dash_ = 0, n_bad_diag_ = 0;
   long long coef_generation_ = 0;  // the pair table rcoef/scoef hold (0: none)
   int max_radius_classes_ = kMaxRadiusClasses;
+  // the distinct radii of the table path (empty: none yet, or per pair); per_pair_n_: the
+  // particle count whose radii were last found polydisperse (-1: none), whose next tables go
+  // per pair without counting the radii again (radii that become few in place would only be
+  // slower, never wrong)
+  View1D<Mem> radius_values_;
+  int per_pair_n_ = -1;
 
  public:
   // rcoef/scoef for this table, unless they already hold it (public: nvcc lambdas)
   void refresh_coeffs(const Particles<Mem>& p, const PairTable<Mem>& table);
+  // coef_index from radius_values_; false if a pair's radius is not among them
+  bool index_pairs(const Particles<Mem>& p, const PairTable<Mem>& table);
+  void size_coeffs(int entries);  // rcoef/scoef of that many entries
 };
 
 #define LFDEM_RESISTANCE_SIGNATURES(X, E, D) X template class ResistanceOperator<E, D>;

@@ -302,6 +302,13 @@ BACKEND_TEST_CASE("size-ratio coefficients: a table per pair of radii gives the 
     CHECK(table.rcoef.extent(0) == (size_t)(m * m));
     CHECK(deflt.rcoef.extent(0) == (size_t)(s == &bi ? 4 : s->pt.npairs));
   }
+  // one operator over both scenes (radii it has not seen: counted again) gives fresh results
+  ResistanceOperator<Exec, 2> fb, fp, reused;
+  const auto rb = all_of(fb, bi), rp = all_of(fp, poly);
+  CHECK(all_of(reused, bi) == rb);
+  CHECK(all_of(reused, poly) == rp);
+  CHECK(all_of(reused, bi) == rb);
+  CHECK(all_of(reused, poly) == rp);
 }
 
 BACKEND_TEST_CASE("stress sums: the per-pair sums are the particles' stresslets visit by visit (host reference)", "[hydro][blocks]") {

@@ -46,9 +46,9 @@ namespace lfdem {
 // Lees-Edwards image velocity nz * shear_rate * lz of p1. Used by the u_t increment and by
 // the time-step's sliding-speed bound, so both see the same slip.
 template <class V, class R>
-KOKKOS_INLINE_FUNCTION void tangential_slip_velocity(const V& vel, const V& om, const R& rad, int i,
-                                                     int j, const double n[3], double shift_vx,
-                                                     double wt[3]) {
+KOKKOS_FORCEINLINE_FUNCTION void tangential_slip_velocity(const V& vel, const V& om, const R& rad, int i,
+                                                         int j, const double n[3], double shift_vx,
+                                                         double wt[3]) {
   const double ai = rad(i), aj = rad(j);
   const double wv[3] = {ai * om(i, 0) + aj * om(j, 0), ai * om(i, 1) + aj * om(j, 1),
                         ai * om(i, 2) + aj * om(j, 2)};
@@ -174,34 +174,39 @@ void tangential_increment(const PairTable<typename Exec::memory_space>& pt,
   Kokkos::parallel_for(
       "lfdem::tangential_increment", Kokkos::RangePolicy<Exec>(0, pt.npairs),
       KOKKOS_LAMBDA(const int k) {
+        // scalars, not arrays: on Kokkos::Serial this lambda is not inlined into the loop, and
+        // arrays left in memory made each pair wait on a store-to-load forward (17 against
+        // 4 us per call at N = 500 on OpenMP; perf/README.md "Session 19")
         const int s = st(k);
-        double u[3] = {0, 0, 0};  // state 0: no history
-        double ro[3] = {0, 0, 0};
-        if (s >= 1) {
-          u[0] = but(k, 0); u[1] = but(k, 1); u[2] = but(k, 2);
-          if (roll) { ro[0] = bur(k, 0); ro[1] = bur(k, 1); ro[2] = bur(k, 2); }
+        if (s < 1) {  // state 0: no history
+          ut(k, 0) = 0; ut(k, 1) = 0; ut(k, 2) = 0;
+          if (roll) { ur(k, 0) = 0; ur(k, 1) = 0; ur(k, 2) = 0; }
+          return;
         }
-        if (s >= 1) {
-          const int i = p0(k), j = p1(k);
-          const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
-          if (s >= 2) {
-            double wt[3];
-            tangential_slip_velocity(vel, om, rad, i, j, n, image(k, 2) * dv, wt);
-            for (int c = 0; c < 3; ++c) u[c] += wt[c] * dt;
-          }
-          if (roll) {
-            const double ared = rad(i) * rad(j) / (rad(i) + rad(j));
-            const double dw[3] = {om(j, 0) - om(i, 0), om(j, 1) - om(i, 1), om(j, 2) - om(i, 2)};
-            // v_roll = 2 a_red (w1 - w0) x n
-            ro[0] += 2.0 * ared * (dw[1] * n[2] - dw[2] * n[1]) * dt;
-            ro[1] += 2.0 * ared * (dw[2] * n[0] - dw[0] * n[2]) * dt;
-            ro[2] += 2.0 * ared * (dw[0] * n[1] - dw[1] * n[0]) * dt;
-          }
+        double u0 = but(k, 0), u1 = but(k, 1), u2 = but(k, 2);
+        const int i = p0(k), j = p1(k);
+        const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
+        if (s >= 2) {
+          double wt[3];
+          tangential_slip_velocity(vel, om, rad, i, j, n, image(k, 2) * dv, wt);
+          u0 += wt[0] * dt;
+          u1 += wt[1] * dt;
+          u2 += wt[2] * dt;
         }
-        if (DIM == 2) { u[1] = 0; ro[1] = 0; }
-        for (int c = 0; c < 3; ++c) ut(k, c) = u[c];
-        if (roll)
-          for (int c = 0; c < 3; ++c) ur(k, c) = ro[c];
+        ut(k, 0) = u0;
+        ut(k, 1) = DIM == 2 ? 0.0 : u1;
+        ut(k, 2) = u2;
+        if (roll) {
+          const double ared = rad(i) * rad(j) / (rad(i) + rad(j));
+          const double dw0 = om(j, 0) - om(i, 0), dw1 = om(j, 1) - om(i, 1), dw2 = om(j, 2) - om(i, 2);
+          // v_roll = 2 a_red (w1 - w0) x n
+          const double r0 = bur(k, 0) + 2.0 * ared * (dw1 * n[2] - dw2 * n[1]) * dt;
+          const double r1 = bur(k, 1) + 2.0 * ared * (dw2 * n[0] - dw0 * n[2]) * dt;
+          const double r2 = bur(k, 2) + 2.0 * ared * (dw0 * n[1] - dw1 * n[0]) * dt;
+          ur(k, 0) = r0;
+          ur(k, 1) = DIM == 2 ? 0.0 : r1;
+          ur(k, 2) = r2;
+        }
       });
 }
 

@@ -157,7 +157,9 @@ class CGGuess {
           H(q, 0) = X(q, xc);
           P(q, 0) = B(q, bc) - R(q, rc);
         });
-    if (n_ < k_) ++n_;
+    // in a host team every member runs record(): the count moves once (rank 0; nothing reads
+    // it before the team's region ends)
+    if (host_team_rank() == 0 && n_ < k_) ++n_;
   }
 
  private:

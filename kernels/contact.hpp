@@ -175,8 +175,8 @@ void tangential_increment(const PairTable<typename Exec::memory_space>& pt,
       "lfdem::tangential_increment", Kokkos::RangePolicy<Exec>(0, pt.npairs),
       KOKKOS_LAMBDA(const int k) {
         // scalars, not arrays: on Kokkos::Serial this lambda is not inlined into the loop, and
-        // arrays left in memory made each pair wait on a store-to-load forward (17 against
-        // 4 us per call at N = 500 on OpenMP; perf/README.md "Session 19")
+        // arrays left in memory made each pair wait on a store-to-load forward (N = 500: 17 us
+        // per call on Serial, 4 on OpenMP with one thread; perf/README.md "Session 19")
         const int s = st(k);
         if (s < 1) {  // state 0: no history
           ut(k, 0) = 0; ut(k, 1) = 0; ut(k, 2) = 0;

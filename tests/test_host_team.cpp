@@ -3,11 +3,13 @@
 // (kernels/cg.hpp), a whole CG solve in one team, against pcg_solve on Serial.
 #include <Kokkos_Core.hpp>
 #include <catch2/catch_test_macros.hpp>
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <vector>
 
 #include "kernels/cg.hpp"
+#include "kernels/cg_guess.hpp"
 #include "kernels/ic0.hpp"
 #include "kernels/resistance.hpp"
 #include "tests/test_backend.hpp"
@@ -162,5 +164,52 @@ BACKEND_TEST_CASE("pcg_solve_team: bitwise the iterates of pcg_solve on Serial, 
     team_vs_serial<Exec, 3>(2, true, 2);
   } else {
     SUCCEED("a device backend: pcg_solve_team is pcg_solve");
+  }
+}
+
+// CGGuess inside a team (the solve phase of SimImpl::evaluate runs guess, solve and record as
+// one team): every member's guess is bitwise Serial's, and a record moves the stored count
+// once, not once per member (a count moved by each member made the guess combine a column it
+// had not stored: the trajectory left Serial's at 1e-8 within 100 steps)
+TEST_CASE("host team: CGGuess's guess and record as on Serial, the count moved once per record",
+          "[host_team][hydro][solve]") {
+  using S = Kokkos::Serial;
+  constexpr int ND = DimTraits<2>::ndof;
+  auto sc = hydro_test::jittered_scene<S>(2, 9);
+  auto R = hydro_test::operator_of<S, 2>(sc);
+  const int nr = sc.parts.n * ND;
+  MultiVec<Kokkos::HostSpace> xs("xs", nr, 1), bs("bs", nr, 1), zero("zero", nr, 1), b("b", nr, 1);
+  MultiVec<Kokkos::HostSpace> xref("xref", nr, 1), xteam("xteam", nr, 1);
+  hydro_test::fill_random(b, 7);
+#ifdef _OPENMP
+  const int teams[] = {1, 2, 3, 4};
+#else
+  const int teams[] = {1};
+#endif
+  for (int nt : teams) {
+    INFO(nt << " members");
+    CGGuess<S> ref;
+    CGGuess<Host> tg;
+    ref.resize(nr, 3);
+    tg.resize(nr, 3);
+    for (int j = 0; j < 4; ++j) {
+      hydro_test::fill_random(xs, 41 + j);
+      R.apply(xs, bs, 1);
+      const bool gr = ref.guess(b, 0, xref, 0);
+      ref.record(xs, 0, bs, 0, zero, 0);
+      std::vector<int> got(nt, -1);
+      run_host_team(nt, [&]() {
+        const bool g = tg.guess(b, 0, xteam, 0);
+        tg.record(xs, 0, bs, 0, zero, 0);
+        got[host_team_rank()] = g;
+      });
+      for (int m = 0; m < nt; ++m) REQUIRE(got[m] == (int)gr);
+      REQUIRE(tg.count() == ref.count());
+      REQUIRE(tg.count() == std::min(j + 1, 3));
+      int unequal = 0;
+      if (gr)
+        for (int r = 0; r < nr; ++r) unequal += xteam(r, 0) != xref(r, 0);
+      CHECK(unequal == 0);
+    }
   }
 }

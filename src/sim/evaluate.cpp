@@ -302,31 +302,57 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
       pht_.ic0_particles_sum += ic_.n();
       lap(pht_.precond);
     }
-    // column 0 (rate-independent; rate control: the one column) from its last solutions
-    if (guess_.guess(b_, 0, x_, 0)) ++pht_.cg_guesses;
     const bool alone = ncols == 2 && (columns_apart_ || columns_seq_);  // column 0 in wscol_[0]
-    if (ncols == 2 && columns_apart_) {
-      ++pht_.cg_apart_solves;
-      if (ic) {
-        ic_col1_.share_factor(ic_);
-        cg = solve_columns_apart(IC0PreconditionedOperator<Exec, DIM>{R_, ic_},
-                                 IC0PreconditionedOperator<Exec, DIM>{R_, ic_col1_}, cg_tol, true);
+    const bool apart = ncols == 2 && columns_apart_, seq = ncols == 2 && columns_seq_;
+    if (apart && ic) ic_col1_.share_factor(ic_);
+    // The solve phase: column 0's initial guess from its last solutions, the solve, and, once
+    // converged, the guess's record and the drift removal. Its row loops are for_rows /
+    // reduce_rows only, so on a multi-threaded host it runs as one host team (one OpenMP region
+    // for the whole phase instead of ~15 Kokkos regions around the solves; the guess and drift
+    // sums in chunk order, Kokkos::Serial's arithmetic; perf/README.md "Session 19"); the
+    // counters and the error below are the caller's.
+    bool guessed = false;
+    auto solve_phase = [&](CGResult& out, bool& g) {
+      g = guess_.guess(b_, 0, x_, 0);
+      if (apart || seq) {  // side by side, column 1 with its own IC(0) scratch; or one after the other
+        if (ic)
+          out = solve_columns_apart(IC0PreconditionedOperator<Exec, DIM>{R_, ic_},
+                                    IC0PreconditionedOperator<Exec, DIM>{R_, apart ? ic_col1_ : ic_}, cg_tol, apart);
+        else
+          out = solve_columns_apart(R_, R_, cg_tol, apart);
+      } else if (ic) {
+        out = pcg_solve_team<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, b_, x_, ncols, cg_tol,
+                                   p_.cg_max_iter, ws_, p_.cg_team);
       } else {
-        cg = solve_columns_apart(R_, R_, cg_tol, true);
+        out = pcg_solve_team<Exec>(R_, b_, x_, ncols, cg_tol, p_.cg_max_iter, ws_, p_.cg_team);
       }
-    } else if (ncols == 2 && columns_seq_) {
-      ++pht_.cg_seq_solves;
-      if (ic)
-        cg = solve_columns_apart(IC0PreconditionedOperator<Exec, DIM>{R_, ic_},
-                                 IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, cg_tol, false);
-      else
-        cg = solve_columns_apart(R_, R_, cg_tol, false);
-    } else if (ic) {
-      cg = pcg_solve_team<Exec>(IC0PreconditionedOperator<Exec, DIM>{R_, ic_}, b_, x_, ncols, cg_tol,
-                                p_.cg_max_iter, ws_, p_.cg_team);
-    } else {
-      cg = pcg_solve_team<Exec>(R_, b_, x_, ncols, cg_tol, p_.cg_max_iter, ws_, p_.cg_team);
+      if (!out.converged) return;  // the caller throws; nothing recorded
+      guess_.record(x_, 0, b_, 0, alone ? wscol_[0].r : ws_.r, 0);
+      remove_drift(x_, ncols);
+    };
+    bool in_team = false;
+    if constexpr (RowChunk<Exec>::host) {
+      if (cg_runs_in_team<Exec>(p_.cg_team) && !apart && b_.extent(0) > 0) {
+        in_team = true;
+        // nothing may allocate inside the team: the workspaces at their sizes first
+        const int nrows = (int)b_.extent(0);
+        if (seq) {
+          for (int c = 0; c < 2; ++c) wscol_[c].resize(nrows, 1);
+        } else {
+          ws_.resize(nrows, ncols);
+        }
+        run_host_team(Exec().concurrency(), [&]() {
+          CGResult r;
+          bool g = false;
+          solve_phase(r, g);
+          if (host_team_rank() == 0) cg = r, guessed = g;
+        });
+      }
     }
+    if (!in_team) solve_phase(cg, guessed);
+    if (guessed) ++pht_.cg_guesses;
+    if (apart) ++pht_.cg_apart_solves;
+    if (seq) ++pht_.cg_seq_solves;
     pht_.cg_iterations += cg.total_iterations();
     if (ncols == 2) pht_.cg_iterations_rp += cg.iterations[1];
     if (cg_runs_in_team<Exec>(p_.cg_team)) {
@@ -343,8 +369,6 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
         << ") at strain " << fmtg(strain_);
       throw DivergenceError(m.str());
     }
-    guess_.record(x_, 0, b_, 0, alone ? wscol_[0].r : ws_.r, 0);
-    remove_drift(x_, ncols);
   } else {
     R_.precondition(b_, x_, ncols);  // exact: block-diagonal operator
     guess_.clear();  // no CG: what is stored would be of another operator's kind
@@ -531,8 +555,8 @@ void SimImpl<Exec, DIM>::remove_drift(const MultiVec<Mem>& X, int ncols) {
         m[0], m[1], m[2], w);
     if (!(w > 0)) continue;
     const double d0 = m[0] / w, d1 = m[1] / w, d2 = m[2] / w;
-    Kokkos::parallel_for(
-        "lfdem::remove_drift", Kokkos::RangePolicy<Exec>(0, n_), KOKKOS_LAMBDA(const int i) {
+    for_rows<Exec>(
+        "lfdem::remove_drift", n_, KOKKOS_LAMBDA(const int i) {
           X(i * ND + 0, cc) -= d0;
           X(i * ND + 1, cc) -= d1;
           if (NT == 3) X(i * ND + 2, cc) -= d2;

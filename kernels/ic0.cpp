@@ -210,65 +210,90 @@ int BlockIC0<Exec, DIM>::domains_for(int n, int chunk_rows) {
   return m;
 }
 
+// Every allocation of a factorisation, before it starts (a host team may not allocate): the
+// per-particle views, the separator list, the lower blocks (one per active pair at most: each
+// active pair is a lower block of exactly the row of its later end), the sweeps' scratch
 template <class Exec, int DIM>
-void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) {
-  const int n = R.n();
-  n_ = n;
-  m_ = n > 0 ? domains_for(n, chunk_rows_) : 1;
-  nsep_ = 0;
+void BlockIC0<Exec, DIM>::reserve(const ResistanceOperator<Exec, DIM>& R) {
+  const int n = n_;
   if ((int)lo_offsets.extent(0) != n + 1) lo_offsets = IView1D<Mem>("lfdem::ic0_offsets", n + 1);
   if ((int)Dinv.extent(0) != n) Dinv = BlockView("lfdem::ic0_dinv", n);
   if ((int)sep.extent(0) != n) sep = IView1D<Mem>("lfdem::ic0_sep", n);
+  if (m_ > 1 && (int)sep_list.extent(0) != n) sep_list = IView1D<Mem>("lfdem::ic0_sep_list", n);
+  const int need = R.active_pairs();
+  if ((int)lo_col.extent(0) < need) {
+    const int cap = grown_capacity(need, R.npairs());
+    lo_col = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_col"), cap);
+    lo_pair = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_pair"), cap);
+    W = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_W"), cap);
+  }
+  if ((int)t_.extent(0) != n * ND) t_ = Scratch("lfdem::ic0_t", n * ND, 2);
+  // the column-split sweeps' output, only where apply_dot splits the columns over threads
+  const bool split = m_ == 1 && Exec().concurrency() > 1;
+  if (split && (int)zs_.extent(0) != n * ND) zs_ = Scratch("lfdem::ic0_zs", n * ND, 2);
+  if (!split) zs_ = Scratch();
+  if ((int)dots_.extent(0) != chunks()) {
+    dots_ = Kokkos::View<double* [2], Mem>("lfdem::ic0_dots", chunks());
+    dots_host_ = Kokkos::create_mirror_view(dots_);
+  }
+}
+
+// The pattern into the reserved views: the separator and its list, the lower blocks per row.
+// Its loops are for_rows / scan_rows, so that factor() can run it in a host team; nsep and nnz
+// come back by value (every member computes the same). False: the lower blocks did not fit
+// (not after reserve(); kept as a guard).
+template <class Exec, int DIM>
+bool BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R, int& nsep, int& nnz) {
+  const int n = n_;
+  nsep = nnz = 0;
+  auto lo = lo_offsets;
+  auto S = sep;
   const bool pairs = R.has_pair_blocks() && R.pt.full_offsets.extent(0) > 0;
   if (!pairs || n == 0) {
-    Kokkos::deep_copy(lo_offsets, 0);
-    Kokkos::deep_copy(sep, 0);
-    nnz_ = 0;
-    return;
+    for_rows<Exec>(
+        "lfdem::ic0_pattern_none", n + 1, KOKKOS_LAMBDA(const int i) {
+          lo(i) = 0;
+          if (i < n) S(i) = 0;
+        });
+    return true;
   }
   auto offs = R.pt.full_offsets;
   auto fp = R.pt.full_pairs;
   auto p0 = R.pt.p0, p1 = R.pt.p1;
   auto kd = R.kind;
-  auto lo = lo_offsets;
-  auto S = sep;
   const int m = m_;
   const bool has_sep = m > 1;
-  if (has_sep) {
-    // separator: a particle with an active pair into a lower-numbered domain (so every pair
-    // between two domains has an end in the separator, and domain interiors never couple)
-    Kokkos::parallel_for(
-        "lfdem::ic0_separator", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+  // separator: a particle with an active pair into a lower-numbered domain (so every pair
+  // between two domains has an end in the separator, and domain interiors never couple)
+  for_rows<Exec>(
+      "lfdem::ic0_separator", n, KOKKOS_LAMBDA(const int i) {
+        int s = 0;
+        if (has_sep) {
           const int di = ic0_detail::domain_of(i, n, m);
-          int s = 0;
           for (int e = offs(i); e < offs(i + 1); ++e) {
             const int k = fp(e);
             if (kd(k) == PairNone) continue;
             const int j = p0(k) == i ? p1(k) : p0(k);
             if (ic0_detail::domain_of(j, n, m) < di) s = 1;
           }
-          S(i) = s;
-        });
-    if ((int)sep_list.extent(0) != n) sep_list = IView1D<Mem>("lfdem::ic0_sep_list", n);
+        }
+        S(i) = s;
+      });
+  if (has_sep) {
     auto SL = sep_list;
-    int ns = 0;
-    Kokkos::parallel_scan(
-        "lfdem::ic0_separator_list", Kokkos::RangePolicy<Exec>(0, n),
+    scan_rows<Exec>(
+        "lfdem::ic0_separator_list", n,
         KOKKOS_LAMBDA(const int i, int& upd, const bool final) {
           if (S(i)) {
             if (final) SL(upd) = i;
             ++upd;
           }
         },
-        ns);
-    nsep_ = ns;
-  } else {
-    Kokkos::deep_copy(sep, 0);
+        nsep);
   }
   // count -> scan: row i keeps the active pairs whose other particle comes before it
-  int nnz = 0;
-  Kokkos::parallel_scan(
-      "lfdem::ic0_pattern_scan", Kokkos::RangePolicy<Exec>(0, n),
+  scan_rows<Exec>(
+      "lfdem::ic0_pattern_scan", n,
       KOKKOS_LAMBDA(const int i, int& upd, const bool final) {
         int c = 0;
         const int ki = ic0_detail::rank_key(S, i, n, has_sep);
@@ -283,18 +308,12 @@ void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) 
         if (final && i == n - 1) lo(n) = upd;
       },
       nnz);
-  nnz_ = nnz;
-  if ((int)lo_col.extent(0) < nnz) {
-    const int cap = grown_capacity(nnz, R.npairs());  // one lower block per active pair at most
-    lo_col = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_col"), cap);
-    lo_pair = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_pair"), cap);
-    W = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_W"), cap);
-  }
+  if ((int)lo_col.extent(0) < nnz) return false;
   auto col = lo_col, pr = lo_pair;
   // fill, then sort each row by rank (insertion sort: rows hold a handful of entries);
   // the result does not depend on the full list's order, so it is deterministic.
-  Kokkos::parallel_for(
-      "lfdem::ic0_pattern_fill", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+  for_rows<Exec>(
+      "lfdem::ic0_pattern_fill", n, KOKKOS_LAMBDA(const int i) {
         const int b = lo(i);
         const int ki = ic0_detail::rank_key(S, i, n, has_sep);
         int pos = b;
@@ -314,20 +333,24 @@ void BlockIC0<Exec, DIM>::build_pattern(const ResistanceOperator<Exec, DIM>& R) 
           pr(q) = k;
         }
       });
+  return true;
 }
 
+// One factorisation at shift alpha; fixed = the pivots replaced (local_pivots). Loops:
+// count_rows, so that it runs in a host team too.
 template <class Exec, int DIM>
-bool BlockIC0<Exec, DIM>::numeric(const ResistanceOperator<Exec, DIM>& R, double alpha) {
+bool BlockIC0<Exec, DIM>::numeric(const ResistanceOperator<Exec, DIM>& R, double alpha, int nnz, int nsep,
+                                  int& fixed) {
   const int n = n_, m = m_;
-  const bool pairs = nnz_ > 0;
+  const bool pairs = nnz > 0;
   const ic0_detail::RowFactor<ND, IView1D<Mem>, BlockView, IView1D<Mem>> row{
       lo_offsets, lo_col, lo_pair, R.pt.p1, R.diag, R.off, W, Dinv, sep, n, m > 1, 1.0 + alpha, local_pivots_};
   auto S = sep;
   int bad = 0, fix = 0, fix_sep = 0;
   // One work item per domain: within it the factorisation is a sequential recurrence over its
   // interior particles; then the separator, in one work item after every domain.
-  Kokkos::parallel_reduce(
-      "lfdem::ic0_factor", Kokkos::RangePolicy<Exec>(0, m),
+  count_rows<Exec>(
+      "lfdem::ic0_factor", m,
       KOKKOS_LAMBDA(const int d, int& nbad, int& nfix) {
         const int i_end = ic0_detail::domain_begin(d + 1, n, m);
         for (int i = ic0_detail::domain_begin(d, n, m); i < i_end; ++i) {
@@ -341,11 +364,11 @@ bool BlockIC0<Exec, DIM>::numeric(const ResistanceOperator<Exec, DIM>& R, double
         }
       },
       bad, fix);
-  if (bad == 0 && nsep_ > 0) {
+  if (bad == 0 && nsep > 0) {
     auto SL = sep_list;
-    const int ns = nsep_;
-    Kokkos::parallel_reduce(
-        "lfdem::ic0_factor_separator", Kokkos::RangePolicy<Exec>(0, 1),
+    const int ns = nsep;
+    count_rows<Exec>(
+        "lfdem::ic0_factor_separator", 1,
         KOKKOS_LAMBDA(const int, int& nbad, int& nfix) {
           for (int s = 0; s < ns; ++s) {
             const int st = row(SL(s), pairs);
@@ -358,31 +381,54 @@ bool BlockIC0<Exec, DIM>::numeric(const ResistanceOperator<Exec, DIM>& R, double
         },
         bad, fix_sep);
   }
-  local_fixed_ = fix + fix_sep;
+  fixed = fix + fix_sep;
   return bad == 0;
 }
 
+// The pattern and the first shift that factors; on a host of several threads (set_team) in
+// one host team: the ~6 loops of a factorisation as one OpenMP region (each was a Kokkos region
+// of its own: perf/README.md "Session 19"). Integer sums only, so the same factor either way.
 template <class Exec, int DIM>
 bool BlockIC0<Exec, DIM>::factor(const ResistanceOperator<Exec, DIM>& R) {
-  build_pattern(R);
-  if ((int)t_.extent(0) != n_ * ND) t_ = Scratch("lfdem::ic0_t", n_ * ND, 2);
-  // the column-split sweeps' output, only where apply_dot splits the columns over threads
-  const bool split = m_ == 1 && Exec().concurrency() > 1;
-  if (split && (int)zs_.extent(0) != n_ * ND) zs_ = Scratch("lfdem::ic0_zs", n_ * ND, 2);
-  if (!split) zs_ = Scratch();
-  if ((int)dots_.extent(0) != chunks()) {
-    dots_ = Kokkos::View<double* [2], Mem>("lfdem::ic0_dots", chunks());
-    dots_host_ = Kokkos::create_mirror_view(dots_);
-  }
-  static const double shifts[] = {0.0, 1e-3, 1e-2, 1e-1, 1.0};
-  for (double a : shifts) {
-    if (numeric(R, a)) {
-      shift_ = a;
-      return true;
+  n_ = R.n();
+  m_ = n_ > 0 ? domains_for(n_, chunk_rows_) : 1;
+  reserve(R);
+  struct Out {
+    bool fits = true, ok = false;
+    int nsep = 0, nnz = 0, fixed = 0;
+    double shift = -1;
+  };
+  auto run = [&](Out& o) {
+    o.fits = build_pattern(R, o.nsep, o.nnz);
+    if (!o.fits) return;
+    static const double shifts[] = {0.0, 1e-3, 1e-2, 1e-1, 1.0};
+    for (double a : shifts) {
+      if (numeric(R, a, o.nnz, o.nsep, o.fixed)) {
+        o.ok = true;
+        o.shift = a;
+        return;
+      }
+    }
+  };
+  Out out;
+  bool done = false;
+  if constexpr (RowChunk<Exec>::host) {
+    if (team_ && Exec().concurrency() > 1 && current_host_team() == nullptr && !inline_dispatch()) {
+      run_host_team(Exec().concurrency(), [&]() {
+        Out o;
+        run(o);
+        if (host_team_rank() == 0) out = o;
+      });
+      done = true;
     }
   }
-  shift_ = -1;
-  return false;
+  if (!done) run(out);
+  if (!out.fits) throw std::logic_error("BlockIC0::factor: the lower blocks exceed the reserved active pairs");
+  nsep_ = out.nsep;
+  nnz_ = out.nnz;
+  local_fixed_ = out.fixed;
+  shift_ = out.shift;
+  return out.ok;
 }
 
 template <class Exec, int DIM>

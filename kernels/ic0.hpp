@@ -41,7 +41,8 @@
 //   bool ok = M.factor(R);                 // R: a built ResistanceOperator<Exec, DIM>
 //   M.apply(r, z, ncols);                  // z = M^-1 r, first ncols columns
 //   M.shift(); M.lower_blocks(); M.set_chunk_rows(r); M.chunks() (the domains m);
-//   M.separator_size()
+//   M.separator_size(); M.set_team(on) (factor() as one host team on a multi-threaded host:
+//   its loops are for_rows / scan_rows / count_rows, kernels/row_reduce.hpp)
 //   M2.share_factor(M);                    // M2 = M's factor (views shared) with scratch of its
 //                                          // own, so that M and M2 can sweep different columns
 //                                          // on two host threads at once (kernels/host_tasks.hpp)
@@ -70,6 +71,9 @@ class BlockIC0 {
   int lower_blocks() const { return nnz_; }
   int n() const { return n_; }
   void set_chunk_rows(int r) { chunk_rows_ = r > 0 ? r : 1; }
+  // factor() on a host of several threads as one host team (default), or as Kokkos regions;
+  // the same factor either way
+  void set_team(bool on) { team_ = on; }
   int chunk_rows() const { return chunk_rows_; }
   int chunks() const { return n_ > 0 ? m_ : 0; }
   int separator_size() const { return nsep_; }
@@ -85,8 +89,16 @@ class BlockIC0 {
   IView1D<Mem> sep_list;  // the separator particles, ascending (first separator_size())
 
   // (public: nvcc forbids extended lambdas in private member functions)
-  void build_pattern(const ResistanceOperator<Exec, DIM>& R);
-  bool numeric(const ResistanceOperator<Exec, DIM>& R, double alpha);
+  void reserve(const ResistanceOperator<Exec, DIM>& R);
+  bool build_pattern(const ResistanceOperator<Exec, DIM>& R, int& nsep, int& nnz);
+  bool numeric(const ResistanceOperator<Exec, DIM>& R, double alpha, int nnz, int nsep, int& fixed);
+  // one factorisation at shift alpha on the pattern of the last factor() (tests)
+  bool numeric(const ResistanceOperator<Exec, DIM>& R, double alpha) {
+    int fixed = 0;
+    const bool ok = numeric(R, alpha, nnz_, nsep_, fixed);
+    local_fixed_ = fixed;
+    return ok;
+  }
   // Private per-column scratch (columns apart, unlike MultiVec): with one work item per chunk
   // and column, the sweeps write here instead of into z, whose interleaved columns would put
   // both threads on the same cache lines (false sharing); z is filled row-parallel afterwards.
@@ -98,7 +110,7 @@ class BlockIC0 {
  private:
   int n_ = 0, nnz_ = 0, chunk_rows_ = 1000, m_ = 1, nsep_ = 0;
   double shift_ = 0;
-  bool local_pivots_ = true;
+  bool local_pivots_ = true, team_ = true;
   int local_fixed_ = 0;  // pivots replaced in the last factorisation
   Scratch t_;   // backward-sweep accumulator
   Scratch zs_;  // the sweeps' output when the two columns are swept by different work items

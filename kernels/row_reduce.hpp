@@ -14,11 +14,21 @@
 //   reduce_rows<Exec>(label, n, f, s0, s1, s2, s3)   f(int row, double& a0, ..., double& a3)
 // f adds its row's contributions to the a's (a KOKKOS_LAMBDA or functor, not a generic lambda).
 //   for_rows<Exec>(label, n, f)                      f(int row), a parallel_for over rows
+//   count_rows<Exec>(label, n, f, c0 [, c1, c2])     int sums, f(int row, int& a0, ...): a
+//                                                    parallel_reduce (integers: any order
+//                                                    gives the same sums)
+//   scan_rows<Exec>(label, n, f, total)              f(int row, int& upd, bool final), Kokkos
+//                                                    parallel_scan's contract (exclusive prefix
+//                                                    in upd on the final pass); total = the sum
 // On a thread inside run_host_tasks (kernels/host_tasks.hpp) both run inline: plain loops over
 // the same chunks in order, i.e. Kokkos::Serial's arithmetic, without Kokkos dispatch.
 // On a member of a host team (kernels/host_team.hpp) both run that member's share of the rows
 // (chunks) and wait for the others; reduce_rows then adds every chunk's partial sums in chunk
 // order on every member: Kokkos::Serial's arithmetic again, on any number of members.
+// count_rows and scan_rows likewise (inline on a host-task thread; in a team each member's
+// rows, the members' sums exchanged through the team's partials buffer, and a scan's second
+// pass from the member's prefix, then the barrier), so that code made of these four loops can
+// run inside run_host_team.
 #include <Kokkos_Core.hpp>
 
 #include <utility>
@@ -84,6 +94,20 @@ void team_chunks(HostTeam& tm, int n, const F& f, std::index_sequence<I...>, S&.
   }
   tm.barrier(me);
   for (int it = 0; it < items; ++it) ((s += part[it * K + I]), ...);
+}
+// A team member's rows' integer sums, exchanged: every member gets the same totals
+template <class F, class... S, std::size_t... I>
+void team_counts(HostTeam& tm, int n, const F& f, std::index_sequence<I...>, S&... s) {
+  constexpr int K = sizeof...(S);
+  const int me = host_team_rank(), nt = tm.size();
+  int b, e;
+  tm.row_range(me, n, b, e);
+  int l[K] = {};
+  for (int r = b; r < e; ++r) f(r, l[I]...);
+  double* part = tm.partials(me, nt * K);  // small integers: exact in doubles
+  ((part[me * K + I] = l[I]), ...);
+  tm.barrier(me);
+  for (int m = 0; m < nt; ++m) ((s += (int)part[m * K + I]), ...);
 }
 }  // namespace row_reduce_detail
 template <class Exec, class F, class... S>
@@ -157,6 +181,55 @@ void reduce_rows(const char* label, int n, const F& f, double& s0, double& s1, d
         t3 += l3;
       },
       s0, s1, s2, s3);
+}
+
+// count_rows<Exec>(label, n, f, c...): integer sums over rows (see the top of this file)
+template <class Exec, class F, class... S>
+void count_rows(const char* label, int n, const F& f, S&... s) {
+  static_assert(sizeof...(S) >= 1 && sizeof...(S) <= 3, "count_rows: one to three sums");
+  ((s = 0), ...);
+  if constexpr (RowChunk<Exec>::host) {
+    if (HostTeam* tm = current_host_team()) {
+      row_reduce_detail::team_counts(*tm, n, f, std::index_sequence_for<S...>{}, s...);
+      return;
+    }
+    if (inline_dispatch()) {
+      for (int r = 0; r < n; ++r) f(r, s...);
+      return;
+    }
+  }
+  Kokkos::parallel_reduce(label, Kokkos::RangePolicy<Exec>(0, n), f, s...);
+}
+
+// scan_rows<Exec>(label, n, f, total): an exclusive scan over rows (see the top of this file)
+template <class Exec, class F>
+void scan_rows(const char* label, int n, const F& f, int& total) {
+  total = 0;
+  if constexpr (RowChunk<Exec>::host) {
+    if (HostTeam* tm = current_host_team()) {
+      const int me = host_team_rank(), nt = tm->size();
+      int b, e;
+      tm->row_range(me, n, b, e);
+      int local = 0;
+      for (int r = b; r < e; ++r) f(r, local, false);
+      double* part = tm->partials(me, nt);
+      part[me] = local;
+      tm->barrier(me);
+      int upd = 0;
+      for (int m = 0; m < nt; ++m) {
+        if (m == me) upd = total;
+        total += (int)part[m];
+      }
+      for (int r = b; r < e; ++r) f(r, upd, true);
+      tm->barrier(me);  // the final pass's writes, seen by every member's next loop
+      return;
+    }
+    if (inline_dispatch()) {
+      for (int r = 0; r < n; ++r) f(r, total, true);
+      return;
+    }
+  }
+  Kokkos::parallel_scan(label, Kokkos::RangePolicy<Exec>(0, n), f, total);
 }
 
 }  // namespace lfdem

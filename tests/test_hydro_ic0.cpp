@@ -389,3 +389,41 @@ BACKEND_TEST_CASE("block IC(0) breakdown: local pivots keep M SPD in one factori
   ic0_local_pivots<Exec, 3>(1, -0.3);
   ic0_local_pivots<Exec, 3>(2, -0.3);
 }
+
+// factor() as one host team (set_team, the default) and as Kokkos regions: the same pattern,
+// separator and factor bitwise (integer sums only), on any host thread count; on Serial and on
+// a device both are the Kokkos path
+BACKEND_TEST_CASE("block IC(0): the factor as one host team = as Kokkos regions", "[hydro][ic0][host_team]") {
+  for (int domains : {1, 2, 4}) {
+    auto s = hydro_test::jittered_scene<Exec>(2, 41);
+    auto R = hydro_test::operator_of<Exec, 2>(s);
+    BlockIC0<Exec, 2> a, b;
+    a.set_chunk_rows(s.parts.n / domains);
+    b.set_chunk_rows(s.parts.n / domains);
+    b.set_team(false);
+    REQUIRE(a.factor(R));
+    REQUIRE(b.factor(R));
+    INFO(Exec::name() << " x" << Exec().concurrency() << ", " << domains << " domains");
+    REQUIRE(a.chunks() == domains);
+    CHECK(a.separator_size() == b.separator_size());
+    CHECK((domains == 1 || a.separator_size() > 0));
+    REQUIRE(a.lower_blocks() == b.lower_blocks());
+    CHECK(a.lower_blocks() == R.active_pairs());  // each active pair: one lower block
+    CHECK(a.shift() == b.shift());
+    const int n = s.parts.n, nnz = a.lower_blocks();
+    auto h = [](const auto& v) { return Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v); };
+    auto ao = h(a.lo_offsets), bo = h(b.lo_offsets), ac = h(a.lo_col), bc = h(b.lo_col);
+    auto as = h(a.sep), bs = h(b.sep), aw = h(a.W), bw = h(b.W), ad = h(a.Dinv), bd = h(b.Dinv);
+    int unequal = 0;
+    for (int i = 0; i <= n; ++i) unequal += ao(i) != bo(i);
+    for (int i = 0; i < n; ++i) unequal += as(i) != bs(i);
+    for (int q = 0; q < nnz; ++q) unequal += ac(q) != bc(q);
+    for (int q = 0; q < nnz; ++q)
+      for (int x = 0; x < 3; ++x)
+        for (int y = 0; y < 3; ++y) unequal += aw(q, x, y) != bw(q, x, y);
+    for (int i = 0; i < n; ++i)
+      for (int x = 0; x < 3; ++x)
+        for (int y = 0; y < 3; ++y) unequal += ad(i, x, y) != bd(i, x, y);
+    CHECK(unequal == 0);
+  }
+}

@@ -136,27 +136,74 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
   n_ = n;
   npairs_ = np;
   n_active_ = n_lub_ = n_dash_ = 0;
+  if ((int)rowoff.extent(0) != n + 1) rowoff = IView1D<Mem>("lfdem::R_rowoff", n + 1);
   refresh_coeffs(p, table);
+  // the two phases; on a host of several threads (set_team) as one host team (seven Kokkos
+  // regions per step were one each: perf/README.md "Session 19"), the row copy grown between
+  // them only where it does not fit (then the second phase after the team). Integer sums
+  // only: the same blocks either way.
+  int cnt[4] = {0, 0, 0, 0}, bad = 0;  // active, lubricated, dashpot pairs, row entries
+  bool pairs_done = false, diag_done = false;
+  if constexpr (RowChunk<Exec>::host) {
+    if (team_ && Exec().concurrency() > 1 && current_host_team() == nullptr && !inline_dispatch()) {
+      const int cap = (int)rowblk.extent(0);
+      run_host_team(Exec().concurrency(), [&]() {
+        int c[4], b = 0;
+        build_pairs(contact_state, c[0], c[1], c[2], c[3]);
+        const bool fits = c[3] <= cap;
+        if (fits) build_diag(b);
+        if (host_team_rank() == 0) {
+          for (int q = 0; q < 4; ++q) cnt[q] = c[q];
+          bad = b;
+          pairs_done = true;
+          diag_done = fits;
+        }
+      });
+    }
+  }
+  if (!pairs_done) build_pairs(contact_state, cnt[0], cnt[1], cnt[2], cnt[3]);
+  n_active_ = cnt[0];
+  n_lub_ = cnt[1];
+  n_dash_ = cnt[2];
+  if (!diag_done) {
+    const int nrow_entries = cnt[3];
+    if ((int)rowblk.extent(0) < nrow_entries) {
+      const int cap = grown_capacity(nrow_entries, 2 * np);  // each pair sits in two rows
+      rowblk = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rowblk"), cap);
+      rownbr = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rownbr"), cap);
+    }
+    build_diag(bad);
+  }
+  n_bad_diag_ = bad;
+}
+
+// build()'s first phase: each pair's kind, coefficients and blocks, the counts, and the
+// offsets of the row copy (RO, a scan over the rows' active entries); loops of
+// kernels/row_reduce.hpp only and no allocation, so that it runs in a host team
+template <class Exec, int DIM>
+void ResistanceOperator<Exec, DIM>::build_pairs(const IView1D<Mem>& contact_state, int& na, int& nl, int& nd,
+                                                int& nrow_entries) {
+  na = nl = nd = nrow_entries = 0;
+  const int np = npairs_, n = n_;
   auto RC = rcoef;
   auto CI = coef_index;
-
-  auto p0 = table.p0, p1 = table.p1;
-  auto nvec = table.nvec;
-  auto dist = table.dist;
-  auto xiv = table.xi;
-  auto rad = p.radius;
+  auto p0 = pt.p0, p1 = pt.p1;
+  auto nvec = pt.nvec;
+  auto dist = pt.dist;
+  auto xiv = pt.xi;
+  auto rad = parts.radius;
   auto kd = kind;
   auto vx = sx, vy = sy;
   auto D0 = d0, D1 = d1, OF = off;
   const bool use_state = contact_state.extent(0) == (size_t)np && np > 0;
   auto st = contact_state;
-  const int lub = hs.lub_model;
-  const double delta = hs.delta, lmg = hs.lub_max_gap, cn = hs.dash_cn, ct = hs.dash_ct;
-  const bool dash = hs.dashpots();
+  const int lub = hs_.lub_model;
+  const double delta = hs_.delta, lmg = hs_.lub_max_gap, cn = hs_.dash_cn, ct = hs_.dash_ct;
+  const bool dash = hs_.dashpots();
 
   if (np > 0) {
-    Kokkos::parallel_for(
-        "lfdem::R_pair_blocks", Kokkos::RangePolicy<Exec>(0, np), KOKKOS_LAMBDA(const int k) {
+    for_rows<Exec>(
+        "lfdem::R_pair_blocks", np, KOKKOS_LAMBDA(const int k) {
           const int i = p0(k), j = p1(k);
           const double a0 = rad(i), a1 = rad(j);
           const double xi = xiv(k);
@@ -201,9 +248,8 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
           // from W0: (B^12)^T -> YB_12; C^21 = C^12.
           fill_pair_block<DIM>(OF, k, XA[1], YA[1], YB[2], YB[1], YC[1], n);
         });
-    int na = 0, nl = 0, nd = 0;
-    Kokkos::parallel_reduce(
-        "lfdem::R_count", Kokkos::RangePolicy<Exec>(0, np),
+    count_rows<Exec>(
+        "lfdem::R_count", np,
         KOKKOS_LAMBDA(const int k, int& a, int& l, int& d) {
           const int v = kd(k);
           a += v != PairNone ? 1 : 0;
@@ -211,24 +257,15 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
           d += v == PairDashpot ? 1 : 0;
         },
         na, nl, nd);
-    n_active_ = na;
-    n_lub_ = nl;
-    n_dash_ = nd;
   }
-
-  // diagonal blocks: drag + sum of the pair diagonal blocks (gather), then inverses
-  auto offs = table.full_offsets;
-  auto fp = table.full_pairs;
+  auto offs = pt.full_offsets;
+  auto fp = pt.full_pairs;
   const bool have_pairs = np > 0 && offs.extent(0) > 0;
-  auto DG = diag, DI = dinv;
-  const double sd = hs.sd;
   // active entries per row -> scan -> offsets of the compacted row-ordered block copy
-  if ((int)rowoff.extent(0) != n + 1) rowoff = IView1D<Mem>("lfdem::R_rowoff", n + 1);
   auto RO = rowoff;
-  int nrow_entries = 0;
   if (have_pairs) {
-    Kokkos::parallel_scan(
-        "lfdem::R_row_scan", Kokkos::RangePolicy<Exec>(0, n),
+    scan_rows<Exec>(
+        "lfdem::R_row_scan", n,
         KOKKOS_LAMBDA(const int i, int& upd, const bool final) {
           int c = 0;
           for (int e = offs(i); e < offs(i + 1); ++e) c += kd(fp(e)) != PairNone ? 1 : 0;
@@ -238,18 +275,30 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
         },
         nrow_entries);
   } else {
-    Kokkos::deep_copy(rowoff, 0);
+    for_rows<Exec>("lfdem::R_row_zero", n + 1, KOKKOS_LAMBDA(const int i) { RO(i) = 0; });
   }
-  if ((int)rowblk.extent(0) < nrow_entries) {
-    const int cap = grown_capacity(nrow_entries, 2 * np);  // each pair sits in two rows
-    rowblk = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rowblk"), cap);
-    rownbr = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::R_rownbr"), cap);
-  }
+}
+
+// build()'s second phase: the diagonal blocks (drag + the pairs' diagonal blocks, gathered)
+// and their inverses, and the row copy of the off-diagonal blocks (rowblk holds the entries
+// the first phase counted); bad = the failed inversions
+template <class Exec, int DIM>
+void ResistanceOperator<Exec, DIM>::build_diag(int& bad) {
+  const int np = npairs_, n = n_;
+  auto p0 = pt.p0, p1 = pt.p1;
+  auto rad = parts.radius;
+  auto kd = kind;
+  auto D0 = d0, D1 = d1, OF = off;
+  auto offs = pt.full_offsets;
+  auto fp = pt.full_pairs;
+  const bool have_pairs = np > 0 && offs.extent(0) > 0;
+  auto DG = diag, DI = dinv;
+  const double sd = hs_.sd;
+  auto RO = rowoff;
   auto RB = rowblk;
   auto RN = rownbr;
-  int bad = 0;
-  Kokkos::parallel_reduce(
-      "lfdem::R_diag", Kokkos::RangePolicy<Exec>(0, n),
+  count_rows<Exec>(
+      "lfdem::R_diag", n,
       KOKKOS_LAMBDA(const int i, int& nbad) {
         double A[ND][ND];
         for (int a = 0; a < ND; ++a)
@@ -296,7 +345,6 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
           }
       },
       bad);
-  n_bad_diag_ = bad;
 }
 
 template <class Exec, int DIM>

@@ -256,6 +256,17 @@ class ResistanceOperator {
   // coef_index from radius_values_; false if a pair's radius is not among them
   bool index_pairs(const Particles<Mem>& p, const PairTable<Mem>& table);
   void size_coeffs(int entries);  // rcoef/scoef of that many entries
+  // build()'s two phases (public: nvcc lambdas): the pair blocks, their counts and the row
+  // copy's offsets; then the diagonal blocks, their inverses and the row copy. Loops of
+  // kernels/row_reduce.hpp only, no allocation: build() runs them as one host team
+  void build_pairs(const IView1D<Mem>& contact_state, int& na, int& nl, int& nd, int& nrow_entries);
+  void build_diag(int& bad);
+  // build() on a host of several threads as one host team (default), or as Kokkos regions;
+  // the same blocks either way
+  void set_team(bool on) { team_ = on; }
+
+ private:
+  bool team_ = true;
 };
 
 #define LFDEM_RESISTANCE_SIGNATURES(X, E, D) X template class ResistanceOperator<E, D>;

@@ -463,3 +463,49 @@ BACKEND_TEST_CASE("stress sums: the per-pair sums are the particles' stresslets 
   run(std::integral_constant<int, 2>());
   run(std::integral_constant<int, 3>());
 }
+
+// build() as one host team (set_team, the default) and as Kokkos regions: the same kinds,
+// counts, diagonal blocks, inverses and row copy, bitwise, on any host thread count. A fresh
+// operator's first build has no row copy yet (it is grown between the two phases, after the
+// team); its second build of the same scene fits (both phases in the team).
+BACKEND_TEST_CASE("resistance build: one host team = Kokkos regions, with and without a grown row copy",
+                  "[hydro][blocks][host_team]") {
+  for (int dim : {2, 3}) {
+    auto s = hydro_test::jittered_scene<Exec>(dim, 17 + dim);
+    auto check = [&](auto tag) {
+      constexpr int D = decltype(tag)::value;
+      ResistanceOperator<Exec, D> a, b;
+      b.set_team(false);
+      const IView1D<typename Exec::memory_space> none;
+      b.build(s.parts, s.pt, none, hydro_test::settings());
+      for (int pass = 0; pass < 2; ++pass) {
+        a.build(s.parts, s.pt, none, hydro_test::settings());
+        INFO(Exec::name() << " x" << Exec().concurrency() << ", " << D << "D, build " << pass);
+        REQUIRE(a.active_pairs() > 0);
+        CHECK(a.active_pairs() == b.active_pairs());
+        CHECK(a.lubricated_pairs() == b.lubricated_pairs());
+        CHECK(a.dashpot_pairs() == b.dashpot_pairs());
+        CHECK(a.failed_diagonal_inversions() == b.failed_diagonal_inversions());
+        auto h = [](const auto& v) { return Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), v); };
+        auto ak = h(a.kind), bk = h(b.kind), ao = h(a.rowoff), bo = h(b.rowoff), an = h(a.rownbr), bn = h(b.rownbr);
+        auto ag = h(a.diag), bg = h(b.diag), ai = h(a.dinv), bi = h(b.dinv), ar = h(a.rowblk), br = h(b.rowblk);
+        const int n = a.n(), np = a.npairs(), ne = ao(n);
+        constexpr int ND = DimTraits<D>::ndof;
+        int unequal = 0;
+        for (int k = 0; k < np; ++k) unequal += ak(k) != bk(k);
+        for (int i = 0; i <= n; ++i) unequal += ao(i) != bo(i);
+        for (int q = 0; q < ne; ++q) {
+          unequal += an(q) != bn(q);
+          for (int x = 0; x < ND; ++x)
+            for (int y = 0; y < ND; ++y) unequal += ar(q, x, y) != br(q, x, y);
+        }
+        for (int i = 0; i < n; ++i)
+          for (int x = 0; x < ND; ++x)
+            for (int y = 0; y < ND; ++y) unequal += ag(i, x, y) != bg(i, x, y) || ai(i, x, y) != bi(i, x, y);
+        CHECK(unequal == 0);
+      }
+    };
+    if (dim == 2) check(std::integral_constant<int, 2>{});
+    else check(std::integral_constant<int, 3>{});
+  }
+}

@@ -180,7 +180,8 @@ class SimImpl final : public SimulationBase {
     const int chunk = p_.ic0_chunk > 0 ? p_.ic0_chunk : std::max(1, std::min(1000, c.n() / 2));
     ic_.set_chunk_rows(Exec().concurrency() > 1 ? chunk : std::numeric_limits<int>::max());
     ic_.set_local_pivots(p_.ic0_local_pivots);
-    ic_.set_team(p_.cg_team);  // the factorisation as one host team where CG is one (session 19)
+    ic_.set_team(p_.cg_team);  // the factorisation and the operator build as one host team
+    R_.set_team(p_.cg_team);   // each, where CG is one (session 19)
     // the columns apart: stress control, a step on one host thread, two threads to run them on.
     // Not beside a multi-threaded Exec: at N = 2000 on two OpenMP threads they were 4 % slower
     // than both columns over both threads with the IC(0) domains (1.19-1.26 against 1.14-1.21 ms

@@ -366,11 +366,13 @@ const std::vector<KeyDef>& key_table() {
                   "together (perf/README.md \"Session 14\", \"Session 15\"). false: together, "
                   "both columns through every iteration"));
     v.push_back(B("solver", "cg_team", &P::cg_team,
-                  "where the step runs on two or more host threads (OpenMP): each CG solve in one "
-                  "parallel region, the threads sharing its row loops with a spin barrier after each "
-                  "(a Kokkos region per loop costs a fork and a join), its sums added in Kokkos "
-                  "Serial's order, so the solve gives the same result on any thread count "
-                  "(perf/README.md \"Session 16\"). false: a Kokkos parallel region per loop"));
+                  "where the step runs on two or more host threads (OpenMP): the solve phase (the "
+                  "initial guess, the CG solves, the drift removal), the IC(0) factorisation and the "
+                  "resistance operator's build each in one parallel region, the threads sharing their "
+                  "row loops with a spin barrier after each (a Kokkos region per loop costs a fork and "
+                  "a join), the solve phase's sums added in Kokkos Serial's order, so the solve gives "
+                  "the same result on any thread count (perf/README.md \"Session 16\", \"Session "
+                  "19\"). false: a Kokkos parallel region per loop"));
     // run
     v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
                   "total strain to run, > 0"));

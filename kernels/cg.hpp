@@ -413,21 +413,14 @@ CGResult pcg_solve(const Op& A, const MultiVec<typename Exec::memory_space>& b,
 // OpenMP joins the threads' partial sums in Kokkos' order instead. Why: perf/README.md
 // "Session 16" (N = 500: the solve's ~6 row loops per iteration as Kokkos regions made two
 // threads no faster than one).
-// cg_runs_in_team<Exec>(team): whether pcg_solve_team(..., team) solves a system with rows on
-// a host team (the run summary counts those solves)
-template <class Exec>
-bool cg_runs_in_team(bool team) {
-  if constexpr (RowChunk<Exec>::host)
-    return team && Exec().concurrency() > 1 && current_host_team() == nullptr && !inline_dispatch();
-  (void)team;
-  return false;
-}
+// (whether it does: opens_host_team<Exec>(team), kernels/row_reduce.hpp; the run summary
+// counts those solves)
 template <class Exec, class Op>
 CGResult pcg_solve_team(const Op& A, const MultiVec<typename Exec::memory_space>& b,
                         const MultiVec<typename Exec::memory_space>& x, int ncols, double tol,
                         int max_iter, CGWorkspace<Exec>& ws, bool team) {
   if constexpr (RowChunk<Exec>::host) {
-    if (cg_runs_in_team<Exec>(team) && b.extent(0) > 0) {
+    if (opens_host_team<Exec>(team) && b.extent(0) > 0) {
       ws.resize((int)b.extent(0), ncols);  // no allocation inside the team
       CGResult out;
       run_host_team(Exec().concurrency(), [&]() {

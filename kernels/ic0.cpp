@@ -227,11 +227,17 @@ void BlockIC0<Exec, DIM>::reserve(const ResistanceOperator<Exec, DIM>& R) {
     lo_pair = IView1D<Mem>(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_pair"), cap);
     W = BlockView(Kokkos::view_alloc(Kokkos::WithoutInitializing, "lfdem::ic0_W"), cap);
   }
-  if ((int)t_.extent(0) != n * ND) t_ = Scratch("lfdem::ic0_t", n * ND, 2);
   // the column-split sweeps' output, only where apply_dot splits the columns over threads
   const bool split = m_ == 1 && Exec().concurrency() > 1;
   if (split && (int)zs_.extent(0) != n * ND) zs_ = Scratch("lfdem::ic0_zs", n * ND, 2);
   if (!split) zs_ = Scratch();
+  size_sweep_scratch();
+}
+
+// the sweeps' accumulator and per-domain r.z for n_ particles in chunks() domains
+template <class Exec, int DIM>
+void BlockIC0<Exec, DIM>::size_sweep_scratch() {
+  if ((int)t_.extent(0) != n_ * ND) t_ = Scratch("lfdem::ic0_t", n_ * ND, 2);
   if ((int)dots_.extent(0) != chunks()) {
     dots_ = Kokkos::View<double* [2], Mem>("lfdem::ic0_dots", chunks());
     dots_host_ = Kokkos::create_mirror_view(dots_);
@@ -413,7 +419,7 @@ bool BlockIC0<Exec, DIM>::factor(const ResistanceOperator<Exec, DIM>& R) {
   Out out;
   bool done = false;
   if constexpr (RowChunk<Exec>::host) {
-    if (team_ && Exec().concurrency() > 1 && current_host_team() == nullptr && !inline_dispatch()) {
+    if (opens_host_team<Exec>(team_)) {
       run_host_team(Exec().concurrency(), [&]() {
         Out o;
         run(o);
@@ -442,11 +448,7 @@ void BlockIC0<Exec, DIM>::share_factor(const BlockIC0& f) {
   dots_ = d;
   dots_host_ = dh;
   zs_ = Scratch();  // apply_dot's column split is for two columns in one call
-  if ((int)t_.extent(0) != n_ * ND) t_ = Scratch("lfdem::ic0_t", n_ * ND, 2);
-  if ((int)dots_.extent(0) != chunks()) {
-    dots_ = Kokkos::View<double* [2], Mem>("lfdem::ic0_dots", chunks());
-    dots_host_ = Kokkos::create_mirror_view(dots_);
-  }
+  size_sweep_scratch();
 }
 
 template <class Exec, int DIM>

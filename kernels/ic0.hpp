@@ -112,6 +112,7 @@ class BlockIC0 {
   double shift_ = 0;
   bool local_pivots_ = true, team_ = true;
   int local_fixed_ = 0;  // pivots replaced in the last factorisation
+  void size_sweep_scratch();
   Scratch t_;   // backward-sweep accumulator
   Scratch zs_;  // the sweeps' output when the two columns are swept by different work items
   Kokkos::View<double* [2], Mem> dots_;  // r.z per domain and column

@@ -145,7 +145,7 @@ void ResistanceOperator<Exec, DIM>::build(const Particles<Mem>& p, const PairTab
   int cnt[4] = {0, 0, 0, 0}, bad = 0;  // active, lubricated, dashpot pairs, row entries
   bool pairs_done = false, diag_done = false;
   if constexpr (RowChunk<Exec>::host) {
-    if (team_ && Exec().concurrency() > 1 && current_host_team() == nullptr && !inline_dispatch()) {
+    if (opens_host_team<Exec>(team_)) {
       const int cap = (int)rowblk.extent(0);
       run_host_team(Exec().concurrency(), [&]() {
         int c[4], b = 0;

@@ -183,6 +183,18 @@ void reduce_rows(const char* label, int n, const F& f, double& s0, double& s1, d
       s0, s1, s2, s3);
 }
 
+// opens_host_team<Exec>(on): whether code made of these loops should run here as one host team
+// of Exec's threads (run_host_team): asked for (on), a host space of several threads, and not
+// already on a team member or a host-task thread (there the loops run as they are). The one
+// rule of pcg_solve_team, BlockIC0::factor and ResistanceOperator::build.
+template <class Exec>
+bool opens_host_team(bool on) {
+  if constexpr (RowChunk<Exec>::host)
+    return on && Exec().concurrency() > 1 && current_host_team() == nullptr && !inline_dispatch();
+  (void)on;
+  return false;
+}
+
 // count_rows<Exec>(label, n, f, c...): integer sums over rows (see the top of this file)
 template <class Exec, class F, class... S>
 void count_rows(const char* label, int n, const F& f, S&... s) {

@@ -332,7 +332,7 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
     };
     bool in_team = false;
     if constexpr (RowChunk<Exec>::host) {
-      if (cg_runs_in_team<Exec>(p_.cg_team) && !apart && b_.extent(0) > 0) {
+      if (opens_host_team<Exec>(p_.cg_team) && b_.extent(0) > 0) {  // (apart: one-thread Exec only)
         in_team = true;
         // nothing may allocate inside the team: the workspaces at their sizes first
         const int nrows = (int)b_.extent(0);
@@ -355,7 +355,7 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
     if (seq) ++pht_.cg_seq_solves;
     pht_.cg_iterations += cg.total_iterations();
     if (ncols == 2) pht_.cg_iterations_rp += cg.iterations[1];
-    if (cg_runs_in_team<Exec>(p_.cg_team)) {
+    if (opens_host_team<Exec>(p_.cg_team)) {
       ++pht_.cg_team_solves;
       pht_.cg_team_threads = Exec().concurrency();
     }

@@ -171,8 +171,8 @@ void tangential_increment(const PairTable<typename Exec::memory_space>& pt,
   auto but = base_ut, bur = base_ur;
   const bool roll = cp.rolling() && ur.extent(0) > 0 && bur.extent(0) > 0;
   const double dv = shear_rate * box.lz;  // velocity jump across the sheared boundary
-  Kokkos::parallel_for(
-      "lfdem::tangential_increment", Kokkos::RangePolicy<Exec>(0, pt.npairs),
+  for_rows<Exec>(
+      "lfdem::tangential_increment", pt.npairs,
       KOKKOS_LAMBDA(const int k) {
         // scalars, not arrays: on Kokkos::Serial this lambda is not inlined into the loop, and
         // arrays left in memory made each pair wait on a store-to-load forward (N = 500: 17 us
@@ -227,8 +227,8 @@ void coulomb_update(const PairTable<typename Exec::memory_space>& pt,
                         ? 0
                         : (cp.friction == FrictionModel::Infinite ? 3 : (cp.mu_s > 0 ? 1 : 0));
   const double kn = cp.kn, kt = cp.kt, kr = cp.kr, mus = cp.mu_s, mud = cp.mu_d, mur = cp.mu_r;
-  Kokkos::parallel_for(
-      "lfdem::coulomb_update", Kokkos::RangePolicy<Exec>(0, pt.npairs),
+  for_rows<Exec>(
+      "lfdem::coulomb_update", pt.npairs,
       KOKKOS_LAMBDA(const int k) {
         const double xi = xiv(k);
         int s = st(k);
@@ -305,8 +305,8 @@ void contact_spring_forces(const PairTable<typename Exec::memory_space>& pt,
   auto fnv = pf.fn;
   const bool roll = cp.rolling() && ur.extent(0) > 0;
   const double kn = cp.kn, kt = cp.kt, kr = cp.kr;
-  Kokkos::parallel_for(
-      "lfdem::contact_spring_forces", Kokkos::RangePolicy<Exec>(0, pt.npairs),
+  for_rows<Exec>(
+      "lfdem::contact_spring_forces", pt.npairs,
       KOKKOS_LAMBDA(const int k) {
         const int s = st(k);
         double f[3] = {0, 0, 0}, ta[3] = {0, 0, 0}, tb[3] = {0, 0, 0}, ft[3] = {0, 0, 0};
@@ -366,8 +366,8 @@ void gather_pair_forces(const PairTable<typename Exec::memory_space>& pt,
   auto F = f0;
   auto A = t0, B = t1;
   auto fo = force, to = torque;
-  Kokkos::parallel_for(
-      "lfdem::gather_pair_forces", Kokkos::RangePolicy<Exec>(0, n), KOKKOS_LAMBDA(const int i) {
+  for_rows<Exec>(
+      "lfdem::gather_pair_forces", n, KOKKOS_LAMBDA(const int i) {
         double f[3] = {0, 0, 0}, t[3] = {0, 0, 0};
         if (has_off) {
           for (int e = off(i); e < off(i + 1); ++e) {
@@ -404,8 +404,8 @@ ContactCounts count_contacts(const ContactHistory<typename Exec::memory_space>& 
   if (npairs == 0) return r;
   auto st = hist.state;
   int a = 0, b = 0, c = 0;
-  Kokkos::parallel_reduce(
-      "lfdem::count_contacts", Kokkos::RangePolicy<Exec>(0, npairs),
+  count_rows<Exec>(
+      "lfdem::count_contacts", npairs,
       KOKKOS_LAMBDA(const int k, int& x, int& y, int& z) {
         const int s = st(k);
         x += s >= 1 ? 1 : 0;

@@ -47,6 +47,7 @@
 #include <type_traits>
 
 #include "kernels/pair_range.hpp"
+#include "kernels/row_reduce.hpp"
 #include "kernels/types.hpp"
 #include "kernels/instantiate.hpp"
 
@@ -78,8 +79,8 @@ void update_pair_geometry(const Particles<typename Exec::memory_space>& p, const
   auto rad = p.radius;
   Box b = box;
   b.twod = DIM == 2;  // y is never wrapped in 2D
-  Kokkos::parallel_for(
-      "lfdem::update_pair_geometry", Kokkos::RangePolicy<Exec>(0, pt.npairs),
+  for_rows<Exec>(
+      "lfdem::update_pair_geometry", pt.npairs,
       KOKKOS_LAMBDA(const int k) {
         const int i = p0(k), j = p1(k);
         double dx = pos(j, 0) - pos(i, 0);
@@ -137,8 +138,8 @@ class NeighborList {
     b.twod = DIM == 2;  // y is never wrapped in 2D
     const double dg = strain - strain_build_;
     double m2 = 0;
-    Kokkos::parallel_reduce(
-        "lfdem::nl_max_disp", Kokkos::RangePolicy<Exec>(0, p.n),
+    fold_rows<Exec>(
+        "lfdem::nl_max_disp", p.n,
         KOKKOS_LAMBDA(const int i, double& acc) {
           double dx = pos(i, 0) - ref(i, 0);
           double dy = DIM == 3 ? pos(i, 1) - ref(i, 1) : 0.0;
@@ -149,7 +150,7 @@ class NeighborList {
           const double d2 = dx * dx + dy * dy + dz * dz;
           if (d2 > acc) acc = d2;
         },
-        Kokkos::Max<double>(m2));
+        fold_max(m2));
     return kx::sqrt(m2);
   }
 

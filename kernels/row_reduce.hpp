@@ -20,15 +20,34 @@
 //   scan_rows<Exec>(label, n, f, total)              f(int row, int& upd, bool final), Kokkos
 //                                                    parallel_scan's contract (exclusive prefix
 //                                                    in upd on the final pass); total = the sum
-// On a thread inside run_host_tasks (kernels/host_tasks.hpp) both run inline: plain loops over
-// the same chunks in order, i.e. Kokkos::Serial's arithmetic, without Kokkos dispatch.
-// On a member of a host team (kernels/host_team.hpp) both run that member's share of the rows
-// (chunks) and wait for the others; reduce_rows then adds every chunk's partial sums in chunk
-// order on every member: Kokkos::Serial's arithmetic again, on any number of members.
+//   fold_rows<Exec>(label, n, f, fold_max(m), fold_min(g), fold_sum(c), ...)
+//                                                    f(int row, double& a0, double& a1, ...):
+//                                                    maxima, minima and sums (one to five) of
+//                                                    doubles over rows, each a starting at its
+//                                                    operation's identity (Kokkos'
+//                                                    reduction_identity: -DBL_MAX for a max,
+//                                                    +DBL_MAX for a min, 0 for a sum): the
+//                                                    results of Kokkos' Max/Min/Sum reducers.
+//                                                    Maxima and minima are exact, so the same on
+//                                                    every backend and thread count; so are
+//                                                    counts kept in doubles (f adds 1). Chunked
+//                                                    like reduce_rows: with one pair per Kokkos
+//                                                    work item and five reducer references, the
+//                                                    per-item store and reload of each value
+//                                                    made lfdem::contact_stats as slow on two
+//                                                    threads as on one (N = 500: 12.4 against
+//                                                    11.3 us per call).
+// On a thread inside run_host_tasks (kernels/host_tasks.hpp) for_rows and reduce_rows run
+// inline: plain loops over the same chunks in order, i.e. Kokkos::Serial's arithmetic, without
+// Kokkos dispatch. On a member of a host team (kernels/host_team.hpp) both run that member's
+// share of the rows (chunks) and wait for the others; reduce_rows then adds every chunk's
+// partial sums in chunk order on every member: Kokkos::Serial's arithmetic again, on any
+// number of members.
 // count_rows and scan_rows likewise (inline on a host-task thread; in a team each member's
 // rows, the members' sums exchanged through the team's partials buffer, and a scan's second
 // pass from the member's prefix, then the barrier), so that code made of these four loops can
-// run inside run_host_team.
+// run inside run_host_team. fold_rows likewise: inline in chunk order, or in a team each
+// member's chunks, then every member joins all chunks' values in chunk order.
 #include <Kokkos_Core.hpp>
 
 #include <utility>
@@ -64,23 +83,73 @@ void for_rows(const char* label, int n, const F& f) {
   Kokkos::parallel_for(label, Kokkos::RangePolicy<Exec>(0, n), f);
 }
 
-// On a host-task thread: the chunks of reduce_rows in order, each chunk's partial sums added to
-// the results once (Kokkos Serial's arithmetic); on a host-team member the same sums from the
-// members' chunks; returns false (nothing done) anywhere else.
+// fold_rows (see the top of this file): the operations, and a reference to each result
+namespace fold_ops {
+struct Max {
+  static KOKKOS_INLINE_FUNCTION double identity() { return Kokkos::reduction_identity<double>::max(); }
+  static KOKKOS_INLINE_FUNCTION void join(double& a, double b) {
+    if (b > a) a = b;
+  }
+  static Kokkos::Max<double> reducer(double& r) { return Kokkos::Max<double>(r); }
+};
+struct Min {
+  static KOKKOS_INLINE_FUNCTION double identity() { return Kokkos::reduction_identity<double>::min(); }
+  static KOKKOS_INLINE_FUNCTION void join(double& a, double b) {
+    if (b < a) a = b;
+  }
+  static Kokkos::Min<double> reducer(double& r) { return Kokkos::Min<double>(r); }
+};
+struct Sum {
+  static KOKKOS_INLINE_FUNCTION double identity() { return 0.0; }
+  static KOKKOS_INLINE_FUNCTION void join(double& a, double b) { a += b; }
+  static Kokkos::Sum<double> reducer(double& r) { return Kokkos::Sum<double>(r); }
+};
+}  // namespace fold_ops
+template <class Op>
+struct FoldRef {
+  double& r;
+};
+inline FoldRef<fold_ops::Max> fold_max(double& r) { return {r}; }
+inline FoldRef<fold_ops::Min> fold_min(double& r) { return {r}; }
+inline FoldRef<fold_ops::Sum> fold_sum(double& r) { return {r}; }
+
+// The chunks of reduce_rows and fold_rows: a Kokkos work item's (FoldChunk), all in order on a
+// host-task thread (Kokkos::Serial's arithmetic), or a team member's share and then all in
+// order on every member.
 namespace row_reduce_detail {
-template <int CH, class F, class... S, std::size_t... I>
-void inline_chunks(int n, const F& f, std::index_sequence<I...>, S&... s) {
+// One chunk of CH rows folded from the identities, then joined into t (a Kokkos work item)
+template <class>
+using FoldValue = double;
+template <int CH, class F, class... Op>
+struct FoldChunk {
+  F f;
+  int n;
+  // not a template: Kokkos deduces a single result's type from this signature
+  KOKKOS_INLINE_FUNCTION void operator()(const int it, FoldValue<Op>&... t) const {
+    run(it, std::index_sequence_for<Op...>{}, t...);
+  }
+  template <std::size_t... I>
+  KOKKOS_INLINE_FUNCTION void run(const int it, std::index_sequence<I...>, FoldValue<Op>&... t) const {
+    double l[sizeof...(Op)] = {Op::identity()...};
+    const int r0 = it * CH, r1 = r0 + CH < n ? r0 + CH : n;
+    for (int r = r0; r < r1; ++r) f(r, l[I]...);
+    (Op::join(t, l[I]), ...);
+  }
+};
+// Every chunk folded in order (a host-task thread: Kokkos::Serial's order)
+template <int CH, class F, class... Op, std::size_t... I>
+void fold_inline(int n, const F& f, std::index_sequence<I...>, FoldRef<Op>... r) {
   for (int r0 = 0; r0 < n; r0 += CH) {
     const int r1 = r0 + CH < n ? r0 + CH : n;
-    double l[sizeof...(S)] = {};
-    for (int r = r0; r < r1; ++r) f(r, l[I]...);
-    ((s += l[I]), ...);
+    double l[sizeof...(Op)] = {Op::identity()...};
+    for (int q = r0; q < r1; ++q) f(q, l[I]...);
+    (Op::join(r.r, l[I]), ...);
   }
 }
-// A team member's chunks into the shared partials, then every chunk's partials in order
-template <int CH, class F, class... S, std::size_t... I>
-void team_chunks(HostTeam& tm, int n, const F& f, std::index_sequence<I...>, S&... s) {
-  constexpr int K = sizeof...(S);
+// A team member's chunks into the shared partials; then every member folds all chunks in order
+template <int CH, class F, class... Op, std::size_t... I>
+void fold_team(HostTeam& tm, int n, const F& f, std::index_sequence<I...>, FoldRef<Op>... r) {
+  constexpr int K = sizeof...(Op);
   const int me = host_team_rank();
   const int items = (n + CH - 1) / CH;
   double* part = tm.partials(me, items * K);
@@ -88,12 +157,12 @@ void team_chunks(HostTeam& tm, int n, const F& f, std::index_sequence<I...>, S&.
   tm.chunk_range(me, items, cb, ce);
   for (int it = cb; it < ce; ++it) {
     const int r0 = it * CH, r1 = r0 + CH < n ? r0 + CH : n;
-    double l[K] = {};
-    for (int r = r0; r < r1; ++r) f(r, l[I]...);
+    double l[K] = {Op::identity()...};
+    for (int q = r0; q < r1; ++q) f(q, l[I]...);
     ((part[it * K + I] = l[I]), ...);
   }
   tm.barrier(me);
-  for (int it = 0; it < items; ++it) ((s += part[it * K + I]), ...);
+  for (int it = 0; it < items; ++it) (Op::join(r.r, part[it * K + I]), ...);
 }
 // A team member's rows' integer sums, exchanged: every member gets the same totals
 template <class F, class... S, std::size_t... I>
@@ -110,77 +179,33 @@ void team_counts(HostTeam& tm, int n, const F& f, std::index_sequence<I...>, S&.
   for (int m = 0; m < nt; ++m) ((s += (int)part[m * K + I]), ...);
 }
 }  // namespace row_reduce_detail
-template <class Exec, class F, class... S>
-bool reduce_rows_inline(int n, const F& f, S&... s) {
+// The chunks in a team or inline on a host-task thread; false (nothing done) anywhere else
+template <class Exec, class F, class... Op>
+bool fold_on_host(int n, const F& f, FoldRef<Op>... r) {
   if constexpr (RowChunk<Exec>::host) {
     if (HostTeam* tm = current_host_team()) {
-      row_reduce_detail::team_chunks<RowChunk<Exec>::rows>(*tm, n, f, std::index_sequence_for<S...>{}, s...);
+      row_reduce_detail::fold_team<RowChunk<Exec>::rows>(*tm, n, f, std::index_sequence_for<Op...>{}, r...);
       return true;
     }
     if (inline_dispatch()) {
-      row_reduce_detail::inline_chunks<RowChunk<Exec>::rows>(n, f, std::index_sequence_for<S...>{}, s...);
+      row_reduce_detail::fold_inline<RowChunk<Exec>::rows>(n, f, std::index_sequence_for<Op...>{}, r...);
       return true;
     }
   }
   return false;
 }
 
-template <class Exec, class F>
-void reduce_rows(const char* label, int n, const F& f, double& s0) {
+// reduce_rows<Exec>(label, n, f, s0 [, s1 [, s2, s3]]): see the top of this file
+template <class Exec, class F, class... S>
+void reduce_rows(const char* label, int n, const F& f, S&... s) {
+  static_assert(sizeof...(S) == 1 || sizeof...(S) == 2 || sizeof...(S) == 4, "reduce_rows: 1, 2 or 4 sums");
   constexpr int CH = RowChunk<Exec>::rows;
+  ((s = 0), ...);
+  if (fold_on_host<Exec>(n, f, FoldRef<fold_ops::Sum>{s}...)) return;
   const int items = (n + CH - 1) / CH;
-  s0 = 0;
-  if (reduce_rows_inline<Exec>(n, f, s0)) return;
-  Kokkos::parallel_reduce(
-      label, Kokkos::RangePolicy<Exec>(0, items),
-      KOKKOS_LAMBDA(const int it, double& t0) {
-        double l0 = 0;
-        const int r0 = it * RowChunk<Exec>::rows;
-        const int r1 = r0 + RowChunk<Exec>::rows < n ? r0 + RowChunk<Exec>::rows : n;
-        for (int r = r0; r < r1; ++r) f(r, l0);
-        t0 += l0;
-      },
-      s0);
-}
-
-template <class Exec, class F>
-void reduce_rows(const char* label, int n, const F& f, double& s0, double& s1) {
-  constexpr int CH = RowChunk<Exec>::rows;
-  const int items = (n + CH - 1) / CH;
-  s0 = s1 = 0;
-  if (reduce_rows_inline<Exec>(n, f, s0, s1)) return;
-  Kokkos::parallel_reduce(
-      label, Kokkos::RangePolicy<Exec>(0, items),
-      KOKKOS_LAMBDA(const int it, double& t0, double& t1) {
-        double l0 = 0, l1 = 0;
-        const int r0 = it * RowChunk<Exec>::rows;
-        const int r1 = r0 + RowChunk<Exec>::rows < n ? r0 + RowChunk<Exec>::rows : n;
-        for (int r = r0; r < r1; ++r) f(r, l0, l1);
-        t0 += l0;
-        t1 += l1;
-      },
-      s0, s1);
-}
-
-template <class Exec, class F>
-void reduce_rows(const char* label, int n, const F& f, double& s0, double& s1, double& s2, double& s3) {
-  constexpr int CH = RowChunk<Exec>::rows;
-  const int items = (n + CH - 1) / CH;
-  s0 = s1 = s2 = s3 = 0;
-  if (reduce_rows_inline<Exec>(n, f, s0, s1, s2, s3)) return;
-  Kokkos::parallel_reduce(
-      label, Kokkos::RangePolicy<Exec>(0, items),
-      KOKKOS_LAMBDA(const int it, double& t0, double& t1, double& t2, double& t3) {
-        double l0 = 0, l1 = 0, l2 = 0, l3 = 0;
-        const int r0 = it * RowChunk<Exec>::rows;
-        const int r1 = r0 + RowChunk<Exec>::rows < n ? r0 + RowChunk<Exec>::rows : n;
-        for (int r = r0; r < r1; ++r) f(r, l0, l1, l2, l3);
-        t0 += l0;
-        t1 += l1;
-        t2 += l2;
-        t3 += l3;
-      },
-      s0, s1, s2, s3);
+  Kokkos::parallel_reduce(label, Kokkos::RangePolicy<Exec>(0, items),
+                          row_reduce_detail::FoldChunk<CH, F, decltype((void)s, fold_ops::Sum())...>{f, n},
+                          Kokkos::Sum<double>(s)...);
 }
 
 // opens_host_team<Exec>(on): whether code made of these loops should run here as one host team
@@ -193,6 +218,18 @@ bool opens_host_team(bool on) {
     return on && Exec().concurrency() > 1 && current_host_team() == nullptr && !inline_dispatch();
   (void)on;
   return false;
+}
+
+// fold_rows<Exec>(label, n, f, fold_max(m), ...): see the top of this file
+template <class Exec, class F, class... Op>
+void fold_rows(const char* label, int n, const F& f, FoldRef<Op>... r) {
+  static_assert(sizeof...(Op) >= 1 && sizeof...(Op) <= 5, "fold_rows: one to five results");
+  constexpr int CH = RowChunk<Exec>::rows;
+  ((r.r = Op::identity()), ...);
+  if (fold_on_host<Exec>(n, f, r...)) return;
+  const int items = (n + CH - 1) / CH;
+  Kokkos::parallel_reduce(label, Kokkos::RangePolicy<Exec>(0, items),
+                          row_reduce_detail::FoldChunk<CH, F, Op...>{f, n}, Op::reducer(r.r)...);
 }
 
 // count_rows<Exec>(label, n, f, c...): integer sums over rows (see the top of this file)

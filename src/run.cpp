@@ -759,7 +759,8 @@ int run(const RunOptions& opt) {
       if (ph.cg_seq_solves > 0)
         o << "; the two columns solved one after the other ([solver] columns_apart)";
       if (ph.cg_team_solves > 0)
-        o << "; each solve phase, IC(0) factorisation and operator build in one parallel region of "
+        o << "; each solve phase, IC(0) factorisation, operator build, force gather, velocity update "
+             "and pair update in one parallel region of "
           << ph.cg_team_threads << " threads ([solver] cg_team)";
       if (ph.cg_guesses > 0)
         o << "; column 0's initial guess from its last " << p.cg_guess_history

@@ -367,12 +367,14 @@ const std::vector<KeyDef>& key_table() {
                   "both columns through every iteration"));
     v.push_back(B("solver", "cg_team", &P::cg_team,
                   "where the step runs on two or more host threads (OpenMP): the solve phase (the "
-                  "initial guess, the CG solves, the drift removal), the IC(0) factorisation and the "
-                  "resistance operator's build each in one parallel region, the threads sharing their "
+                  "initial guess, the CG solves, the drift removal), the IC(0) factorisation, the "
+                  "resistance operator's build, the pair forces with their gather, the velocities with "
+                  "the contact statistics, the histories with the move, and the pair geometry with the "
+                  "contact states each in one parallel region, the threads sharing their "
                   "row loops with a spin barrier after each (a Kokkos region per loop costs a fork and "
                   "a join), the solve phase's sums added in Kokkos Serial's order, so the solve gives "
                   "the same result on any thread count (perf/README.md \"Session 16\", \"Session "
-                  "19\"). false: a Kokkos parallel region per loop"));
+                  "19\", \"Session 20\"). false: a Kokkos parallel region per loop"));
     // run
     v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
                   "total strain to run, > 0"));

@@ -1,8 +1,11 @@
 // reduce_rows (kernels/row_reduce.hpp): chunked row sums equal a plain reference for every
-// row count around the chunk size, with 1, 2 and 4 sums, on the backend under test; and
+// row count around the chunk size, with 1, 2 and 4 sums, on the backend under test; fold_rows'
+// maxima, minima and counts equal a brute-force loop; and
 // grown_capacity (kernels/types.hpp) keeps its bounds.
 #include <Kokkos_Core.hpp>
 #include <catch2/catch_test_macros.hpp>
+#include <algorithm>
+#include <cfloat>
 #include <cmath>
 #include <vector>
 
@@ -71,6 +74,55 @@ void check_counts() {
   }
 }
 }  // namespace
+
+namespace {
+// fold_rows against a brute-force loop: maxima and minima exactly, counts exactly, a sum to
+// rounding; a fold over no rows gives the identities
+template <class Exec>
+void check_folds() {
+  const int CH = RowChunk<Exec>::rows;
+  for (int n : {0, 1, 2, CH - 1, CH, CH + 1, 2 * CH + 5, 1000, 4097}) {
+    double mx = -DBL_MAX, mn = DBL_MAX, cnt = 0, mx2 = -DBL_MAX;
+    long double sum = 0;
+    for (int r = 0; r < n; ++r) {
+      const double v = std::sin(0.37 * r) + 1.0 / (1.0 + r);
+      mx = std::max(mx, v);
+      mn = std::min(mn, v);
+      if (v > 0.5) cnt += 1;
+      mx2 = std::max(mx2, -v * v);
+      sum += v;
+    }
+    double a = 1, b = 1, c = -1, d = 1, e = -1;
+    fold_rows<Exec>(
+        "test::fold5", n,
+        KOKKOS_LAMBDA(const int r, double& m, double& g, double& k, double& m2, double& s) {
+          const double v = kx::sin(0.37 * r) + 1.0 / (1.0 + r);
+          if (v > m) m = v;
+          if (v < g) g = v;
+          if (v > 0.5) k += 1;
+          if (-v * v > m2) m2 = -v * v;
+          s += v;
+        },
+        fold_max(a), fold_min(b), fold_sum(c), fold_max(d), fold_sum(e));
+    double one = 0;
+    fold_rows<Exec>(
+        "test::fold1", n, KOKKOS_LAMBDA(const int r, double& m) {
+          if (r > m) m = r;
+        }, fold_max(one));
+    INFO("n = " << n << ", rows per work item " << CH);
+    CHECK(a == mx);
+    CHECK(b == mn);
+    CHECK(c == cnt);
+    CHECK(d == mx2);
+    CHECK(close(e, sum, n));
+    CHECK(one == (n > 0 ? n - 1 : -DBL_MAX));
+  }
+}
+}  // namespace
+
+BACKEND_TEST_CASE("fold_rows: maxima, minima and counts equal a brute-force loop for every row count", "[core]") {
+  check_folds<Exec>();
+}
 
 BACKEND_TEST_CASE("reduce_rows: chunked row sums equal the plain sum for every row count", "[core]") {
   check_counts<Exec>();

@@ -91,6 +91,41 @@ TEST_CASE("host team: for_rows visits every row once, reduce_rows adds Serial's 
   }
 }
 
+TEST_CASE("host team: fold_rows gives every member Serial's maxima, minima, counts and sums", "[host_team]") {
+#ifdef _OPENMP
+  const int teams[] = {1, 2, 3, 4};
+#else
+  const int teams[] = {1};
+#endif
+  const auto f = [](const int r, double& m, double& g, double& k, double& s) {
+    const double v = term(r);
+    if (v > m) m = v;
+    if (v < g) g = v;
+    if (v > 0) k += 1;
+    s += v;  // order-dependent terms: bitwise only in Serial's chunk order
+  };
+  for (int n : {0, 1, 5, 64, 65, 200, 1000, 12345}) {
+    double rm, rg, rk, rs;
+    fold_rows<Kokkos::Serial>("test::serial_fold", n, f, fold_max(rm), fold_min(rg), fold_sum(rk), fold_sum(rs));
+    for (int nt : teams) {
+      INFO("n = " << n << ", " << nt << " members");
+      std::vector<double> m(nt), g(nt), k(nt), s(nt);
+      run_host_team(nt, [&]() {
+        const int me = host_team_rank();
+        double a = 0, b = 0, c = 0, d = 0;
+        fold_rows<Host>("test::team_fold", n, f, fold_max(a), fold_min(b), fold_sum(c), fold_sum(d));
+        m[me] = a, g[me] = b, k[me] = c, s[me] = d;
+      });
+      for (int q = 0; q < nt; ++q) {
+        CHECK(m[q] == rm);
+        CHECK(g[q] == rg);
+        CHECK(k[q] == rk);
+        CHECK(s[q] == rs);
+      }
+    }
+  }
+}
+
 TEST_CASE("host team: an exception thrown by the members before any loop reaches the caller", "[host_team]") {
   CHECK_THROWS_AS(run_host_team(2, []() { throw std::invalid_argument("bad argument"); }), std::invalid_argument);
   // the calling thread is no team member afterwards

@@ -19,6 +19,10 @@
 //   save_history / restore_history   the step backup (a diverged step is undone)
 //   export_history / import_history  its checkpoint entries, keyed by pair
 // Terms without history keep the defaults (nothing).
+// compute(), geometry_updated() and advance_history() may run inside a host team (the driver's
+// SimImpl::in_team, kernels/host_team.hpp): their row loops must be for_rows / fold_rows /
+// count_rows (kernels/row_reduce.hpp), they must not throw, and compute() may allocate only
+// in resize(), which the driver calls before (a resize to the current size allocates nothing).
 // Adding a pair force: one file under kernels/terms/ (its kernel, this interface, and its scene
 // section, kernels/terms/term_section.hpp) and its entry in kernels/terms/term_list.hpp.
 #include <string>

@@ -60,8 +60,8 @@ bool repulsive_pair_forces(const PairTable<typename Exec::memory_space>& pt,
   auto out = f0;
   const double A = rp.amplitude, lam = rp.length, lmg = rp.lub_max_gap;
   const bool lf = rp.lfdem_prefactor;
-  Kokkos::parallel_for(
-      "lfdem::repulsive_pair_forces", Kokkos::RangePolicy<Exec>(0, pt.npairs),
+  for_rows<Exec>(
+      "lfdem::repulsive_pair_forces", pt.npairs,
       KOKKOS_LAMBDA(const int k) {
         const double a0 = rad(p0(k)), a1 = rad(p1(k));
         const double r = dist(k);

@@ -11,8 +11,8 @@ void SimImpl<Exec, DIM>::pack_forces_into(const MultiVec<Mem>& Bv, int col, bool
   auto F = fbuf_, T = tbuf_;
   auto B = Bv;
   const int c = col;
-  Kokkos::parallel_for(
-      "lfdem::pack_forces", Kokkos::RangePolicy<Exec>(0, n_), KOKKOS_LAMBDA(const int i) {
+  for_rows<Exec>(
+      "lfdem::pack_forces", n_, KOKKOS_LAMBDA(const int i) {
         const double f[3] = {F(i, 0), F(i, 1), F(i, 2)}, t[3] = {T(i, 0), T(i, 1), T(i, 2)};
         double o[ND];
         pack_ft<DIM>(f, t, o);
@@ -30,13 +30,42 @@ void SimImpl<Exec, DIM>::term_forces() {
     if (t->active()) t->compute(pt_, parts_);
 }
 
+// Every row of v set to 0: for_rows, so that it may run in a host team (deep_copy may not)
+template <class Exec, class V>
+void zero_rows(const V& v) {
+  const int n = (int)v.extent(0);
+  const int w = (int)v.extent(1);
+  for_rows<Exec>(
+      "lfdem::zero_rows", n, KOKKOS_LAMBDA(const int i) {
+        for (int c = 0; c < w; ++c) v(i, c) = 0.0;
+      });
+}
+
+// The rate-independent right-hand side in b_ column 0: the pair force terms' per-pair forces
+// (term_forces), summed per particle (gather_term) and packed. Row loops only (for_rows), so
+// that it runs as one host team ([solver] cg_team, SimImpl::in_team); the terms' buffers sized
+// to the pair table before (PairForceTerm::resize: compute() then allocates nothing).
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::rate_independent_rhs() {
+  term_forces();
+  bool first = true, torque_written = false;
+  for (const auto& t : terms_) {
+    if (!t->active()) continue;
+    gather_term(*t, !first, torque_written);
+    first = false;
+  }
+  if (first) zero_rows<Exec>(fbuf_);
+  if (!torque_written) zero_rows<Exec>(tbuf_);  // no term with torques (or no pairs)
+  pack_forces(0, false);
+}
+
 // A term's per-pair forces (and torques, if it has any) summed per particle into fbuf_/tbuf_.
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::gather_term(const PairForceTerm<Exec, DIM>& t, bool accumulate, bool& torque_written) {
   const auto& f = t.forces();
   Vec3View<Mem> none;
   if (f.torques()) {
-    if (accumulate && !torque_written) Kokkos::deep_copy(tbuf_, 0.0);  // the first torques
+    if (accumulate && !torque_written) zero_rows<Exec>(tbuf_);  // the first torques
     gather_pair_forces<Exec, DIM>(pt_, f.f0, f.t0, f.t1, fbuf_, tbuf_, accumulate);
     torque_written = true;
   } else {
@@ -255,23 +284,93 @@ CGResult SimImpl<Exec, DIM>::solve_columns_apart(const Op0& op0, const Op1& op1,
   return res;
 }
 
+// The lab-frame velocities of the solution x_ at rate (U~ = U_RI + rate U_RP in una_) with
+// their largest non-affine magnitudes and count of non-finite components, and the contact
+// statistics (sliding speed, min gap, max overlap, interacting pairs, max |u_t|, the contact
+// counts). Row loops only (fold_rows, count_rows): evaluate runs it as one host team; the
+// caller checks the results (nothing here throws). Results of an empty pair table: s as given.
+template <class Exec, int DIM>
+void SimImpl<Exec, DIM>::velocity_stats(double rate, VelocityStats& s) {
+  {
+    auto X = x_;
+    auto U = una_;
+    auto pos = parts_.pos, vel = parts_.vel, om = parts_.omega;
+    const bool two = !u_.rate;
+    const double g = rate;
+    fold_rows<Exec>(
+        "lfdem::velocities", n_,
+        KOKKOS_LAMBDA(const int i, double& m2, double& w2, double& nbad) {
+          double o[ND];
+          for (int a = 0; a < ND; ++a) {
+            o[a] = two ? X(i * ND + a, 0) + g * X(i * ND + a, 1) : X(i * ND + a, 0);
+            U(i * ND + a, 0) = o[a];
+            if (!kx::isfinite(o[a])) nbad += 1;
+          }
+          double u[3], w[3];
+          unpack_ft<DIM>(o, u, w);
+          vel(i, 0) = u[0] + g * pos(i, 2);
+          vel(i, 1) = u[1];
+          vel(i, 2) = u[2];
+          om(i, 0) = w[0];
+          om(i, 1) = w[1] + 0.5 * g;
+          om(i, 2) = w[2];
+          const double s2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
+          if (s2 > m2) m2 = s2;
+          const double r2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
+          if (r2 > w2) w2 = r2;
+        },
+        fold_max(s.vmax2), fold_max(s.wmax2), fold_sum(s.bad));
+  }
+  // --- contact statistics: sliding speed, min gap, max overlap, interacting pairs, max |u_t|
+  if (pt_.npairs > 0) {
+    auto p0 = pt_.p0, p1 = pt_.p1;
+    auto nvec = pt_.nvec;
+    auto dist = pt_.dist;
+    auto xiv = pt_.xi;
+    auto image = pt_.image;
+    const ContactHistory<Mem>& hist = springs_->history();
+    auto st = hist.state;
+    auto ut = hist.ut;
+    auto vel = parts_.vel, om = parts_.omega;
+    auto rad = parts_.radius;
+    const double dv = rate * box_.lz, lmg = q_.lub_max_gap;
+    const ContactParams& cp = springs_->params();
+    const bool fr = cp.frictional();
+    fold_rows<Exec>(
+        "lfdem::contact_stats", pt_.npairs,
+        KOKKOS_LAMBDA(const int k, double& s2, double& gm, double& om_, double& u2, double& ni) {
+          const int i = p0(k), j = p1(k);
+          const double xi = xiv(k);
+          const bool in_range = pair_in_range(dist(k), rad(i), rad(j), lmg);
+          if (in_range && xi < gm) gm = xi;
+          if (in_range || st(k) >= 1) ni += 1;
+          if (st(k) >= 1) {
+            if (-xi > om_) om_ = -xi;
+            const double t2 = ut(k, 0) * ut(k, 0) + ut(k, 1) * ut(k, 1) + ut(k, 2) * ut(k, 2);
+            if (t2 > u2) u2 = t2;
+            if (fr) {
+              const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
+              double wt[3];
+              tangential_slip_velocity(vel, om, rad, i, j, n, image(k, 2) * dv, wt);
+              double t2 = 0;
+              for (int a = 0; a < 3; ++a) t2 += wt[a] * wt[a];
+              if (t2 > s2) s2 = t2;
+            }
+          }
+        },
+        fold_max(s.smax2), fold_min(s.gmin), fold_max(s.omax), fold_max(s.utmax2), fold_sum(s.ninter));
+  }
+  s.cc = count_contacts<Exec>(springs_->history(), pt_.npairs);
+}
+
 template <class Exec, int DIM>
 void SimImpl<Exec, DIM>::evaluate(double tol) {
   const bool stress = !u_.rate;
   const double cg_tol = tol > 0 ? tol : solve_tol(stress);
   // --- rate-independent forces: the pair force terms (springs with their torques, repulsion, ...)
-  term_forces();
-  {
-    bool first = true, torque_written = false;
-    for (const auto& t : terms_) {
-      if (!t->active()) continue;
-      gather_term(*t, !first, torque_written);
-      first = false;
-    }
-    if (first) Kokkos::deep_copy(fbuf_, 0.0);
-    if (!torque_written) Kokkos::deep_copy(tbuf_, 0.0);  // no term with torques (or no pairs)
-  }
-  pack_forces(0, false);
+  for (auto& t : terms_)
+    if (t->active()) t->resize(pt_.npairs);  // before the team: nothing allocates inside one
+  in_team([this]() { rate_independent_rhs(); });
   lap(pht_.forces);
   // --- resistance and the rate-proportional right-hand side
   R_.build(parts_, pt_, springs_->history().state, hs_);
@@ -405,94 +504,25 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
       throw DivergenceError("shear jammed: gamma_dot <= 0 at strain " + fmtg(strain_) + " (gamma_dot = " +
                             fmtg(rate) + ")");
   }
-  // --- velocities: U~ = U_RI + rate U_RP; lab v = U~ + rate z x^, w = W~ + rate/2 y^
-  {
-    auto X = x_;
-    auto U = una_;
-    auto pos = parts_.pos, vel = parts_.vel, om = parts_.omega;
-    const bool two = stress;
-    const double g = rate;
-    double vmax2 = 0, wmax2 = 0;
-    int bad = 0;
-    Kokkos::parallel_reduce(
-        "lfdem::velocities", Kokkos::RangePolicy<Exec>(0, n_),
-        KOKKOS_LAMBDA(const int i, double& m2, double& w2, int& nbad) {
-          double o[ND];
-          for (int a = 0; a < ND; ++a) {
-            o[a] = two ? X(i * ND + a, 0) + g * X(i * ND + a, 1) : X(i * ND + a, 0);
-            U(i * ND + a, 0) = o[a];
-            if (!kx::isfinite(o[a])) ++nbad;
-          }
-          double u[3], w[3];
-          unpack_ft<DIM>(o, u, w);
-          vel(i, 0) = u[0] + g * pos(i, 2);
-          vel(i, 1) = u[1];
-          vel(i, 2) = u[2];
-          om(i, 0) = w[0];
-          om(i, 1) = w[1] + 0.5 * g;
-          om(i, 2) = w[2];
-          const double s2 = u[0] * u[0] + u[1] * u[1] + u[2] * u[2];
-          if (s2 > m2) m2 = s2;
-          const double r2 = w[0] * w[0] + w[1] * w[1] + w[2] * w[2];
-          if (r2 > w2) w2 = r2;
-        },
-        Kokkos::Max<double>(vmax2), Kokkos::Max<double>(wmax2), Kokkos::Sum<int>(bad));
-    if (bad > 0)
-      throw DivergenceError("non-finite velocities (" + std::to_string(bad) + " components) at strain " +
-                            fmtg(strain_));
-    max_vna_ = std::sqrt(std::max(vmax2, 0.0));
-    max_wna_ = std::sqrt(std::max(wmax2, 0.0));
-  }
-  // --- contact statistics: sliding speed, min gap, max overlap, interacting pairs, max |u_t|
-  double smax2 = 0, gmin = 1e300, omax = 0, utmax2 = 0;
-  int ninter = 0;
-  if (pt_.npairs > 0) {
-    auto p0 = pt_.p0, p1 = pt_.p1;
-    auto nvec = pt_.nvec;
-    auto dist = pt_.dist;
-    auto xiv = pt_.xi;
-    auto image = pt_.image;
-    const ContactHistory<Mem>& hist = springs_->history();
-    auto st = hist.state;
-    auto ut = hist.ut;
-    auto vel = parts_.vel, om = parts_.omega;
-    auto rad = parts_.radius;
-    const double dv = rate * box_.lz, lmg = q_.lub_max_gap;
-    const ContactParams& cp = springs_->params();
-    const bool fr = cp.frictional();
-    Kokkos::parallel_reduce(
-        "lfdem::contact_stats", Kokkos::RangePolicy<Exec>(0, pt_.npairs),
-        KOKKOS_LAMBDA(const int k, double& s2, double& gm, double& om_, double& u2, int& ni) {
-          const int i = p0(k), j = p1(k);
-          const double xi = xiv(k);
-          const bool in_range = pair_in_range(dist(k), rad(i), rad(j), lmg);
-          if (in_range && xi < gm) gm = xi;
-          if (in_range || st(k) >= 1) ++ni;
-          if (st(k) >= 1) {
-            if (-xi > om_) om_ = -xi;
-            const double t2 = ut(k, 0) * ut(k, 0) + ut(k, 1) * ut(k, 1) + ut(k, 2) * ut(k, 2);
-            if (t2 > u2) u2 = t2;
-            if (fr) {
-              const double n[3] = {nvec(k, 0), nvec(k, 1), nvec(k, 2)};
-              double wt[3];
-              tangential_slip_velocity(vel, om, rad, i, j, n, image(k, 2) * dv, wt);
-              double t2 = 0;
-              for (int a = 0; a < 3; ++a) t2 += wt[a] * wt[a];
-              if (t2 > s2) s2 = t2;
-            }
-          }
-        },
-        Kokkos::Max<double>(smax2), Kokkos::Min<double>(gmin), Kokkos::Max<double>(omax),
-        Kokkos::Max<double>(utmax2), Kokkos::Sum<int>(ninter));
-  }
+  // --- velocities and contact statistics: row loops only, one host team (in_team)
+  VelocityStats vs;
+  in_team([&]() {
+    VelocityStats mine;
+    velocity_stats(rate, mine);
+    if (host_team_rank() == 0) vs = mine;
+  });
+  if (vs.bad > 0)
+    throw DivergenceError("non-finite velocities (" + std::to_string((long long)vs.bad) + " components) at strain " +
+                          fmtg(strain_));
+  max_vna_ = std::sqrt(std::max(vs.vmax2, 0.0));
+  max_wna_ = std::sqrt(std::max(vs.wmax2, 0.0));
   // Kokkos reducers start from their identity (-DBL_MAX for Max), not from the initial value
-  smax2 = std::max(smax2, 0.0);
-  omax = std::max(omax, 0.0);
-  utmax2 = std::max(utmax2, 0.0);
+  const double smax2 = std::max(vs.smax2, 0.0), gmin = vs.gmin, omax = std::max(vs.omax, 0.0);
+  const double utmax2 = std::max(vs.utmax2, 0.0), ninter = vs.ninter;
   max_slide_prev_ = max_slide_;  // [integration] dt_slide_lag
   max_slide_ = std::sqrt(smax2);
   shear_rate_ = rate;
-  const ContactCounts cc = count_contacts<Exec>(springs_->history(), pt_.npairs);
+  const ContactCounts cc = vs.cc;
   if (omax > p_.max_overlap_abort)
     throw DivergenceError("overlap " + fmtg(omax) + " beyond max_overlap_abort " + fmtg(p_.max_overlap_abort) +
                           " at strain " + fmtg(strain_));
@@ -505,7 +535,7 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
   o.Z = 2.0 * cc.frictional / n_;
   o.contact_number = 2.0 * cc.contacts / n_;
   o.frictional_contact_number = o.Z;
-  o.n_interactions = ninter;
+  o.n_interactions = (int)ninter;
   o.n_contacts = cc.contacts;
   stress_observables(S, rate, o);
   o.max_velocity = max_vna_ * u_.X;   // input units: v_in = v_internal X (rate control)
@@ -693,6 +723,8 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
 #define LFDEM_SIM_EVALUATE_MEMBERS(X, E, D)                                                    \
   X template void SimImpl<E, D>::pack_forces_into(const MultiVec<E::memory_space>&, int, bool); \
   X template void SimImpl<E, D>::term_forces();                                               \
+  X template void SimImpl<E, D>::rate_independent_rhs();                                      \
+  X template void SimImpl<E, D>::velocity_stats(double, VelocityStats&);                      \
   X template void SimImpl<E, D>::gather_term(const PairForceTerm<E, D>&, bool, bool&);        \
   X template StressForces<E::memory_space> SimImpl<E, D>::stress_forces() const;              \
   X template void SimImpl<E, D>::evaluate(double);                                               \

@@ -67,8 +67,8 @@ void SimImpl<Exec, DIM>::move(double dt, double dtp, bool corrector, bool store_
   auto cr = cross_;
   const Box b = box_;
   const double jump = rate * b.lz;
-  Kokkos::parallel_for(
-      "lfdem::move", Kokkos::RangePolicy<Exec>(0, n_), KOKKOS_LAMBDA(const int i) {
+  for_rows<Exec>(
+      "lfdem::move", n_, KOKKOS_LAMBDA(const int i) {
         double x = pos(i, 0), y = pos(i, 1), z = pos(i, 2);
         for (int a = 0; a < 3; ++a) {
           const double d = corrector ? vel(i, a) * dt - vp(i, a) * dtp : vel(i, a) * dt;
@@ -129,10 +129,13 @@ void SimImpl<Exec, DIM>::refresh_pairs() {
   if (rebuilt) {
     for (auto& t : terms_) t->pairs_rebuilt(old, pt_, n_);  // histories carried by pair key
     resize_pair_buffers();
-  } else {
-    update_pair_geometry<Exec, DIM>(parts_, box_, pt_);
   }
-  for (auto& t : terms_) t->geometry_updated(pt_, parts_);  // contact states of the new geometry
+  // the geometry (a rebuild leaves it current) and the contact states of the new geometry:
+  // row loops only, one host team (in_team)
+  in_team([&]() {
+    if (!rebuilt) update_pair_geometry<Exec, DIM>(parts_, box_, pt_);
+    for (auto& t : terms_) t->geometry_updated(pt_, parts_);
+  });
 }
 
 template <class Exec, int DIM>
@@ -166,10 +169,13 @@ void SimImpl<Exec, DIM>::do_step() {
   }
   const double strain0 = strain_;
   if (p_.integrator == Integrator::Euler) {
-    advance_histories(dt, g0, /*from_saved=*/false);  // in place
-    lap(pht_.forces);
+    // the histories (in place) and the positions over dt: one host team (in_team); the box's
+    // offset moves first (the histories read only its lz)
     box_.advance_shear(g0 * dt);
-    move(dt, 0, false, false, g0);
+    in_team([&]() {
+      advance_histories(dt, g0, /*from_saved=*/false);
+      move(dt, 0, false, false, g0);
+    });
     strain_ = target > 0 ? stop_strain_ : strain0 + g0 * dt;
     time_ += dt;
     dt_ = dt;

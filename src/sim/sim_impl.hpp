@@ -508,6 +508,25 @@ class SimImpl final : public SimulationBase {
   // one evaluation at the state; tol: the CG tolerance (default [solver].cg_tol)
   void evaluate(double tol = -1);
   void term_forces();
+  void rate_independent_rhs();
+  // f() as one host team of Exec's threads where [solver] cg_team asks for it and the host
+  // has several (opens_host_team, kernels/row_reduce.hpp), else on the calling thread: for code
+  // made of for_rows / reduce_rows / fold_rows / count_rows loops that allocates nothing and
+  // throws nothing (kernels/host_team.hpp). One OpenMP region instead of a Kokkos region per
+  // loop (perf/README.md "Session 20").
+  template <class F>
+  void in_team(const F& f) {
+    if (opens_host_team<Exec>(p_.cg_team)) run_host_team(Exec().concurrency(), f);
+    else f();
+  }
+  // the velocities of the solution (lab frame, at the shear rate) with their largest
+  // non-affine magnitudes, and the contact statistics of the evaluation: row loops only
+  struct VelocityStats {
+    double vmax2 = 0, wmax2 = 0, bad = 0;                        // |U~|^2, |W~|^2 max, non-finite
+    double smax2 = 0, gmin = 1e300, omax = 0, utmax2 = 0, ninter = 0;  // contact_stats
+    ContactCounts cc;
+  };
+  void velocity_stats(double rate, VelocityStats& s);
   void gather_term(const PairForceTerm<Exec, DIM>& t, bool accumulate, bool& torque_written);
   StressForces<Mem> stress_forces() const;
   void pack_forces(int col, bool accumulate) { pack_forces_into(b_, col, accumulate); }

@@ -22,6 +22,12 @@
 // Normal equations G c = g (G = P^T P, g = P^T b) by a Cholesky that leaves out a solution
 // nearly dependent on the newer ones (pivot below 1e-10 of its diagonal); the sums go through
 // reduce_rows (deterministic, inline on a host-task thread), the solve on the host.
+// G is kept between solves: record() adds the new P_0's products with itself and the older
+// ones in its own pass over the rows (the older entries only move), so guess() sums g alone,
+// one pass instead of three (K = 3; perf/README.md "Session 21"). The entries are the same sums
+// in the same chunk order as a full recomputation, so the guess is bitwise the one of before.
+// Where the kept G is not known to belong to the stored P (after clear, resize, set_count or a
+// checkpoint's count_state), guess() sums it whole once.
 #include <cmath>
 
 #include "kernels/row_reduce.hpp"
@@ -38,6 +44,7 @@ class CGGuess {
   void resize(int nrows, int k) {
     k_ = k < 2 ? 0 : (k > kMax ? kMax : k);
     n_ = 0;
+    gn_ = 0;
     if (k_ == 0) {
       x_ = p_ = MultiVec<Mem>();
       return;
@@ -49,23 +56,32 @@ class CGGuess {
   }
   int capacity() const { return k_; }
   int count() const { return n_; }
-  void set_count(int n) { n_ = n < 0 ? 0 : (n > k_ ? k_ : n); }
-  // the count as checkpoint state (SimImpl::visit_unbacked_state)
-  int& count_state() { return n_; }
+  void set_count(int n) {
+    n_ = n < 0 ? 0 : (n > k_ ? k_ : n);
+    gn_ = -1;
+  }
+  // the count as checkpoint state (SimImpl::visit_unbacked_state; a load may change x, p)
+  int& count_state() {
+    gn_ = -1;
+    return n_;
+  }
   const int& count_state() const { return n_; }
-  void clear() { n_ = 0; }
+  void clear() { n_ = 0, gn_ = 0; }
   const MultiVec<Mem>& x() const { return x_; }
   const MultiVec<Mem>& p() const { return p_; }
 
   bool guess(const MultiVec<Mem>& b, int bc, const MultiVec<Mem>& x, int xc) const {
     if (k_ == 0 || n_ < 2) return false;
     const int nrows = (int)b.extent(0), m = n_;
-    // the sums: G_jk (j <= k) and g_j, four per pass
+    // the sums: g_j, and G_jk (j <= k) where the kept ones do not belong to the stored P; four
+    // per pass
+    const bool kept = gn_ == n_;
     double G[kMax][kMax] = {}, g[kMax] = {};
     int jobs[kMax * (kMax + 1) / 2 + kMax][2];
     int nj = 0;
     for (int j = 0; j < m; ++j) {
-      for (int k = j; k < m; ++k) jobs[nj][0] = j, jobs[nj][1] = k, ++nj;
+      if (!kept)
+        for (int k = j; k < m; ++k) jobs[nj][0] = j, jobs[nj][1] = k, ++nj;
       jobs[nj][0] = j, jobs[nj][1] = -1, ++nj;  // P_j . b
     }
     const auto P = p_;
@@ -93,6 +109,14 @@ class CGGuess {
         if (k < 0) g[j] = s[t];
         else G[j][k] = G[k][j] = s[t];
       }
+    }
+    if (kept) {
+      for (int j = 0; j < m; ++j)
+        for (int k = 0; k < m; ++k) G[j][k] = g_[j][k];
+    } else if (host_team_rank() == 0) {  // kept from now on (one writer in a team; every member
+      for (int j = 0; j < m; ++j)        // computed the same sums)
+        for (int k = 0; k < m; ++k) g_[j][k] = G[j][k];
+      gn_ = m;
     }
     // Cholesky G = L L^T, newest first; a solution nearly in the span of the newer ones is left out
     double L[kMax][kMax] = {};
@@ -148,22 +172,60 @@ class CGGuess {
     if (k_ == 0) return;
     const int nrows = (int)x.extent(0), k = k_;
     const auto H = x_, P = p_, X = x, B = b, R = r;
-    for_rows<Exec>(
-        "lfdem::cg_guess_record", nrows, KOKKOS_LAMBDA(const int q) {
+    const int nn = n_ < k_ ? n_ + 1 : k_;  // stored after this record
+    if (gn_ != n_) {  // the kept G is not of the stored P: only shift (guess() sums G whole)
+      for_rows<Exec>(
+          "lfdem::cg_guess_record", nrows, KOKKOS_LAMBDA(const int q) {
+            for (int j = k - 1; j > 0; --j) {
+              H(q, j) = H(q, j - 1);
+              P(q, j) = P(q, j - 1);
+            }
+            H(q, 0) = X(q, xc);
+            P(q, 0) = B(q, bc) - R(q, rc);
+          });
+      if (host_team_rank() == 0) {
+        if (n_ < k_) ++n_;
+        gn_ = -1;
+      }
+      return;
+    }
+    // the shift, and the new P_0's products with itself and the nn - 1 older ones that stay (as
+    // guess()'s sums: P_j . P_k with j the newer, in reduce_rows' chunk order)
+    const int no = nn - 1;
+    double s[4];
+    reduce_rows<Exec>(
+        "lfdem::cg_guess_record_sums", nrows,
+        KOKKOS_LAMBDA(const int q, double& t0, double& t1, double& t2, double& t3) {
+          const double p0 = B(q, bc) - R(q, rc);
+          t0 += p0 * p0;
+          if (no > 0) t1 += p0 * P(q, 0);
+          if (no > 1) t2 += p0 * P(q, 1);
+          if (no > 2) t3 += p0 * P(q, 2);
           for (int j = k - 1; j > 0; --j) {
             H(q, j) = H(q, j - 1);
             P(q, j) = P(q, j - 1);
           }
           H(q, 0) = X(q, xc);
-          P(q, 0) = B(q, bc) - R(q, rc);
-        });
-    // in a host team every member runs record(): the count moves once (rank 0; nothing reads
-    // it before the team's region ends)
-    if (host_team_rank() == 0 && n_ < k_) ++n_;
+          P(q, 0) = p0;
+        },
+        s[0], s[1], s[2], s[3]);
+    // in a host team every member runs record(): the count and G move once (rank 0; nothing
+    // reads them before the team's region ends)
+    if (host_team_rank() == 0) {
+      for (int j = nn - 1; j > 0; --j)
+        for (int i = nn - 1; i > 0; --i) g_[j][i] = g_[j - 1][i - 1];
+      g_[0][0] = s[0];
+      for (int i = 1; i < nn; ++i) g_[0][i] = g_[i][0] = s[i];
+      n_ = nn;
+      gn_ = nn;
+    }
   }
 
  private:
   int k_ = 0, n_ = 0;
+  // g_: G of the stored P (newest first) where gn_ == n_ (-1: not known)
+  mutable int gn_ = 0;
+  mutable double g_[kMax][kMax] = {};
   MultiVec<Mem> x_, p_;
 };
 

@@ -186,6 +186,58 @@ BACKEND_TEST_CASE("CG initial guess: the least-squares combination of the last s
   CHECK_FALSE(off.guess(b, 0, x, 0));
 }
 
+// CGGuess keeps G = P^T P between solves (record adds the new row of products): every guess is
+// bitwise the one of a guess that sums G whole (set_count(count()) marks the kept G unknown),
+// through the first records, past K (the oldest dropped), a clear, a repeated solution and a
+// checkpoint's count_state; K = 2, 3 and 4 (the last uses all four sums of record's pass)
+BACKEND_TEST_CASE("CG initial guess: the kept normal matrix gives bitwise the recomputed guess",
+                  "[hydro][solve]") {
+  using Mem = typename Exec::memory_space;
+  constexpr int ND = DimTraits<2>::ndof;
+  auto s = hydro_test::jittered_scene<Exec>(2, 9);
+  auto R = hydro_test::operator_of<Exec, 2>(s);
+  const int nr = s.parts.n * ND;
+  MultiVec<Mem> xs("xs", nr, 1), bs("bs", nr, 1), rs("rs", nr, 1), b("b", nr, 1);
+  MultiVec<Mem> xk("xk", nr, 1), xw("xw", nr, 1);
+  hydro_test::fill_random(b, 5);
+  for (int K = 2; K <= 4; ++K) {
+    INFO("K = " << K);
+    CGGuess<Exec> kept, whole;
+    kept.resize(nr, K);
+    whole.resize(nr, K);
+    int guesses = 0;
+    for (int j = 0; j < 9; ++j) {
+      INFO("record " << j);
+      if (j == 5) {  // a repeated solution: the same xs, bs as the last record
+      } else {
+        hydro_test::fill_random(xs, 71 + j);
+        R.apply(xs, bs, 1);
+        hydro_test::fill_random(rs, 90 + j);  // a residual: P_0 = b - r
+        Kokkos::parallel_for(
+            "scale", Kokkos::RangePolicy<Exec>(0, nr), KOKKOS_LAMBDA(const int r) { rs(r, 0) *= 1e-3; });
+      }
+      if (j == 3) kept.clear(), whole.clear();
+      if (j == 7) (void)kept.count_state();  // as a checkpoint load does
+      kept.record(xs, 0, bs, 0, rs, 0);
+      whole.record(xs, 0, bs, 0, rs, 0);
+      whole.set_count(whole.count());  // the kept G unknown: the guess sums it whole
+      Kokkos::deep_copy(xk, -1.0);
+      Kokkos::deep_copy(xw, -2.0);
+      const bool gk = kept.guess(b, 0, xk, 0), gw = whole.guess(b, 0, xw, 0);
+      REQUIRE(gk == gw);
+      REQUIRE(kept.count() == whole.count());
+      if (!gk) continue;
+      ++guesses;
+      auto hk = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), xk);
+      auto hw = Kokkos::create_mirror_view_and_copy(Kokkos::HostSpace(), xw);
+      int unequal = 0;
+      for (int r = 0; r < nr; ++r) unequal += hk(r, 0) != hw(r, 0);
+      CHECK(unequal == 0);
+    }
+    CHECK(guesses >= 5);
+  }
+}
+
 BACKEND_TEST_CASE("matrix-free apply equals the assembled CrsMatrix spmv", "[hydro][solve]") {
   mf_vs_crs<Exec, 2>();
   mf_vs_crs<Exec, 3>();

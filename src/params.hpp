@@ -137,6 +137,10 @@ struct SimParams {
   double frame_every = 0.05;      // particle frames + contacts cadence
   double checkpoint_every = 0.5;  // periodic checkpoints
   StressParts stress_parts = StressParts::PerForce;  // stress groups of the written rows
+  // CG tolerance of the per-force groups' solves; 0: the row's own evaluation's (Observables::
+  // cg_tol). Until session 21 they were solved to cg_tol on every row, up to 10x tighter than
+  // the step's own solve under cg_rate_error (perf/README.md "Session 21").
+  double stress_parts_tol = 0;
   std::string backend = "default";  // "default" (OpenMP/CUDA) or "serial"
   // lfdem run: "default" on a multi-threaded host build runs N < this on one thread (Serial);
   // 1000 before session 16's one-region CG (perf/README.md "Session 16": 2 threads lose at

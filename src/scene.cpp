@@ -89,6 +89,7 @@ data_every = 0.01
 frame_every = 0.05
 checkpoint_every = 0.5
 stress_parts = "per_force"
+stress_parts_tol = 0
 )TOML";
 
 const std::string& default_scene_toml() {
@@ -423,6 +424,11 @@ const std::vector<KeyDef>& key_table() {
                   "x.F and the lubrication stresslet of the velocity it alone induces; hydro = the "
                   "flow-driven part; extra solves on written rows only) or \"total_velocity\" (the "
                   "stresslet of the total velocity is hydro; no dashpot group)"));
+    v.push_back(R("output", "stress_parts_tol", &P::stress_parts_tol, 0, false, 1, true,
+                  "CG tolerance of the per-force stress groups' solves, in [0, 1): 0 = the tolerance "
+                  "of the row's own evaluation (cg_tol, or cg_rate_error's rule under stress "
+                  "control; cg_tol_start on the starting row), so the split is as accurate as the "
+                  "total it splits; > 0 = that tolerance on every row"));
     return v;
   }();
   return t;

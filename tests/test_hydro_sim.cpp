@@ -710,6 +710,54 @@ BACKEND_TEST_CASE("per-force stress groups from the last rows' solutions: bitwis
   CHECK(b.phase_times().stress_parts_cg_iterations <= d.phase_times().stress_parts_cg_iterations);
 }
 
+// [output] stress_parts_tol (session 21): 0, the default, solves a row's per-force groups to the
+// tolerance of the row's own evaluation (looser than cg_tol where cg_rate_error loosens the step's
+// solve), a positive value to itself on every row; the trajectory and the totals do not depend on
+// it, the groups agree with tightly solved ones to the row's tolerance, and the looser rows
+// take fewer CG iterations than rows at cg_tol
+BACKEND_TEST_CASE("stress_parts_tol: the groups to the row's own tolerance or a fixed one; the trajectory unchanged",
+                  "[hydro][sim]") {
+  auto p = euler_params();
+  p.cg_tol = 1e-6;
+  p.cg_rate_error = 1e-3;
+  p.cg_tol_max = 1e-3;
+  p.stress_parts = StressParts::PerForce;
+  REQUIRE(p.stress_parts_tol == 0);  // the default
+  auto c = small_config(p);
+  auto run = [&](double tol, std::vector<Observables>& out) {
+    auto q = p;
+    q.stress_parts_tol = tol;
+    auto s = std::make_unique<Simulation>(q, c);
+    for (int k = 0; k < 40; ++k) {
+      s->step();
+      if (k % 4 == 3) out.push_back(s->output_observables());
+    }
+    return s;
+  };
+  std::vector<Observables> r0, rfix, rtight;
+  auto a = run(0, r0), b = run(p.cg_tol, rfix), d = run(1e-11, rtight);
+  check_same_state(*a, *b);
+  check_same_state(*a, *d);
+  int loose = 0;
+  for (size_t r = 0; r < r0.size(); ++r) {
+    INFO("row " << r << ", its evaluation's tolerance " << r0[r].cg_tol);
+    if (r0[r].cg_tol > 10 * p.cg_tol) ++loose;
+    const double scale = std::fabs(r0[r].stress[0][2]) + std::fabs(r0[r].stress[0][0]) + 1e-300;
+    for (int g = 0; g < Observables::kStressGroups; ++g)
+      for (int k = 0; k < 6; ++k) {
+        if (g == 0) REQUIRE(r0[r].stress[g][k] == rtight[r].stress[g][k]);  // the total: bitwise
+        CHECK(std::fabs(r0[r].stress[g][k] - rtight[r].stress[g][k]) < 30 * r0[r].cg_tol * scale);
+        CHECK(std::fabs(rfix[r].stress[g][k] - rtight[r].stress[g][k]) < 30 * p.cg_tol * scale);
+      }
+  }
+  CHECK(loose >= 5);  // the rule did loosen most rows
+  const long i0 = a->phase_times().stress_parts_cg_iterations, ifix = b->phase_times().stress_parts_cg_iterations,
+             itight = d->phase_times().stress_parts_cg_iterations;
+  INFO("CG iterations of the groups: row's tolerance " << i0 << ", cg_tol " << ifix << ", 1e-11 " << itight);
+  CHECK(i0 < ifix);
+  CHECK(ifix < itight);
+}
+
 // [integration] dt_slide_lag (LF_DEM's adaptTimeStep): the step is bounded by the sliding speed
 // of the previous evaluation. Frictionless contacts do not slide: the same trajectory as without
 // it; frictional ones: another trajectory; and the lagged speed is restart state.

@@ -646,8 +646,13 @@ void SimImpl<Exec, DIM>::stress_parts(Observables& o) {
     pguess_sig_ = sig;
   }
   if (use_ic0_ && !ic_current_ && nc > 0) ic_current_ = ic_.factor(R_);
-  // the starting configuration's row at the tolerance of its evaluation (cg_tol_start)
-  const double tol = step_ == 0 ? start_cg_tol() : p_.cg_tol;
+  // [output] stress_parts_tol; 0: the tolerance of this row's evaluation (o.cg_tol: cg_tol_start
+  // on the starting configuration's row, cg_rate_error's rule under stress control), so the
+  // groups are solved as accurately as the velocity whose stresslet they split
+  const double tol = p_.stress_parts_tol > 0 ? p_.stress_parts_tol
+                     : o.cg_tol > 0          ? o.cg_tol
+                     : step_ == 0            ? start_cg_tol()
+                                             : p_.cg_tol;
   bool ok = true;
   for (int c0 = 0; c0 < nc; c0 += 2) {
     const int m = std::min(2, nc - c0);

@@ -375,7 +375,9 @@ const std::vector<KeyDef>& key_table() {
                   "row loops with a spin barrier after each (a Kokkos region per loop costs a fork and "
                   "a join), the solve phase's sums added in Kokkos Serial's order, so the solve gives "
                   "the same result on any thread count (perf/README.md \"Session 16\", \"Session "
-                  "19\", \"Session 20\"). false: a Kokkos parallel region per loop"));
+                  "19\", \"Session 20\"); on one host thread the solve phase and the last four "
+                  "groups run as a team of one (their loops inline, without a Kokkos dispatch each, View copies "
+                  "untracked; \"Session 21\"). false: a Kokkos parallel region per loop"));
     // run
     v.push_back(R("run", "strain", &P::strain_end, 0, true, kInf, true,
                   "total strain to run, > 0"));

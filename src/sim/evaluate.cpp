@@ -429,8 +429,9 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
       guess_.record(x_, 0, b_, 0, alone ? wscol_[0].r : ws_.r, 0);
       remove_drift(x_, ncols);
     };
-    if (opens_host_team<Exec>(p_.cg_team)) {  // (apart: one-thread Exec only)
-      // nothing may allocate inside the team: the workspaces at their sizes first
+    {  // (apart: one-thread Exec only)
+      // nothing may allocate inside in_team (a team, or one thread with View tracking off): the
+      // workspaces at their sizes first
       const int nrows = (int)b_.extent(0);
       if (seq) {
         for (int c = 0; c < 2; ++c) wscol_[c].resize(nrows, 1);
@@ -438,12 +439,16 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
         ws_.resize(nrows, ncols);
       }
     }
-    in_team([&]() {
-      CGResult r;
-      bool g = false;
-      solve_phase(r, g);
-      if (host_team_rank() == 0) cg = r, guessed = g;
-    });
+    if (apart) {  // host tasks side by side (one-thread Exec): as it is
+      solve_phase(cg, guessed);
+    } else {
+      in_team([&]() {
+        CGResult r;
+        bool g = false;
+        solve_phase(r, g);
+        if (host_team_rank() == 0) cg = r, guessed = g;
+      });
+    }
     if (guessed) ++pht_.cg_guesses;
     if (apart) ++pht_.cg_apart_solves;
     if (seq) ++pht_.cg_seq_solves;

@@ -516,8 +516,21 @@ class SimImpl final : public SimulationBase {
   // loop (perf/README.md "Session 20").
   template <class F>
   void in_team(const F& f) {
-    if (opens_host_team<Exec>(p_.cg_team)) run_host_team(Exec().concurrency(), f);
-    else f();
+    if (opens_host_team<Exec>(p_.cg_team)) {
+      run_host_team(Exec().concurrency(), f);
+      return;
+    }
+    if constexpr (RowChunk<Exec>::host) {
+      // one host thread: a team of one, i.e. the same loops inline in chunk order (Serial's
+      // arithmetic) without a Kokkos dispatch per loop and with View copies untracked (their
+      // atomic reference counts were 2.7 % of a one-thread step at N = 500; perf/README.md
+      // "Session 21")
+      if (p_.cg_team && current_host_team() == nullptr && !inline_dispatch()) {
+        run_host_team(1, f);
+        return;
+      }
+    }
+    f();
   }
   // the velocities of the solution (lab frame, at the shear rate) with their largest
   // non-affine magnitudes, and the contact statistics of the evaluation: row loops only

@@ -8,7 +8,9 @@
 # reads instead of SCENE.toml), ARGS: run options (e.g.
 # --set solver.columns_apart=false); each case runs `env -i PATH=/usr/bin:/bin ENV lfdem run
 # SCENE --strain STRAIN ARGS`, repetition r in the order rotated by r. Prints one CSV row per run
-# (ms per step and per phase from the run summary, CG iterations per step) and the medians.
+# (ms per step and per phase from the run summary, CG iterations per step; the run's wall
+# seconds, its steps and the seconds of the per-force stress groups of its written rows, which
+# are outside step()) and the medians.
 set -euo pipefail
 L=$(readlink -f "$1") S=$(readlink -f "$2") REPS=$3 STRAIN=$4 OUT=$5
 shift 5
@@ -27,21 +29,29 @@ one() {  # rep case
     [[ $e == SCENE=* ]] && scene=$(readlink -f "${e#SCENE=}")
   done
   envs=$(tr ' ' '\n' <<<"$envs" | grep -Ev '^(BIN|SCENE)=' | tr '\n' ' ')
+  local t0 t1
+  t0=$(date +%s.%N)
   # shellcheck disable=SC2086
   env -i PATH=/usr/bin:/bin $envs "$bin" run "$scene" -o "$W/o.h5" --force --strain "$STRAIN" $args \
       2> "$W/err" > /dev/null || { cat "$W/err" >&2; exit 1; }
-  /usr/bin/python3 - "$name" "$1" "$W/err" <<'EOF'
+  t1=$(date +%s.%N)
+  /usr/bin/python3 - "$name" "$1" "$W/err" "$t0" "$t1" <<'EOF'
 import re, sys
 name, rep, log = sys.argv[1], sys.argv[2], open(sys.argv[3]).read()
+wall = float(sys.argv[5]) - float(sys.argv[4])
 m = re.search(r"time in step\(\): [\d.e+-]+ s = ([\d.e+-]+) ms/step; (.*?); CG ([\d.]+) it/step", log)
 ms = float(m.group(1))
 ph = dict((k.strip(), float(v)) for k, v in re.findall(r"([A-Za-z() 0-9]+?) (\d+)%", m.group(2)))
 keys = ["neighbour", "forces", "resistance", "IC(0) factor", "CG", "stress", "other"]
-print(",".join([name, rep, f"{ms:.4g}"] + [f"{ms * ph.get(k, 0) / 100:.4g}" for k in keys] + [m.group(3)]))
+st = re.search(r"done: .* in [\d.e+-]+s wall, (\d+) steps", log)
+steps = int(st.group(1)) if st else 0
+pf = re.search(r"per-force stress groups of \d+ written rows: ([\d.e+-]+) s", log)
+print(",".join([name, rep, f"{ms:.4g}"] + [f"{ms * ph.get(k, 0) / 100:.4g}" for k in keys] + [m.group(3)]
+               + [f"{wall:.4g}", str(steps), pf.group(1) if pf else "0"]))
 EOF
 }
 {
-  echo "case,rep,ms_per_step,neighbour_ms,forces_ms,resistance_ms,ic0_factor_ms,cg_ms,stress_ms,other_ms,cg_it_per_step"
+  echo "case,rep,ms_per_step,neighbour_ms,forces_ms,resistance_ms,ic0_factor_ms,cg_ms,stress_ms,other_ms,cg_it_per_step,wall_s,steps,parts_s"
   n=${#CASES[@]}
   for r in $(seq "$REPS"); do
     for k in $(seq 0 $((n - 1))); do one "$r" "${CASES[$(((k + r - 1) % n))]}"; done
@@ -54,7 +64,7 @@ cases = []
 for r in rows:
     if r["case"] not in cases:
         cases.append(r["case"])
-cols = ["ms_per_step", "ic0_factor_ms", "cg_ms", "cg_it_per_step"]
+cols = ["ms_per_step", "ic0_factor_ms", "cg_ms", "cg_it_per_step", "wall_s", "parts_s"]
 print(f"{'case':24s} " + " ".join(f"{c:>16s}" for c in cols) + "   (medians; ms/step of every run)")
 for c in cases:
     rr = [r for r in rows if r["case"] == c]

@@ -429,9 +429,9 @@ void SimImpl<Exec, DIM>::evaluate(double tol) {
       guess_.record(x_, 0, b_, 0, alone ? wscol_[0].r : ws_.r, 0);
       remove_drift(x_, ncols);
     };
-    {  // (apart: one-thread Exec only)
-      // nothing may allocate inside in_team (a team, or one thread with View tracking off): the
-      // workspaces at their sizes first
+    {
+      // nothing may allocate inside in_team (a team of several threads or of one: View copies
+      // untracked): the workspaces at their sizes first
       const int nrows = (int)b_.extent(0);
       if (seq) {
         for (int c = 0; c < 2; ++c) wscol_[c].resize(nrows, 1);

@@ -523,7 +523,7 @@ class SimImpl final : public SimulationBase {
     if constexpr (RowChunk<Exec>::host) {
       // one host thread: a team of one, i.e. the same loops inline in chunk order (Serial's
       // arithmetic) without a Kokkos dispatch per loop and with View copies untracked (their
-      // atomic reference counts were 2.7 % of a one-thread step at N = 500; perf/README.md
+      // atomic reference counts were 2.8 % of a one-thread step at N = 500; perf/README.md
       // "Session 21")
       if (p_.cg_team && current_host_team() == nullptr && !inline_dispatch()) {
         run_host_team(1, f);

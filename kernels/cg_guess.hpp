@@ -173,22 +173,6 @@ class CGGuess {
     const int nrows = (int)x.extent(0), k = k_;
     const auto H = x_, P = p_, X = x, B = b, R = r;
     const int nn = n_ < k_ ? n_ + 1 : k_;  // stored after this record
-    if (gn_ != n_) {  // the kept G is not of the stored P: only shift (guess() sums G whole)
-      for_rows<Exec>(
-          "lfdem::cg_guess_record", nrows, KOKKOS_LAMBDA(const int q) {
-            for (int j = k - 1; j > 0; --j) {
-              H(q, j) = H(q, j - 1);
-              P(q, j) = P(q, j - 1);
-            }
-            H(q, 0) = X(q, xc);
-            P(q, 0) = B(q, bc) - R(q, rc);
-          });
-      if (host_team_rank() == 0) {
-        if (n_ < k_) ++n_;
-        gn_ = -1;
-      }
-      return;
-    }
     // the shift, and the new P_0's products with itself and the nn - 1 older ones that stay (as
     // guess()'s sums: P_j . P_k with j the newer, in reduce_rows' chunk order)
     const int no = nn - 1;
@@ -210,14 +194,19 @@ class CGGuess {
         },
         s[0], s[1], s[2], s[3]);
     // in a host team every member runs record(): the count and G move once (rank 0; nothing
-    // reads them before the team's region ends)
+    // reads them before the team's region ends). A kept G not of the stored P (gn_ != n_) stays
+    // unknown: guess() sums it whole.
     if (host_team_rank() == 0) {
-      for (int j = nn - 1; j > 0; --j)
-        for (int i = nn - 1; i > 0; --i) g_[j][i] = g_[j - 1][i - 1];
-      g_[0][0] = s[0];
-      for (int i = 1; i < nn; ++i) g_[0][i] = g_[i][0] = s[i];
+      if (gn_ == n_) {
+        for (int j = nn - 1; j > 0; --j)
+          for (int i = nn - 1; i > 0; --i) g_[j][i] = g_[j - 1][i - 1];
+        g_[0][0] = s[0];
+        for (int i = 1; i < nn; ++i) g_[0][i] = g_[i][0] = s[i];
+        gn_ = nn;
+      } else {
+        gn_ = -1;
+      }
       n_ = nn;
-      gn_ = nn;
     }
   }
 

@@ -212,12 +212,18 @@ void reduce_rows(const char* label, int n, const F& f, S&... s) {
 // of Exec's threads (run_host_team): asked for (on), a host space of several threads, and not
 // already on a team member or a host-task thread (there the loops run as they are). The one
 // rule of pcg_solve_team, BlockIC0::factor and ResistanceOperator::build.
+// may_open_host_team<Exec>(on): the same without "several threads": where code made of these
+// loops may run as a team of Exec's threads, one included (run_host_team(1, f): the loops
+// inline in chunk order, View copies untracked; SimImpl::in_team)
 template <class Exec>
-bool opens_host_team(bool on) {
-  if constexpr (RowChunk<Exec>::host)
-    return on && Exec().concurrency() > 1 && current_host_team() == nullptr && !inline_dispatch();
+bool may_open_host_team(bool on) {
+  if constexpr (RowChunk<Exec>::host) return on && current_host_team() == nullptr && !inline_dispatch();
   (void)on;
   return false;
+}
+template <class Exec>
+bool opens_host_team(bool on) {
+  return may_open_host_team<Exec>(on) && Exec().concurrency() > 1;
 }
 
 // fold_rows<Exec>(label, n, f, fold_max(m), ...): see the top of this file

@@ -61,7 +61,6 @@ for k, t in enumerate(tols):
         z = d.mean() / se if se > 0 else float("nan")
         rel = np.sqrt((d * d).mean()) / np.sqrt((b * b).mean()) if (b * b).mean() > 0 else 0.0
         rows.append([os.path.basename(os.path.dirname(scene)) or scene, t, g, len(b), b.mean(), se, d.mean(), z, rel, n, share, it])
-    n, share, it = cost("ref")
 new = not os.path.exists(out)
 with open(out, "a") as f:
     if new:

@@ -509,28 +509,18 @@ class SimImpl final : public SimulationBase {
   void evaluate(double tol = -1);
   void term_forces();
   void rate_independent_rhs();
-  // f() as one host team of Exec's threads where [solver] cg_team asks for it and the host
-  // has several (opens_host_team, kernels/row_reduce.hpp), else on the calling thread: for code
-  // made of for_rows / reduce_rows / fold_rows / count_rows loops that allocates nothing and
-  // throws nothing (kernels/host_team.hpp). One OpenMP region instead of a Kokkos region per
-  // loop (perf/README.md "Session 20").
+  // f() as one host team of Exec's threads where [solver] cg_team asks for it on a host space
+  // (may_open_host_team, kernels/row_reduce.hpp), else on the calling thread: for code made of
+  // for_rows / reduce_rows / fold_rows / count_rows loops that allocates nothing and throws
+  // nothing (kernels/host_team.hpp). Several threads: one OpenMP region instead of a Kokkos
+  // region per loop (perf/README.md "Session 20"); one thread: a team of one, the same loops
+  // inline in chunk order (Serial's arithmetic) without a Kokkos dispatch per loop and with
+  // View copies untracked (their atomic reference counts were 2.8 % of a one-thread step at
+  // N = 500; "Session 21").
   template <class F>
   void in_team(const F& f) {
-    if (opens_host_team<Exec>(p_.cg_team)) {
-      run_host_team(Exec().concurrency(), f);
-      return;
-    }
-    if constexpr (RowChunk<Exec>::host) {
-      // one host thread: a team of one, i.e. the same loops inline in chunk order (Serial's
-      // arithmetic) without a Kokkos dispatch per loop and with View copies untracked (their
-      // atomic reference counts were 2.8 % of a one-thread step at N = 500; perf/README.md
-      // "Session 21")
-      if (p_.cg_team && current_host_team() == nullptr && !inline_dispatch()) {
-        run_host_team(1, f);
-        return;
-      }
-    }
-    f();
+    if (may_open_host_team<Exec>(p_.cg_team)) run_host_team(Exec().concurrency(), f);
+    else f();
   }
   // the velocities of the solution (lab frame, at the shear rate) with their largest
   // non-affine magnitudes, and the contact statistics of the evaluation: row loops only
